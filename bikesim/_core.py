@@ -1,0 +1,533 @@
+"""Numerical core (numba): coordinate partitioning, reduced ODE, RK4, Newton.
+
+Everything here works on flat float64 arrays so that numba compiles it once
+and the stepping loop never allocates. Layouts (indices below) are wrapped by
+named Python structures in ``bikesim.model``; the physical conventions are
+documented in ``bikesim/derive.py``.
+
+DAE: M(q) w' = F(q, w, loads) - D(q)^T lambda,  D(q) w = 0.
+Partitioning: dependent speeds w_d = [u1, u2, yaw', pitch', front_wheel', xi']
+follow from the independent ones w_i = [lean', steer', rear_wheel',
+upper_lean'] through D_d w_d = -D_i w_i, so w = B w_i and
+w' = B w_i' + c with c_d = -D_d^{-1} gamma. The reduced equations
+(B^T M B) w_i' = B^T (F - M c) + tau hold with tau = 0 for free speeds and tau
+= the torque needed for imposed (rheonomic) ones: steer angle, rear wheel
+rate, upper-body lean.
+"""
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from generated_eom.whipple import (
+    constraint_bias, constraint_jacobian, contact, eom, potential_energy,
+    vertical_row)
+
+# Changed by `python -m bikesim.derive`: numba's cache of this file keys on
+# this file's source only, so it must change when the generated code does.
+GENERATED_FINGERPRINT = "f83ffe1b9611f661"
+
+# --- state vector y
+X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
+LEAN_RATE, STEER_RATE, REAR_WHEEL_RATE, UPPER_LEAN, UPPER_LEAN_RATE = range(9, 14)
+N_STATE = 14
+
+# --- input vector u
+(IN_STEER_TORQUE, IN_HANDLEBAR_TORQUE, IN_ROLL_TORQUE, IN_LATERAL_FORCE,
+ IN_DRIVE_TORQUE, IN_BRAKE_FRONT, IN_BRAKE_REAR, IN_STEER_ANGLE,
+ IN_STEER_RATE, IN_STEER_ACCEL, IN_SPEED, IN_SPEED_RATE, IN_UPPER_LEAN,
+ IN_UPPER_LEAN_RATE, IN_UPPER_LEAN_ACCEL, IN_STEER_MODE,
+ IN_SPEED_MODE) = range(17)
+N_INPUT = 17
+
+# --- output vector (describes the state at the start of a step)
+(OUT_STEER_TORQUE, OUT_DRIVE_TORQUE, OUT_HIP_TORQUE,
+ OUT_REAR_LONGITUDINAL, OUT_REAR_LATERAL, OUT_REAR_NORMAL,
+ OUT_FRONT_LONGITUDINAL, OUT_FRONT_LATERAL, OUT_FRONT_NORMAL,
+ OUT_KINETIC, OUT_POTENTIAL, OUT_ENERGY,
+ OUT_RESIDUAL_HEIGHT, OUT_RESIDUAL_LOWEST, OUT_NEWTON_ITERATIONS,
+ OUT_SPEED, OUT_LATERAL_SPEED, OUT_YAW_RATE, OUT_PITCH_RATE,
+ OUT_FRONT_WHEEL_RATE, OUT_XI_RATE,
+ OUT_LEAN_ACCEL, OUT_STEER_ACCEL, OUT_REAR_WHEEL_ACCEL, OUT_STATUS) = range(25)
+N_OUT = 25
+
+# OUT_STATUS codes
+STATUS_OK, STATUS_NEWTON_FAILED, STATUS_SINGULAR, STATUS_NOT_FINITE = 0, 1, 2, 3
+
+# speed indices in w (see generated_eom SPEED_NAMES)
+W_U1, W_U2, W_YAW, W_LEAN, W_PITCH, W_RW, W_STEER, W_FW, W_XI, W_UL = range(10)
+DEPENDENT = np.array([W_U1, W_U2, W_YAW, W_PITCH, W_FW, W_XI])
+INDEPENDENT = np.array([W_LEAN, W_STEER, W_RW, W_UL])
+
+NEWTON_TOL = 1e-13      # m; residuals of the contact constraints
+NEWTON_MAX_ITER = 30
+BRAKE_SLIP_RATE = 0.5   # rad/s: brakes act as regularised Coulomb friction
+
+_P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
+
+
+Work = namedtuple("Work", [
+    "q", "w", "M", "F", "D", "gamma", "Dd", "piv", "B", "ca", "M4", "F4",
+    "acc", "vrow", "r", "lam", "wd", "loads", "sol", "A", "fidx", "c",
+    "scratch", "k", "yt", "ystart"])
+
+
+def make_work():
+    """Scratch arrays for one stepping context (allocated once, outside the
+    hot loop)."""
+    return Work(
+        q=np.zeros(5), w=np.zeros(10), M=np.zeros((10, 10)), F=np.zeros(10),
+        D=np.zeros((6, 10)), gamma=np.zeros(6), Dd=np.zeros((6, 6)),
+        piv=np.zeros(6, np.int64), B=np.zeros((10, 4)), ca=np.zeros(10),
+        M4=np.zeros((4, 4)), F4=np.zeros(4), acc=np.zeros(4),
+        vrow=np.zeros(11), r=np.zeros(10), lam=np.zeros(6), wd=np.zeros(10),
+        loads=np.zeros(6), sol=np.zeros(3), A=np.zeros((3, 3)),
+        fidx=np.zeros(3, np.int64), c=np.zeros(9), scratch=np.zeros(6),
+        k=np.zeros((N_STATE, 4)), yt=np.zeros(N_STATE),
+        ystart=np.zeros(N_STATE))
+
+
+@njit(cache=True)
+def lu_factor(A, piv, n):
+    """In-place LU with partial pivoting; returns False if singular."""
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = tmp
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            A[i, k] *= inv
+            f = A[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+    return True
+
+
+@njit(cache=True)
+def lu_solve(A, piv, b, n):
+    """Solve A x = b in place (A from lu_factor)."""
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= A[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+
+
+@njit(cache=True)
+def lu_solve_transposed(A, piv, b, n):
+    """Solve A^T x = b in place (A from lu_factor, P A = L U)."""
+    # U^T z = b
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= A[j, i] * b[j]
+        b[i] = s / A[i, i]
+    # L^T y = z
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[j, i] * b[j]
+        b[i] = s
+    # x = P^T y
+    for k in range(n - 1, -1, -1):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+
+
+@njit(cache=True)
+def solve_small(A, b, n):
+    """Solve a small dense system in place by Gaussian elimination."""
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if A[p, k] == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = tmp
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k, n):
+                A[i, j] -= f * A[k, j]
+            b[i] -= f * b[k]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+    return True
+
+
+@njit(cache=True)
+def project(y, par, work):
+    """Newton on the holonomic contact constraints: pitch and xi from lean
+    and steer. Returns the number of iterations, or -1 if it failed."""
+    q = work.q
+    c = work.c
+    q[0] = y[LEAN]
+    q[1] = y[PITCH]
+    q[2] = y[STEER]
+    q[3] = y[XI]
+    q[4] = y[UPPER_LEAN]
+    for it in range(NEWTON_MAX_ITER):
+        contact(q, par, c)
+        if abs(c[0]) <= NEWTON_TOL and abs(c[1]) <= NEWTON_TOL:
+            y[PITCH] = q[1]
+            y[XI] = q[3]
+            return it
+        det = c[2] * c[5] - c[3] * c[4]
+        if det == 0.0 or not np.isfinite(det):
+            return -1
+        d_pitch = (-c[0] * c[5] + c[3] * c[1]) / det
+        d_xi = (-c[2] * c[1] + c[4] * c[0]) / det
+        q[1] += d_pitch
+        q[3] += d_xi
+    return -1
+
+
+@njit(cache=True)
+def _sat(x):
+    if x > 1.0:
+        return 1.0
+    if x < -1.0:
+        return -1.0
+    return x
+
+
+@njit(cache=True)
+def rhs(y, u, par, dy, out, want_out, work):
+    """Time derivative dy of the state y under inputs u.
+
+    With want_out, also fills out (torques, contact forces, energy...).
+    Returns a status code (STATUS_OK when the solve succeeded)."""
+    q, w, M, F, D, Dd, piv, B, ca = (work.q, work.w, work.M, work.F, work.D,
+                                     work.Dd, work.piv, work.B, work.ca)
+    M4, F4, acc, scratch, loads = (work.M4, work.F4, work.acc, work.scratch,
+                                   work.loads)
+    steer_imposed = u[IN_STEER_MODE] > 0.5
+    speed_imposed = u[IN_SPEED_MODE] > 0.5
+
+    q[0] = y[LEAN]
+    q[1] = y[PITCH]
+    q[2] = y[STEER]
+    q[3] = y[XI]
+    q[4] = y[UPPER_LEAN]
+
+    # Partition: D_d (6x6, LU kept for the multipliers) and B (10x4).
+    constraint_jacobian(q, par, D)
+    for i in range(6):
+        for j in range(6):
+            Dd[i, j] = D[i, DEPENDENT[j]]
+    if not lu_factor(Dd, piv, 6):
+        return STATUS_SINGULAR
+    for j in range(4):
+        col = INDEPENDENT[j]
+        for i in range(6):
+            scratch[i] = -D[i, col]
+        lu_solve(Dd, piv, scratch, 6)
+        for i in range(10):
+            B[i, j] = 0.0
+        B[col, j] = 1.0
+        for i in range(6):
+            B[DEPENDENT[i], j] = scratch[i]
+    w_i0 = y[LEAN_RATE]
+    w_i1 = y[STEER_RATE]
+    w_i2 = y[REAR_WHEEL_RATE]
+    w_i3 = y[UPPER_LEAN_RATE]
+    for i in range(10):
+        w[i] = B[i, 0] * w_i0 + B[i, 1] * w_i1 + B[i, 2] * w_i2 + B[i, 3] * w_i3
+
+    constraint_bias(q, w, par, work.gamma)
+    for i in range(6):
+        scratch[i] = -work.gamma[i]
+    lu_solve(Dd, piv, scratch, 6)
+    for i in range(10):
+        ca[i] = 0.0
+    for i in range(6):
+        ca[DEPENDENT[i]] = scratch[i]
+
+    # Loads (generalised-force inputs). Imposed coordinates take the torque
+    # they need instead of the rider's.
+    loads[0] = 0.0 if steer_imposed else u[IN_STEER_TORQUE]
+    loads[1] = u[IN_HANDLEBAR_TORQUE]
+    loads[2] = u[IN_ROLL_TORQUE]
+    loads[3] = u[IN_LATERAL_FORCE]
+    if speed_imposed:
+        loads[4] = 0.0
+    else:
+        loads[4] = (u[IN_DRIVE_TORQUE]
+                    - u[IN_BRAKE_REAR] * _sat(w[W_RW] / BRAKE_SLIP_RATE))
+    loads[5] = -u[IN_BRAKE_FRONT] * _sat(w[W_FW] / BRAKE_SLIP_RATE)
+    eom(q, w, loads, par, M, F)
+
+    # Reduced system M4 a = F4 + tau, with r = F - M c.
+    r = work.r
+    for i in range(10):
+        s = F[i]
+        for j in range(10):
+            s -= M[i, j] * ca[j]
+        r[i] = s
+    MB = work.wd  # 10 entries: one column of M B at a time
+    for b in range(4):
+        for i in range(10):
+            t = 0.0
+            for j in range(10):
+                t += M[i, j] * B[j, b]
+            MB[i] = t
+        for a in range(b + 1):
+            s = 0.0
+            for i in range(10):
+                s += B[i, a] * MB[i]
+            M4[a, b] = s
+            M4[b, a] = s
+    for a in range(4):
+        s = 0.0
+        for i in range(10):
+            s += B[i, a] * r[i]
+        F4[a] = s
+
+    # Imposed accelerations, then solve for the free ones (lean always,
+    # steer and rear wheel unless imposed; upper lean is always imposed).
+    acc[0] = 0.0
+    acc[1] = u[IN_STEER_ACCEL] if steer_imposed else 0.0
+    acc[2] = u[IN_SPEED_RATE] / par[_P_RR] if speed_imposed else 0.0
+    acc[3] = u[IN_UPPER_LEAN_ACCEL]
+    fidx = work.fidx
+    fidx[0] = 0
+    nf = 1
+    if not steer_imposed:
+        fidx[nf] = 1
+        nf += 1
+    if not speed_imposed:
+        fidx[nf] = 2
+        nf += 1
+    sol, A = work.sol, work.A
+    for a in range(nf):
+        fa = fidx[a]
+        s = F4[fa] - M4[fa, 3] * acc[3]
+        if steer_imposed:
+            s -= M4[fa, 1] * acc[1]
+        if speed_imposed:
+            s -= M4[fa, 2] * acc[2]
+        sol[a] = s
+        for b in range(nf):
+            A[a, b] = M4[fa, fidx[b]]
+    if not solve_small(A, sol, nf):
+        return STATUS_SINGULAR
+    for a in range(nf):
+        acc[fidx[a]] = sol[a]
+
+    # Derivatives of the state.
+    cy = np.cos(y[YAW])
+    sy = np.sin(y[YAW])
+    dy[X] = cy * w[W_U1] - sy * w[W_U2]
+    dy[Y] = sy * w[W_U1] + cy * w[W_U2]
+    dy[YAW] = w[W_YAW]
+    dy[LEAN] = w[W_LEAN]
+    dy[PITCH] = w[W_PITCH]
+    dy[REAR_WHEEL] = w[W_RW]
+    dy[STEER] = w[W_STEER]
+    dy[FRONT_WHEEL] = w[W_FW]
+    dy[XI] = w[W_XI]
+    dy[LEAN_RATE] = acc[0]
+    dy[STEER_RATE] = acc[1]
+    dy[REAR_WHEEL_RATE] = acc[2]
+    dy[UPPER_LEAN] = w[W_UL]
+    dy[UPPER_LEAN_RATE] = acc[3]
+
+    if want_out:
+        vertical_row(q, w, loads, par, work.vrow)
+        _outputs(u, par, work, out)
+    return STATUS_OK
+
+
+@njit(cache=True)
+def _outputs(u, par, work, out):
+    """Multipliers -> contact forces; torques of imposed coordinates;
+    energy. Called once per step, from the first RK4 stage."""
+    q, w, M, F, B, ca, acc = (work.q, work.w, work.M, work.F, work.B,
+                              work.ca, work.acc)
+    M4, F4, lam, wd, vrow, c = (work.M4, work.F4, work.lam, work.wd,
+                                work.vrow, work.c)
+    steer_imposed = u[IN_STEER_MODE] > 0.5
+    speed_imposed = u[IN_SPEED_MODE] > 0.5
+    # full accelerations w' = B a + c
+    for i in range(10):
+        wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
+                 + B[i, 3] * acc[3] + ca[i])
+    # tau = M4 a - F4: the torque an imposed coordinate needs
+    tau = work.sol
+    for a in range(1, 4):
+        s = -F4[a]
+        for b in range(4):
+            s += M4[a, b] * acc[b]
+        tau[a - 1] = s
+    out[OUT_STEER_TORQUE] = tau[0] if steer_imposed else u[IN_STEER_TORQUE]
+    out[OUT_DRIVE_TORQUE] = tau[1] if speed_imposed else work.loads[4]
+    out[OUT_HIP_TORQUE] = tau[2]
+    kin = 0.0
+    for i in range(10):
+        s = 0.0
+        for j in range(10):
+            s += M[i, j] * w[j]
+        kin += 0.5 * w[i] * s
+    # multipliers: D_d^T lambda = (F - M w')_d
+    for i in range(6):
+        k = DEPENDENT[i]
+        s = F[k]
+        for j in range(10):
+            s -= M[k, j] * wd[j]
+        lam[i] = s
+    lu_solve_transposed(work.Dd, work.piv, lam, 6)
+    # rear normal force: multiplier of the virtual vertical speed u3
+    s = vrow[10]
+    for j in range(10):
+        s -= vrow[j] * wd[j]
+    out[OUT_REAR_LONGITUDINAL] = -lam[0]
+    out[OUT_REAR_LATERAL] = -lam[1]
+    out[OUT_REAR_NORMAL] = s - lam[4]
+    # front: heading-frame components -> the front wheel's ground frame
+    contact(q, par, c)
+    fx, fy = c[7], -c[6]
+    norm = np.sqrt(fx * fx + fy * fy)
+    fx /= norm
+    fy /= norm
+    Fx, Fy = -lam[2], -lam[3]
+    out[OUT_FRONT_LONGITUDINAL] = Fx * fx + Fy * fy
+    out[OUT_FRONT_LATERAL] = -Fx * fy + Fy * fx
+    out[OUT_FRONT_NORMAL] = lam[4]
+    out[OUT_RESIDUAL_HEIGHT] = c[0]
+    out[OUT_RESIDUAL_LOWEST] = c[1]
+    pot = work.scratch
+    potential_energy(q, par, pot)
+    out[OUT_KINETIC] = kin
+    out[OUT_POTENTIAL] = pot[0]
+    out[OUT_ENERGY] = kin + pot[0]
+    out[OUT_SPEED] = w[W_U1]
+    out[OUT_LATERAL_SPEED] = w[W_U2]
+    out[OUT_YAW_RATE] = w[W_YAW]
+    out[OUT_PITCH_RATE] = w[W_PITCH]
+    out[OUT_FRONT_WHEEL_RATE] = w[W_FW]
+    out[OUT_XI_RATE] = w[W_XI]
+    out[OUT_LEAN_ACCEL] = acc[0]
+    out[OUT_STEER_ACCEL] = acc[1]
+    out[OUT_REAR_WHEEL_ACCEL] = acc[2]
+
+
+@njit(cache=True)
+def apply_rheonomic(y, u, par):
+    """Imposed coordinates take their commanded values at a step's start."""
+    y[UPPER_LEAN] = u[IN_UPPER_LEAN]
+    y[UPPER_LEAN_RATE] = u[IN_UPPER_LEAN_RATE]
+    if u[IN_STEER_MODE] > 0.5:
+        y[STEER] = u[IN_STEER_ANGLE]
+        y[STEER_RATE] = u[IN_STEER_RATE]
+    if u[IN_SPEED_MODE] > 0.5:
+        y[REAR_WHEEL_RATE] = u[IN_SPEED] / par[_P_RR]
+
+
+@njit(cache=True)
+def _all_finite(y):
+    for i in range(y.shape[0]):
+        if not np.isfinite(y[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def step(y, u, par, dt, out, work):
+    """One RK4 step in place. out describes the state at the step's start
+    (after the imposed coordinates took their values). Returns a status."""
+    k = work.k
+    yt = work.yt
+    apply_rheonomic(y, u, par)
+    it = project(y, par, work)
+    out[OUT_NEWTON_ITERATIONS] = it
+    for i in range(y.shape[0]):
+        work.ystart[i] = y[i]
+    if it < 0:
+        out[OUT_STATUS] = STATUS_NEWTON_FAILED
+        return STATUS_NEWTON_FAILED
+    n = y.shape[0]
+    status = rhs(y, u, par, k[:, 0], out, True, work)
+    if status == STATUS_OK:
+        for i in range(n):
+            yt[i] = y[i] + 0.5 * dt * k[i, 0]
+        status = rhs(yt, u, par, k[:, 1], out, False, work)
+    if status == STATUS_OK:
+        for i in range(n):
+            yt[i] = y[i] + 0.5 * dt * k[i, 1]
+        status = rhs(yt, u, par, k[:, 2], out, False, work)
+    if status == STATUS_OK:
+        for i in range(n):
+            yt[i] = y[i] + dt * k[i, 2]
+        status = rhs(yt, u, par, k[:, 3], out, False, work)
+    if status != STATUS_OK:
+        out[OUT_STATUS] = status
+        return status
+    for i in range(n):
+        yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1] + 2.0 * k[i, 2]
+                                   + k[i, 3])
+    if not _all_finite(yt) or not _all_finite(out):
+        out[OUT_STATUS] = STATUS_NOT_FINITE
+        return STATUS_NOT_FINITE
+    if project(yt, par, work) < 0:
+        out[OUT_STATUS] = STATUS_NEWTON_FAILED
+        return STATUS_NEWTON_FAILED
+    for i in range(n):
+        y[i] = yt[i]
+    out[OUT_STATUS] = STATUS_OK
+    return STATUS_OK
+
+
+@njit(cache=True)
+def simulate(y, inputs, par, dt, states, outs, work):
+    """Step through inputs (n x N_INPUT) from y (updated in place).
+
+    states[k] is the state at the start of step k (n+1 rows: the last is the
+    final state), outs[k] its outputs. Returns the number of completed steps
+    (less than n when a step failed; outs[k, OUT_STATUS] says why)."""
+    n = inputs.shape[0]
+    for k in range(n):
+        status = step(y, inputs[k], par, dt, outs[k], work)
+        for i in range(y.shape[0]):
+            states[k, i] = work.ystart[i]
+        if status != STATUS_OK:
+            return k
+    for i in range(y.shape[0]):
+        states[n, i] = y[i]
+    return n

@@ -1,0 +1,504 @@
+"""Symbolic derivation of the bikesim bicycle model (development tool).
+
+Run ``python -m bikesim.derive`` (needs the ``dev`` extra: sympy) to rewrite
+``generated_eom/whipple.py``. The output is plain math-only Python that numba
+compiles with ``cache=True``; it is committed, so riding never needs sympy.
+The script is deterministic: the same sympy version regenerates the file byte
+for byte (``tests/test_generated.py`` checks the fingerprint, and regenerates
+and compares when sympy is available).
+
+Conventions (written down once; see also ``bikesim/conventions.py``)
+--------------------------------------------------------------------
+Ground frame N: x forward (at yaw 0), y right, z **down**, as Meijaard et al.
+2007 (so the linearised lean/steer equations come out in their signs with no
+conversion). Heights above the ground are negative z.
+
+Coordinates ``p = [xC, yC, yaw, lean, pitch, rear_wheel, steer, front_wheel,
+xi]`` (m, m, rad, ...):
+
+* ``xC, yC``: rear contact point C in N.
+* ``yaw`` (psi): heading, right-handed about the downward z: positive = turn
+  right (clockwise seen from above).
+* ``lean`` (phi): about the heading's forward axis a1: positive = lean right.
+  Frame B (rear wheel plane) = Rz(yaw) Rx(lean).
+* ``pitch`` (theta): rear frame C = B Ry(pitch), about the rear axle b2
+  (pointing right); positive = nose up; zero in the benchmark's nominal
+  (upright, zero steer) configuration, so the rear frame's axes are then the
+  benchmark axes.
+* ``rear_wheel``, ``front_wheel``: wheel rotation relative to its frame, about
+  the axle pointing *left*: positive = rolling forward.
+* ``steer`` (delta): front frame E = C Ry(lambda) Rz(steer) Ry(-lambda), i.e.
+  right-handed about the downward steer axis: positive = turned right.
+* ``xi``: locates the front contact point on the rim,
+  P(xi) = front centre + rF (sin(xi) e1 + cos(xi) e3), e1, e3 the forward and
+  downward axes of the (non-spinning) front frame; xi = 0 nominally.
+* ``upper_lean`` (alpha): upper body relative to the rear frame about the rear
+  frame's forward axis c1 through the hip point; positive = lean right.
+  Rheonomic: given with its rate and acceleration.
+
+Generalised speeds: ``w = [u1, u2, yaw', lean', pitch', rear_wheel', steer',
+front_wheel', xi', upper_lean']`` where (u1, u2) is the velocity of C in the
+heading frame A = Rz(yaw): an exact rotation of (xC', yC') that makes every
+matrix independent of position and yaw. A virtual vertical speed u3 of C
+(always zero) is carried only to obtain the rear normal force from its
+multiplier.
+
+Equations: Lagrange's equations of the first kind written through virtual
+power (equivalent for these coordinates), ``M w' = F - D^T lambda``, with the
+constraint rows
+
+* r1 = u1 - rR (rear_wheel' - pitch') and r2 = u2: rear contact material point
+  has no horizontal velocity (the rear contact itself holds by construction);
+* r3, r4: the front contact material point has no horizontal velocity;
+* r5 = d f1/dt, r6 = d f2/dt: derivatives of the holonomic contact constraints
+  f1 = height of P(xi) = 0 and f2 = d f1 / d xi = 0 (P is the rim's lowest
+  point).
+
+Multipliers: the force on a wheel at its contact along the constraint's
+direction is -lambda (so the upward normal force is +lambda of r5, and of the
+virtual u3 row for the rear wheel).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pathlib
+import sys
+
+import sympy as sp
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUTPUT = ROOT / "generated_eom" / "whipple.py"
+CORE = ROOT / "bikesim" / "_core.py"
+
+# Order of the flat parameter array read by the generated code.
+PARAMETER_NAMES = (
+    "rR", "rF", "wheelbase", "trail", "steer_tilt", "g",
+    "m_rw", "Ixx_rw", "Iyy_rw",
+    "m_rf", "x_rf", "z_rf", "Ixx_rf", "Iyy_rf", "Izz_rf", "Ixz_rf",
+    "m_ub", "x_ub", "z_ub", "Ixx_ub", "Iyy_ub", "Izz_ub", "Ixz_ub",
+    "x_hip", "z_hip",
+    "m_ff", "x_ff", "z_ff", "Ixx_ff", "Iyy_ff", "Izz_ff", "Ixz_ff",
+    "m_fw", "Ixx_fw", "Iyy_fw",
+    "x_push", "z_push",
+)
+# Loads: generalised-force inputs of the equations, in this order.
+LOAD_NAMES = (
+    "steer_torque", "handlebar_torque", "roll_torque", "lateral_force",
+    "rear_wheel_torque", "front_wheel_torque",
+)
+SPEED_NAMES = (
+    "u1", "u2", "yaw_rate", "lean_rate", "pitch_rate", "rear_wheel_rate",
+    "steer_rate", "front_wheel_rate", "xi_rate", "upper_lean_rate",
+)
+CONFIG_NAMES = ("lean", "pitch", "steer", "xi", "upper_lean")
+
+
+def Rx(a):
+    c, s = sp.cos(a), sp.sin(a)
+    return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def Ry(a):
+    c, s = sp.cos(a), sp.sin(a)
+    return sp.Matrix([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def Rz(a):
+    c, s = sp.cos(a), sp.sin(a)
+    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def vec(*xs):
+    return sp.Matrix(xs)
+
+
+class Derivation:
+    """All symbolic quantities of the model, built once."""
+
+    def __init__(self):
+        P = {n: sp.Symbol(n, real=True) for n in PARAMETER_NAMES}
+        self.P = P
+        self.q = [sp.Symbol(n, real=True) for n in CONFIG_NAMES]
+        phi, theta, delta, xi, alpha = self.q
+        self.w = [sp.Symbol(n, real=True) for n in SPEED_NAMES]
+        u1, u2, dpsi, dphi, dtheta, dbR, ddelta, dbF, dxi, dalpha = self.w
+        self.u3 = sp.Symbol("u3", real=True)
+        self.speeds = self.w + [self.u3]          # u3 last: virtual
+        self.dq = [dphi, dtheta, ddelta, dxi, dalpha]  # rates of self.q
+        self.loads = [sp.Symbol(n, real=True) for n in LOAD_NAMES]
+
+        rR, rF, lam = P["rR"], P["rF"], P["steer_tilt"]
+        w_, c_ = P["wheelbase"], P["trail"]
+
+        R_B = Rx(phi)
+        R_C = R_B * Ry(theta)
+        R_S = Ry(lam) * Rz(delta) * Ry(-lam)
+        R_E = R_C * R_S
+        R_U = R_C * Rx(alpha)
+        self.R_C, self.R_E = R_C, R_E
+
+        def rear_point(x, z):       # benchmark coordinates, rear frame
+            return O_R + R_C * vec(x, 0, z + rR)
+
+        O_R = R_B * vec(0, 0, -rR)
+        s0 = vec(w_ + c_, 0, rR)    # steer axis meets ground, rel. rear axle
+
+        def front_point(x, z):      # benchmark coordinates, front frame
+            return O_R + R_C * (s0 + R_S * (vec(x, 0, z + rR) - s0))
+
+        hip = rear_point(P["x_hip"], P["z_hip"])
+        r_rf = rear_point(P["x_rf"], P["z_rf"])
+        r_ub = hip + R_U * vec(P["x_ub"] - P["x_hip"], 0, P["z_ub"] - P["z_hip"])
+        r_ff = front_point(P["x_ff"], P["z_ff"])
+        O_F = front_point(w_, -rF)
+        r_push = rear_point(P["x_push"], P["z_push"])
+        d_E = rF * vec(sp.sin(xi), 0, sp.cos(xi))   # centre -> P, E comps
+        P_contact = O_F + R_E * d_E
+        self.O_F, self.P_contact = O_F, P_contact
+
+        # Angular velocities, structurally so relative rates stay simple.
+        s_axis = vec(sp.sin(lam), 0, sp.cos(lam))      # steer axis, C comps
+        w_B = vec(dphi, 0, dpsi)                       # A comps
+        w_C = R_C.T * w_B + vec(0, dtheta, 0)          # C comps
+        w_RW = w_C + vec(0, -dbR, 0)                   # C comps
+        w_U = Rx(alpha).T * w_C + vec(dalpha, 0, 0)    # U comps
+        w_E_C = w_C + ddelta * s_axis                  # front frame, C comps
+        w_E = R_S.T * w_E_C                            # E comps
+        w_FW = w_E + vec(0, -dbF, 0)                   # E comps
+
+        def inertia(prefix, axisym=False):
+            if axisym:
+                return sp.diag(P["Ixx_" + prefix], P["Iyy_" + prefix],
+                               P["Ixx_" + prefix])
+            I = P
+            return sp.Matrix([
+                [I["Ixx_" + prefix], 0, I["Ixz_" + prefix]],
+                [0, I["Iyy_" + prefix], 0],
+                [I["Ixz_" + prefix], 0, I["Izz_" + prefix]]])
+
+        # (name, mass, position rel. C in A comps, inertia, angular velocity,
+        # angular velocity of the axes its components are taken in). The
+        # wheels use their (non-spinning) frame's axes, where an
+        # axisymmetric inertia is constant: dH/dt = I dw/dt + w_axes x I w.
+        self.bodies = [
+            ("rw", P["m_rw"], O_R, inertia("rw", True), w_RW, w_C),
+            ("rf", P["m_rf"], r_rf, inertia("rf"), w_C, w_C),
+            ("ub", P["m_ub"], r_ub, inertia("ub"), w_U, w_U),
+            ("ff", P["m_ff"], r_ff, inertia("ff"), w_E, w_E),
+            ("fw", P["m_fw"], O_F, inertia("fw", True), w_FW, w_E),
+        ]
+
+        # Loads through virtual power: torque pairs use relative angular
+        # velocities (C comps), forces the velocity of their point.
+        c1 = vec(1, 0, 0)
+        a1, a2 = vec(1, 0, 0), vec(0, 1, 0)
+        w_C_A = w_B + dtheta * R_B[:, 1]
+        T_s, T_h, T_r, F_l, T_rw, T_fw = self.loads
+        self.load_power = (
+            T_s * s_axis.dot(w_E_C - w_C)             # steer torque pair
+            + T_h * c1.dot(w_E_C - w_C)               # hands on bar vs body
+            + T_r * a1.dot(w_C_A)                     # roll torque, ground
+            + F_l * a2.dot(self.velocity(r_push))     # lateral push
+            + T_rw * vec(0, -1, 0).dot(w_RW - w_C)    # drive/brake, rear
+            + T_fw * vec(0, -1, 0).dot(w_FW - w_E)    # brake, front
+        )
+
+        # Constraints.
+        w_FW_A = R_E * w_FW
+        v_Pmat = self.velocity(O_F) + w_FW_A.cross(R_E * d_E)
+        f1 = P_contact[2]
+        f2 = sp.diff(f1, xi)
+        self.f = (f1, f2)
+        self.rows = [
+            u1 - rR * (dbR - dtheta),
+            u2,
+            v_Pmat[0],
+            v_Pmat[1],
+            self.rate(f1) + self.u3,   # C_z moves P_z too (virtual u3 only)
+            self.rate(f2),
+        ]
+        self.potential = sum(-b[1] * P["g"] * b[2][2] for b in self.bodies)
+
+    def velocity(self, r):
+        """Inertial velocity (A comps) of a point at r (rel. C, A comps)."""
+        u1, u2, dpsi = self.w[0], self.w[1], self.w[2]
+        v = vec(u1, u2, self.u3) + sum(
+            (sp.diff(r, qk) * dqk for qk, dqk in zip(self.q, self.dq)),
+            sp.zeros(3, 1))
+        return v + vec(0, 0, dpsi).cross(r)
+
+    def rate(self, expr):
+        """Time derivative of a function of the configuration q."""
+        return sum(sp.diff(expr, qk) * dqk for qk, dqk in zip(self.q, self.dq))
+
+
+def _emit(name, doc, args, unpack, assignments, outputs, indent="    "):
+    """Straight-line function: CSE'd temporaries then output stores."""
+    lines = ["", "", "@njit(cache=True)", f"def {name}({', '.join(args)}):",
+             f'{indent}"""{doc}"""']
+    lines += [indent + u for u in unpack]
+    for sym, expr in assignments:
+        lines.append(f"{indent}{sym} = {_code(expr)}")
+    for target, expr in outputs:
+        lines.append(f"{indent}{target} = {_code(expr)}")
+    return lines
+
+
+from sympy.printing.pycode import PythonCodePrinter  # noqa: E402
+
+
+class _Printer(PythonCodePrinter):
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.as_base_exp()
+        if exp == 2:
+            b = self._print(base)
+            return f"{b}*{b}" if base.is_Symbol else f"({b})*({b})"
+        return super()._print_Pow(expr, rational)
+
+
+_PRINTER = _Printer({"standard": "python3", "fully_qualified_modules": False})
+
+
+def _code(expr):
+    return _PRINTER.doprint(expr)
+
+
+def _cse_function(name, doc, args, unpack, targets_exprs):
+    targets = [t for t, _ in targets_exprs]
+    exprs = [e for _, e in targets_exprs]
+    temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("t"),
+                            order="canonical")
+    return _emit(name, doc, args, unpack, temps, list(zip(targets, reduced)))
+
+
+def _unpack(prefix, names, array):
+    return [f"{n} = {array}[{i}]" for i, n in enumerate(names)]
+
+
+def generate(d: Derivation) -> list:
+    par_unpack = _unpack("", PARAMETER_NAMES, "par")
+    q_unpack = _unpack("", CONFIG_NAMES, "q")
+    w_unpack = _unpack("", SPEED_NAMES, "w")
+    load_unpack = _unpack("", LOAD_NAMES, "loads")
+    n = len(d.w)
+    funcs = []
+
+    # --- eom: mass matrix and forces. Two stages: kinematic quantities
+    # (Jacobians, bias accelerations, angular velocities) as temporaries,
+    # then M and F as bilinear forms of those temporaries, so nothing is
+    # expanded and structural zeros drop out.
+    kin = []          # (symbol, expr)
+    body_terms = []
+
+    def temp(label, expr):
+        if expr == 0:
+            return sp.Integer(0)
+        s = sp.Symbol(label, real=True)
+        kin.append((s, expr))
+        return s
+
+    speeds_all = d.speeds
+    for name, m, r, I, omega, omega_axes in d.bodies:
+        v = d.velocity(r)
+        Jv = v.jacobian(speeds_all)
+        bias_v = (sum((sp.diff(v, qk) * dqk for qk, dqk in zip(d.q, d.dq)),
+                      sp.zeros(3, 1))
+                  + vec(0, 0, d.w[2]).cross(v))
+        Jw = omega.jacobian(speeds_all)
+        bias_w = sum((sp.diff(omega, qk) * dqk for qk, dqk in zip(d.q, d.dq)),
+                     sp.zeros(3, 1))
+        # Speeds enter linearly, so the bias and omega are evaluated with
+        # the virtual u3 = 0 (it only contributes its Jacobian column).
+        sub0 = {d.u3: 0}
+        Jv_s = sp.Matrix(3, len(speeds_all), lambda i, k:
+                         temp(f"jv_{name}_{i}_{k}", Jv[i, k]))
+        Jw_s = sp.Matrix(3, len(speeds_all), lambda i, k:
+                         temp(f"jw_{name}_{i}_{k}", Jw[i, k]))
+        bv_s = sp.Matrix(3, 1, lambda i, _:
+                         temp(f"bv_{name}_{i}", bias_v[i].subs(sub0)))
+        bw_s = sp.Matrix(3, 1, lambda i, _:
+                         temp(f"bw_{name}_{i}", bias_w[i].subs(sub0)))
+        om_s = sp.Matrix(3, 1, lambda i, _:
+                         temp(f"om_{name}_{i}", omega[i].subs(sub0)))
+        if omega_axes is omega:
+            oa_s = om_s
+        else:
+            oa_s = sp.Matrix(3, 1, lambda i, _:
+                             temp(f"oa_{name}_{i}", omega_axes[i].subs(sub0)))
+        body_terms.append((m, I, Jv_s, Jw_s, bv_s, bw_s, om_s, oa_s))
+
+    g = d.P["g"]
+    Qload = [sp.diff(d.load_power, s) for s in speeds_all]
+
+    def mass(k, l):
+        return sum(m * Jv[:, k].dot(Jv[:, l]) + Jw[:, k].dot(I * Jw[:, l])
+                   for m, I, Jv, Jw, *_ in body_terms)
+
+    def force(k):
+        total = Qload[k]
+        for m, I, Jv, Jw, bv, bw, om, oa in body_terms:
+            total -= m * Jv[:, k].dot(bv - vec(0, 0, g))
+            total -= Jw[:, k].dot(I * bw + oa.cross(I * om))
+        return total
+
+    stage2 = []
+    for k in range(n):
+        for l in range(k, n):
+            stage2.append((f"M[{k}, {l}]", mass(k, l)))
+    for k in range(n):
+        stage2.append((f"F[{k}]", force(k)))
+    lower = [f"    M[{l}, {k}] = M[{k}, {l}]" for k in range(n)
+             for l in range(k + 1, n)]
+
+    kin_cse = []
+
+    def two_stage(name, doc, args, unpack, outputs, tail=()):
+        if not kin_cse:
+            temps, reduced = sp.cse([e for _, e in kin],
+                                    symbols=sp.numbered_symbols("t"),
+                                    order="canonical")
+            kin_cse.extend(temps + list(zip([s for s, _ in kin], reduced)))
+        assigns = kin_cse
+        # Keep only what the outputs need.
+        needed = set()
+        for _, e in outputs:
+            needed |= e.free_symbols
+        keep = []
+        for s, e in reversed(assigns):
+            if s in needed:
+                keep.append((s, e))
+                needed |= e.free_symbols
+        keep.reverse()
+        t2, red2 = sp.cse([e for _, e in outputs],
+                          symbols=sp.numbered_symbols("s"), order="canonical")
+        lines = _emit(name, doc, args, unpack, keep + t2,
+                      list(zip([t for t, _ in outputs], red2)))
+        return lines + list(tail)
+
+    funcs.append(two_stage(
+        "eom",
+        "Mass matrix M (10x10) and forces F (10) of M w' = F - D^T lambda.",
+        ["q", "w", "loads", "par", "M", "F"],
+        q_unpack + w_unpack + load_unpack + par_unpack,
+        stage2, lower))
+
+    u3i = len(speeds_all) - 1
+    funcs.append(two_stage(
+        "vertical_row",
+        "Row of the virtual vertical speed u3 of C: M row (10) and F.",
+        ["q", "w", "loads", "par", "row"],
+        q_unpack + w_unpack + load_unpack + par_unpack,
+        [(f"row[{k}]", mass(u3i, k)) for k in range(n)]
+        + [(f"row[{n}]", force(u3i))]))
+
+    # --- constraints
+    rows = [r.subs(d.u3, 0) for r in d.rows]
+    Dm = sp.Matrix(rows).jacobian(d.w)
+    gamma = [sum(sp.diff(r, qk) * dqk for qk, dqk in zip(d.q, d.dq))
+             for r in rows]
+    funcs.append(_cse_function(
+        "constraint_jacobian",
+        "Velocity constraint matrix D (6x10): D w = 0.",
+        ["q", "par", "D"], q_unpack + par_unpack,
+        [(f"D[{i}, {k}]", Dm[i, k]) for i in range(6) for k in range(n)
+         if Dm[i, k] != 0]))
+    funcs.append(_cse_function(
+        "constraint_bias",
+        "gamma = (dD/dt) w, so that D w' + gamma = 0.",
+        ["q", "w", "par", "gamma"], q_unpack + w_unpack + par_unpack,
+        [(f"gamma[{i}]", gamma[i]) for i in range(6)]))
+
+    # --- holonomic contact constraints and their Jacobian in (pitch, xi)
+    theta, xi = d.q[1], d.q[3]
+    f1, f2 = d.f
+    e2 = d.R_E[:, 1]
+    funcs.append(_cse_function(
+        "contact",
+        "Holonomic residuals f1, f2, d(f1, f2)/d(pitch, xi), front axle e2 "
+        "(A comps).",
+        ["q", "par", "out"], q_unpack + par_unpack,
+        [("out[0]", f1), ("out[1]", f2),
+         ("out[2]", sp.diff(f1, theta)), ("out[3]", sp.diff(f1, xi)),
+         ("out[4]", sp.diff(f2, theta)), ("out[5]", sp.diff(f2, xi)),
+         ("out[6]", e2[0]), ("out[7]", e2[1]), ("out[8]", e2[2])]))
+
+    funcs.append(_cse_function(
+        "potential_energy",
+        "Gravitational potential energy (J), zero with all mass centres at "
+        "ground height.",
+        ["q", "par", "out"], q_unpack + par_unpack,
+        [("out[0]", d.potential)]))
+
+    # --- positions of the bodies and contact points, for renderers/tests
+    pts = [("rear_wheel_centre", d.bodies[0][2]), ("rear_frame_com", d.bodies[1][2]),
+           ("upper_body_com", d.bodies[2][2]), ("front_frame_com", d.bodies[3][2]),
+           ("front_wheel_centre", d.O_F), ("front_contact", d.P_contact)]
+    outs = []
+    for i, (_, r) in enumerate(pts):
+        for j in range(3):
+            outs.append((f"out[{i}, {j}]", r[j]))
+    funcs.append(_cse_function(
+        "points",
+        "Points relative to the rear contact, heading-frame comps (rows: "
+        + ", ".join(n for n, _ in pts) + ").",
+        ["q", "par", "out"], q_unpack + par_unpack, outs))
+
+    return funcs
+
+
+def render(funcs, fingerprint: str) -> str:
+    head = [
+        '"""Generated by bikesim/derive.py: do not edit; run '
+        '`python -m bikesim.derive`.',
+        "",
+        "Conventions are documented in bikesim/derive.py.",
+        '"""',
+        "# flake8: noqa",
+        "from math import sin, cos, sqrt",
+        "",
+        "from numba import njit",
+        "",
+        f'FINGERPRINT = "{fingerprint}"',
+        f"SYMPY_VERSION = \"{sp.__version__}\"",
+        f"PARAMETER_NAMES = {PARAMETER_NAMES!r}",
+        f"LOAD_NAMES = {LOAD_NAMES!r}",
+        f"SPEED_NAMES = {SPEED_NAMES!r}",
+        f"CONFIG_NAMES = {CONFIG_NAMES!r}",
+    ]
+    body = []
+    for f in funcs:
+        body += f
+    return "\n".join(head + body) + "\n"
+
+
+def fingerprint() -> str:
+    """Hash of the derivation inputs: this script and the sympy version."""
+    h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
+    h.update(sp.__version__.encode())
+    return h.hexdigest()[:16]
+
+
+def source_fingerprint() -> str:
+    """The same hash without sympy (for the test that needs no sympy)."""
+    return fingerprint()
+
+
+def main(argv=None):
+    fp = fingerprint()
+    text = render(generate(Derivation()), fp)
+    OUTPUT.write_text(text)
+    # The numba cache of _core.py keys on its own source only: stamp the
+    # fingerprint into it so that regenerating invalidates that cache.
+    core = CORE.read_text()
+    import re
+    new = re.sub(r'GENERATED_FINGERPRINT = "[0-9a-f]*"',
+                 f'GENERATED_FINGERPRINT = "{fp}"', core)
+    if new != core:
+        CORE.write_text(new)
+    print(f"wrote {OUTPUT} ({len(text.splitlines())} lines, fingerprint {fp})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,252 @@
+"""The bicycle model: constants (``Model``) apart from data (``State``), and
+one step function acting on both (MuJoCo's split).
+
+Units SI; conventions in ``bikesim/derive.py`` (ground axes x forward, y
+right, z down as Meijaard et al. 2007; lean, steer, yaw positive to the
+right; wheel angles positive rolling forward).
+
+Input modes (switchable between any two steps):
+
+* steer **torque** (``steer_mode="torque"``): the steer is free and
+  ``steer_torque`` acts on it; steer **angle** (``"angle"``): the steer follows
+  ``steer_angle`` / ``steer_rate`` / ``steer_accel`` (rheonomic) and the
+  outputs report the steer torque that needs (``steer_torque`` is ignored).
+* speed **free** (``speed_mode="free"``): ``drive_torque`` and the brakes act on
+  the wheels; speed **imposed** (``"imposed"``): the rear wheel turns at
+  ``speed / rR`` relative to the rear frame (rate of change ``speed_rate``),
+  and the outputs report the drive torque that needs (drive torque and rear
+  brake are ignored; the front brake still acts).
+* the upper-body lean (``upper_lean`` with rate and acceleration) is always
+  imposed; zero by default.
+
+Imposed coordinates take their commanded values at the start of each step:
+to switch mode without a jump, command the current value (``Inputs.holding``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from bikesim import _core as core
+from bikesim.parameters import ModelParameters, ParameterError
+
+STATE_NAMES = (
+    "x", "y", "yaw", "lean", "pitch", "rear_wheel", "steer", "front_wheel",
+    "xi", "lean_rate", "steer_rate", "rear_wheel_rate", "upper_lean",
+    "upper_lean_rate")
+STATE_UNITS = ("m", "m", "rad", "rad", "rad", "rad", "rad", "rad", "rad",
+               "rad/s", "rad/s", "rad/s", "rad", "rad/s")
+OUTPUT_NAMES = (
+    "steer_torque", "drive_torque", "hip_torque",
+    "rear_longitudinal_force", "rear_lateral_force", "rear_normal_force",
+    "front_longitudinal_force", "front_lateral_force", "front_normal_force",
+    "kinetic_energy", "potential_energy", "energy",
+    "residual_height", "residual_lowest", "newton_iterations",
+    "speed", "lateral_speed", "yaw_rate", "pitch_rate", "front_wheel_rate",
+    "xi_rate", "lean_accel", "steer_accel", "rear_wheel_accel", "status")
+OUTPUT_UNITS = (
+    "N m", "N m", "N m", "N", "N", "N", "N", "N", "N", "J", "J", "J", "m",
+    "m", "", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s^2",
+    "rad/s^2", "rad/s^2", "")
+assert len(STATE_NAMES) == core.N_STATE and len(OUTPUT_NAMES) == core.N_OUT
+
+STEER_MODES = {"torque": 0.0, "angle": 1.0}
+SPEED_MODES = {"free": 0.0, "imposed": 1.0}
+STATUS_TEXT = {
+    core.STATUS_OK: "ok",
+    core.STATUS_NEWTON_FAILED: "the contact constraints could not be solved "
+                               "(Newton did not converge)",
+    core.STATUS_SINGULAR: "singular constraint or mass matrix",
+    core.STATUS_NOT_FINITE: "the state became NaN or infinite",
+}
+
+
+class SolveError(RuntimeError):
+    """A step whose constraint solve failed or produced non-finite values."""
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Everything the rider and the world apply during one step (SI units).
+
+    Torques in N m, forces in N, angles in rad, speed in m/s. Brake torques
+    are magnitudes (>= 0) that oppose the wheel's rotation relative to its
+    frame (regularised below 0.5 rad/s so a braked wheel stops cleanly)."""
+    steer_torque: float = 0.0       # about the steer axis, front vs rear frame
+    handlebar_torque: float = 0.0   # hands on the bar about the rear frame's forward axis
+    roll_torque: float = 0.0        # external, on the rear frame about the heading's forward axis
+    lateral_force: float = 0.0      # external, horizontal, to the right, at the push point
+    drive_torque: float = 0.0       # pedalling, rear wheel vs rear frame
+    brake_front: float = 0.0
+    brake_rear: float = 0.0
+    steer_angle: float = 0.0
+    steer_rate: float = 0.0
+    steer_accel: float = 0.0
+    speed: float = 0.0
+    speed_rate: float = 0.0
+    upper_lean: float = 0.0
+    upper_lean_rate: float = 0.0
+    upper_lean_accel: float = 0.0
+    steer_mode: str = "torque"
+    speed_mode: str = "free"
+
+    def __post_init__(self):
+        if self.steer_mode not in STEER_MODES:
+            raise ValueError(f"steer_mode = {self.steer_mode!r}: expected one "
+                             f"of {', '.join(STEER_MODES)}")
+        if self.speed_mode not in SPEED_MODES:
+            raise ValueError(f"speed_mode = {self.speed_mode!r}: expected one "
+                             f"of {', '.join(SPEED_MODES)}")
+        for f in fields(self):
+            if f.name.endswith("_mode"):
+                continue
+            v = getattr(self, f.name)
+            if not math.isfinite(v):
+                raise ValueError(f"{f.name} = {v!r}: expected a finite number")
+        if self.brake_front < 0 or self.brake_rear < 0:
+            raise ValueError("brake torques are magnitudes: expected >= 0")
+
+    def as_array(self) -> np.ndarray:
+        u = np.zeros(core.N_INPUT)
+        for f in fields(self):
+            if f.name == "steer_mode":
+                u[core.IN_STEER_MODE] = STEER_MODES[self.steer_mode]
+            elif f.name == "speed_mode":
+                u[core.IN_SPEED_MODE] = SPEED_MODES[self.speed_mode]
+            else:
+                u[getattr(core, "IN_" + f.name.upper())] = getattr(self, f.name)
+        return u
+
+    def holding(self, state: "State", model: "Model", steer_mode=None,
+                speed_mode=None) -> "Inputs":
+        """These inputs switched to the given modes, with every imposed
+        coordinate commanded at the state's current value and rate (so that
+        the switch causes no jump)."""
+        changes = {}
+        if steer_mode is not None:
+            changes["steer_mode"] = steer_mode
+        if speed_mode is not None:
+            changes["speed_mode"] = speed_mode
+        new = replace(self, **changes)
+        if new.steer_mode == "angle":
+            new = replace(new, steer_angle=state.steer,
+                          steer_rate=state.steer_rate, steer_accel=0.0)
+        if new.speed_mode == "imposed":
+            new = replace(new, speed=state.rear_wheel_rate * model.rR,
+                          speed_rate=0.0)
+        return new
+
+
+class State:
+    """The model's data: a flat array (vector) with named views (see STATE_NAMES)."""
+
+    __slots__ = ("vector", "t")
+
+    def __init__(self, vector: np.ndarray, t: float = 0.0):
+        self.vector = np.ascontiguousarray(vector, dtype=np.float64)
+        self.t = t
+
+    def copy(self) -> "State":
+        return State(self.vector.copy(), self.t)
+
+    def as_dict(self) -> dict:
+        return dict(zip(STATE_NAMES, self.vector.tolist()))
+
+    def __repr__(self):
+        return "State(t={:.6g}, {})".format(self.t, ", ".join(
+            f"{n}={v:.6g}" for n, v in self.as_dict().items()))
+
+
+def _named(i):
+    return property(lambda self: float(self.vector[i]),
+                    lambda self, v: self.vector.__setitem__(i, v))
+
+
+for _i, _n in enumerate(STATE_NAMES):
+    setattr(State, _n, _named(_i))
+
+
+class Model:
+    """Immutable model constants plus compiled step functions."""
+
+    def __init__(self, params: ModelParameters | None = None):
+        self.params = params if params is not None else ModelParameters()
+        self.par = self.params.as_array()
+        self.rR = self.params.bicycle.rR
+        self._work = core.make_work()
+        self._out = np.zeros(core.N_OUT)
+        self._check_geometry()
+
+    def _check_geometry(self):
+        y = np.zeros(core.N_STATE)
+        for lean in (0.0, 0.5, -0.5):
+            y[core.LEAN] = lean
+            if core.project(y, self.par, self._work) < 0:
+                raise ParameterError(
+                    "front wheel geometry (w, c, lambda, rF): the contact "
+                    f"constraints have no solution at a lean of {lean} rad: "
+                    "the front wheel cannot touch the ground")
+
+    # --- states
+    def state(self, speed=0.0, lean=0.0, steer=0.0, yaw=0.0, x=0.0, y=0.0,
+              lean_rate=0.0, steer_rate=0.0, upper_lean=0.0,
+              upper_lean_rate=0.0) -> State:
+        """A consistent state: pitch and xi solved from lean and steer; the
+        rear wheel turning at speed / rR."""
+        arr = np.zeros(core.N_STATE)
+        arr[core.X], arr[core.Y], arr[core.YAW] = x, y, yaw
+        arr[core.LEAN], arr[core.STEER] = lean, steer
+        arr[core.LEAN_RATE], arr[core.STEER_RATE] = lean_rate, steer_rate
+        arr[core.REAR_WHEEL_RATE] = speed / self.rR
+        arr[core.UPPER_LEAN] = upper_lean
+        arr[core.UPPER_LEAN_RATE] = upper_lean_rate
+        if core.project(arr, self.par, self._work) < 0:
+            raise SolveError(f"no contact solution for lean={lean}, "
+                             f"steer={steer}")
+        return State(arr)
+
+    # --- stepping
+    def step(self, state: State, inputs: Inputs | np.ndarray, dt: float
+             ) -> np.ndarray:
+        """Advance state by dt in place (RK4); return the outputs, which
+        describe the state at the start of the step."""
+        u = inputs.as_array() if isinstance(inputs, Inputs) else inputs
+        out = np.zeros(core.N_OUT)
+        status = core.step(state.vector, u, self.par, dt, out, self._work)
+        if status != core.STATUS_OK:
+            raise SolveError(f"t = {state.t:.6g} s: {STATUS_TEXT[status]}")
+        state.t += dt
+        return out
+
+    def simulate(self, state: State, inputs: np.ndarray, dt: float):
+        """Run len(inputs) steps (inputs: rows of Inputs.as_array()).
+        Returns (states, outputs, completed): states has one more row than
+        inputs (the final state); completed < len(inputs) if a step failed
+        (its status is in outputs[completed, 'status'])."""
+        inputs = np.ascontiguousarray(inputs, dtype=np.float64)
+        n = inputs.shape[0]
+        states = np.full((n + 1, core.N_STATE), np.nan)
+        outs = np.full((n, core.N_OUT), np.nan)
+        done = core.simulate(state.vector, inputs, self.par, dt, states, outs,
+                             core.make_work())
+        state.t += done * dt
+        return states, outs, done
+
+    def evaluate(self, state: State, inputs: Inputs | None = None):
+        """Derivatives at a state without stepping: returns (dy, outputs,
+        w, w_dot) with w the 10 generalised speeds (generated SPEED_NAMES)."""
+        u = (inputs or Inputs()).as_array()
+        dy = np.zeros(core.N_STATE)
+        out = np.zeros(core.N_OUT)
+        y = state.vector.copy()
+        status = core.rhs(y, u, self.par, dy, out, True, self._work)
+        if status != core.STATUS_OK:
+            raise SolveError(STATUS_TEXT[status])
+        return dy, out, self._work.w.copy(), self._work.wd.copy()
+
+
+def outputs_dict(out: np.ndarray) -> dict:
+    return dict(zip(OUTPUT_NAMES, out.tolist()))

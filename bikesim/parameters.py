@@ -1,0 +1,246 @@
+"""Bicycle and rider parameters: the benchmark set, the rider, validation.
+
+Bicycles are described by the 25 parameters of Meijaard et al. 2007 (Table 1),
+in their axes (x forward, y right, z down, origin at the rear contact point in
+the nominal configuration; heights are negative z; inertias about each body's
+mass centre, Ixz the tensor component). The "rear frame" B there includes the
+whole rider. bikesim splits it: the rider's upper body (``Rider``) is carved
+out of B, so the rear frame that remains plus the upper body at zero lean
+have exactly B's mass, mass centre and inertia.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from generated_eom.whipple import PARAMETER_NAMES
+
+
+class ParameterError(ValueError):
+    """A parameter set that does not describe a physical bicycle."""
+
+
+BENCHMARK_NAMES = (
+    "w", "c", "lambda", "g", "rR", "mR", "IRxx", "IRyy",
+    "xB", "zB", "mB", "IBxx", "IByy", "IBzz", "IBxz",
+    "xH", "zH", "mH", "IHxx", "IHyy", "IHzz", "IHxz",
+    "rF", "mF", "IFxx", "IFyy",
+)
+
+UNITS = {
+    "w": "m", "c": "m", "lambda": "rad", "g": "m/s^2", "rR": "m", "rF": "m",
+    "xB": "m", "zB": "m", "xH": "m", "zH": "m",
+    "mR": "kg", "mB": "kg", "mH": "kg", "mF": "kg",
+}
+
+
+@dataclass(frozen=True)
+class Bicycle:
+    """Meijaard et al. 2007 benchmark parameters (SI units). Defaults: the
+    benchmark bicycle of Table 1."""
+    w: float = 1.02          # wheelbase
+    c: float = 0.08          # trail
+    lam: float = math.pi / 10  # steer axis tilt from vertical ("lambda")
+    g: float = 9.81
+    rR: float = 0.3
+    mR: float = 2.0
+    IRxx: float = 0.0603
+    IRyy: float = 0.12
+    xB: float = 0.3
+    zB: float = -0.9
+    mB: float = 85.0
+    IBxx: float = 9.2
+    IByy: float = 11.0
+    IBzz: float = 2.8
+    IBxz: float = 2.4
+    xH: float = 0.9
+    zH: float = -0.7
+    mH: float = 4.0
+    IHxx: float = 0.05892
+    IHyy: float = 0.06
+    IHzz: float = 0.00708
+    IHxz: float = -0.00756
+    rF: float = 0.35
+    mF: float = 3.0
+    IFxx: float = 0.1405
+    IFyy: float = 0.28
+
+    @classmethod
+    def from_benchmark(cls, values: dict) -> "Bicycle":
+        """From a mapping with the paper's symbols (``lambda`` included)."""
+        kw = {("lam" if k == "lambda" else k): float(values[k])
+              for k in BENCHMARK_NAMES}
+        return cls(**kw)
+
+    def as_benchmark(self) -> dict:
+        return {("lambda" if f.name == "lam" else f.name): getattr(self, f.name)
+                for f in fields(self)}
+
+    def replace(self, **changes) -> "Bicycle":
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Rider:
+    """The rider's upper body: a rigid body hinged to the rear frame about an
+    axis parallel to the rear frame's forward axis through the hip point.
+    Benchmark coordinates at zero relative lean; inertia about its own mass
+    centre. ``mass = 0`` means no separate upper body (the bare benchmark)."""
+    mass: float = 30.0
+    x: float = 0.325
+    z: float = -1.15
+    Ixx: float = 0.74
+    Iyy: float = 0.8
+    Izz: float = 0.31
+    Ixz: float = 0.18
+    hip_x: float = 0.3
+    hip_z: float = -0.9
+
+
+NO_RIDER = Rider(mass=0.0, Ixx=0.0, Iyy=0.0, Izz=0.0, Ixz=0.0)
+
+
+def _tensor(xx, yy, zz, xz):
+    return np.array([[xx, 0.0, xz], [0.0, yy, 0.0], [xz, 0.0, zz]])
+
+
+def _check_inertia(name: str, I: np.ndarray, allow_zero=False):
+    ev = np.linalg.eigvalsh(I)
+    if allow_zero and np.allclose(I, 0.0):
+        return
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(ev))))
+    if np.min(ev) <= tol:
+        raise ParameterError(
+            f"{name}: inertia tensor is not positive definite "
+            f"(principal moments {', '.join(f'{e:.6g}' for e in ev)} kg m^2)")
+    a, b, c = sorted(ev)
+    if c > a + b + tol:
+        raise ParameterError(
+            f"{name}: principal moments {a:.6g}, {b:.6g}, {c:.6g} kg m^2 "
+            "violate the triangle inequality (no real mass distribution)")
+
+
+def _finite(name, value):
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(f"{name} = {value!r}: expected a finite number")
+
+
+def validate(bike: Bicycle, rider: Rider = NO_RIDER) -> None:
+    """Raise ParameterError naming the first parameter that is not physical."""
+    b = bike
+    for f in fields(b):
+        _finite(f.name if f.name != "lam" else "lambda", getattr(b, f.name))
+    for f in fields(rider):
+        _finite("rider." + f.name, getattr(rider, f.name))
+    for name in ("rR", "rF"):
+        if getattr(b, name) <= 0:
+            raise ParameterError(f"{name} = {getattr(b, name)} m: wheel radius "
+                                 "must be > 0")
+    for name in ("mR", "mB", "mH", "mF"):
+        if getattr(b, name) <= 0:
+            raise ParameterError(f"{name} = {getattr(b, name)} kg: mass must "
+                                 "be > 0")
+    if b.g <= 0:
+        raise ParameterError(f"g = {b.g} m/s^2: gravity must be > 0")
+    if b.w <= 0:
+        raise ParameterError(f"w = {b.w} m: wheelbase must be > 0")
+    if not -math.pi / 2 < b.lam < math.pi / 2:
+        raise ParameterError(f"lambda = {b.lam} rad: steer axis tilt must be "
+                             "between -pi/2 and pi/2")
+    # The front wheel stands on the ground at (w, 0) beside the rear one at
+    # (0, 0): the two wheels may not overlap (the front wheel would have to
+    # pass through the rear one to touch the ground there).
+    centre_distance = math.hypot(b.w, b.rR - b.rF)
+    if centre_distance <= b.rR + b.rF:
+        raise ParameterError(
+            f"w = {b.w} m with rR = {b.rR} m, rF = {b.rF} m: the wheels "
+            f"overlap (centres {centre_distance:.4g} m apart, radii sum "
+            f"{b.rR + b.rF:.4g} m): the front wheel cannot touch the ground "
+            "in front of the rear wheel")
+    if b.zB >= 0 or b.zH >= 0:
+        raise ParameterError(
+            f"{'zB' if b.zB >= 0 else 'zH'}: mass centre must be above the "
+            "ground (z < 0, z axis down)")
+    for name in ("IRxx", "IRyy", "IFxx", "IFyy"):
+        if getattr(b, name) <= 0:
+            raise ParameterError(f"{name} = {getattr(b, name)} kg m^2: must be > 0")
+    _check_inertia("IR (IRxx, IRyy)", _tensor(b.IRxx, b.IRyy, b.IRxx, 0.0))
+    _check_inertia("IF (IFxx, IFyy)", _tensor(b.IFxx, b.IFyy, b.IFxx, 0.0))
+    _check_inertia("IB (IBxx, IByy, IBzz, IBxz)",
+                   _tensor(b.IBxx, b.IByy, b.IBzz, b.IBxz))
+    _check_inertia("IH (IHxx, IHyy, IHzz, IHxz)",
+                   _tensor(b.IHxx, b.IHyy, b.IHzz, b.IHxz))
+    if rider.mass < 0:
+        raise ParameterError(f"rider.mass = {rider.mass} kg: must be >= 0")
+    if rider.mass > 0:
+        if rider.mass >= b.mB:
+            raise ParameterError(
+                f"rider.mass = {rider.mass} kg: the upper body must be lighter "
+                f"than the whole rear frame with rider (mB = {b.mB} kg)")
+        _check_inertia("rider inertia (Ixx, Iyy, Izz, Ixz)",
+                       _tensor(rider.Ixx, rider.Iyy, rider.Izz, rider.Ixz))
+        remainder = _carve(b, rider)
+        _check_inertia(
+            "rear frame without the rider's upper body (IB minus the rider "
+            "inertia: the rider parameters do not fit inside the rear frame)",
+            remainder[3])
+
+
+def _carve(b: Bicycle, rider: Rider):
+    """Rear frame without the upper body: (mass, x, z, inertia about own
+    mass centre) such that it plus the upper body equals benchmark B."""
+    m = b.mB - rider.mass
+    rB = np.array([b.xB, 0.0, b.zB])
+    rU = np.array([rider.x, 0.0, rider.z])
+    r = (b.mB * rB - rider.mass * rU) / m
+
+    def shift(I, mass, d):   # inertia about a point offset by -d from the com
+        return I + mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+
+    IB = _tensor(b.IBxx, b.IByy, b.IBzz, b.IBxz)
+    IU = _tensor(rider.Ixx, rider.Iyy, rider.Izz, rider.Ixz)
+    I_origin = shift(IB, b.mB, rB) - shift(IU, rider.mass, rU)
+    I_own = I_origin - m * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    return m, r[0], r[2], I_own
+
+
+@dataclass(frozen=True)
+class ModelParameters:
+    """Immutable model constants: bicycle, rider and the point where a
+    lateral push acts (benchmark coordinates of the rear frame)."""
+    bicycle: Bicycle = field(default_factory=Bicycle)
+    rider: Rider = field(default_factory=Rider)
+    push_x: float = 0.3
+    push_z: float = -0.9
+
+    def __post_init__(self):
+        validate(self.bicycle, self.rider)
+        _finite("push_x", self.push_x)
+        _finite("push_z", self.push_z)
+
+    def as_array(self) -> np.ndarray:
+        """Flat array in generated_eom.whipple.PARAMETER_NAMES order."""
+        b, u = self.bicycle, self.rider
+        if u.mass > 0:
+            m_rf, x_rf, z_rf, I = _carve(b, u)
+        else:
+            m_rf, x_rf, z_rf = b.mB, b.xB, b.zB
+            I = _tensor(b.IBxx, b.IByy, b.IBzz, b.IBxz)
+        v = dict(
+            rR=b.rR, rF=b.rF, wheelbase=b.w, trail=b.c, steer_tilt=b.lam, g=b.g,
+            m_rw=b.mR, Ixx_rw=b.IRxx, Iyy_rw=b.IRyy,
+            m_rf=m_rf, x_rf=x_rf, z_rf=z_rf, Ixx_rf=I[0, 0], Iyy_rf=I[1, 1],
+            Izz_rf=I[2, 2], Ixz_rf=I[0, 2],
+            m_ub=u.mass, x_ub=u.x, z_ub=u.z, Ixx_ub=u.Ixx, Iyy_ub=u.Iyy,
+            Izz_ub=u.Izz, Ixz_ub=u.Ixz, x_hip=u.hip_x, z_hip=u.hip_z,
+            m_ff=b.mH, x_ff=b.xH, z_ff=b.zH, Ixx_ff=b.IHxx, Iyy_ff=b.IHyy,
+            Izz_ff=b.IHzz, Ixz_ff=b.IHxz,
+            m_fw=b.mF, Ixx_fw=b.IFxx, Iyy_fw=b.IFyy,
+            x_push=self.push_x, z_push=self.push_z)
+        arr = np.array([v[n] for n in PARAMETER_NAMES], dtype=np.float64)
+        arr.flags.writeable = False
+        return arr
