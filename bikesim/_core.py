@@ -474,6 +474,7 @@ def step(y, u, par, dt, out, work):
     (after the imposed coordinates took their values). Returns a status."""
     k = work.k
     yt = work.yt
+    out[OUT_STATUS] = STATUS_OK
     apply_rheonomic(y, u, par)
     it = project(y, par, work)
     out[OUT_NEWTON_ITERATIONS] = it

@@ -1,0 +1,29 @@
+import json
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+REFERENCE = ROOT.parent / "shared" / "reference"
+
+
+def load_reference(name):
+    path = REFERENCE / name
+    if not path.exists():
+        pytest.fail(f"reference data missing: {path} (the tests need "
+                    "../shared/reference beside the project)")
+    return json.loads(path.read_text())
+
+
+@pytest.fixture(scope="session")
+def model():
+    from bikesim.model import Model
+    return Model()
+
+
+@pytest.fixture(scope="session")
+def bare_model():
+    """The benchmark bicycle without a separate upper body."""
+    from bikesim.model import Model
+    from bikesim.parameters import NO_RIDER, ModelParameters
+    return Model(ModelParameters(rider=NO_RIDER))

@@ -1,0 +1,122 @@
+"""Check 6 and the input modes: imposed steer angle reproduces the free-steer
+torque; imposed speed reports its drive torque; switching modes does not
+jump."""
+import numpy as np
+import pytest
+
+from bikesim import _core as core
+from bikesim.model import Inputs
+
+
+def torque_pulse(t):
+    """A smooth steer-torque history (N m)."""
+    return 1.0 * np.sin(2 * np.pi * 0.8 * t + 0.5) * np.exp(-0.3 * t)
+
+
+def replay_error(model, dt, seconds=1.0):
+    """Max |required - applied| steer torque when the steer of a free-steer
+    run is imposed, and the max lean difference."""
+    n = int(round(seconds / dt))
+    t = np.arange(n) * dt
+    free_inputs = np.array([Inputs(steer_torque=tau, speed=5.0,
+                                   speed_mode="imposed").as_array()
+                            for tau in torque_pulse(t)])
+    states, outs, done = model.simulate(model.state(speed=5.0), free_inputs, dt)
+    assert done == n
+    if seconds > 0.5:
+        assert np.abs(states[:, core.STEER]).max() > 0.01   # it steered
+    # the command: angle and rate at each step, and the step's mean
+    # acceleration (as a trace player computes it), so the imposed rate is
+    # continuous from step to step
+    rate = states[:, core.STEER_RATE]
+    mean_accel = np.diff(rate) / dt
+    angle_inputs = np.array([
+        Inputs(steer_mode="angle", steer_angle=a, steer_rate=r, steer_accel=c,
+               speed=5.0, speed_mode="imposed").as_array()
+        for a, r, c in zip(states[:-1, core.STEER], rate[:-1], mean_accel)])
+    states2, outs2, done2 = model.simulate(model.state(speed=5.0),
+                                           angle_inputs, dt)
+    assert done2 == n
+    err = np.abs(outs2[:, core.OUT_STEER_TORQUE] - torque_pulse(t)).max()
+    return err, np.abs(states2[:, core.LEAN] - states[:, core.LEAN]).max()
+
+
+def test_imposed_steer_angle_gives_back_the_steer_torque(model):
+    # Within integration accuracy: the command holds each step's mean
+    # acceleration, so the lean follows to second order in dt while the
+    # torque, reported for the step's start, carries a first-order inertial
+    # term M_steer (mean - instantaneous acceleration).
+    err, lean_err = replay_error(model, 1e-3)
+    assert err < 1e-2 * np.abs(torque_pulse(np.arange(0, 1, 1e-3))).max()
+    assert lean_err < 1e-5
+    # and it is integration error: it shrinks in proportion to the step
+    err_half, _ = replay_error(model, 0.5e-3)
+    assert err_half < err / 1.8
+
+
+def test_imposed_speed_reports_the_drive_torque(model):
+    """Holding the speed against the front brake needs a positive drive
+    torque; coasting upright at constant speed needs none."""
+    st = model.state(speed=5.0)
+    _, out, _, _ = model.evaluate(st, Inputs(speed=5.0, speed_mode="imposed"))
+    assert abs(out[core.OUT_DRIVE_TORQUE]) < 1e-9
+    u = Inputs(speed=5.0, speed_mode="imposed", brake_front=10.0)
+    _, out, _, _ = model.evaluate(st, u)
+    # the brake torque at the front contact is reacted through the ground:
+    # about 10 N m * rR / rF at the rear wheel (plus a pitch-inertia share)
+    assert out[core.OUT_DRIVE_TORQUE] == pytest.approx(10.0 * 0.3 / 0.35,
+                                                        rel=0.05)
+
+
+def test_free_speed_drive_torque_accelerates(model):
+    st = model.state(speed=5.0)
+    dy, out, _, _ = model.evaluate(st, Inputs(drive_torque=30.0))
+    # upright: total inertia seen at the rear wheel = m rR^2 + wheel inertias
+    m_total = 94.0
+    inertia = m_total * 0.3 ** 2 + 0.12 + 0.28 * (0.3 / 0.35) ** 2
+    assert dy[core.REAR_WHEEL_RATE] == pytest.approx(30.0 / inertia, rel=1e-9)
+
+
+def test_mode_switches_do_not_jump(model):
+    """Switching with Inputs.holding leaves the state untouched at the
+    switch; afterwards the rates change only by what the accelerations give
+    over one step."""
+    dt = 1e-3
+    st = model.state(speed=5.0, lean_rate=0.6)
+    base = Inputs(steer_torque=0.3)
+    for _ in range(200):
+        model.step(st, base, dt)
+    switched = base.holding(st, model, steer_mode="angle",
+                            speed_mode="imposed")
+    back = switched.holding(st, model, steer_mode="torque", speed_mode="free")
+    for inputs in (switched, back):
+        y = st.vector.copy()
+        core.apply_rheonomic(y, inputs.as_array(), model.par)
+        assert np.array_equal(y, st.vector)
+        before = st.copy()
+        out = model.step(st, inputs, dt)
+        accel = max(abs(out[core.OUT_LEAN_ACCEL]), abs(out[core.OUT_STEER_ACCEL]))
+        assert np.abs(st.vector[9:] - before.vector[9:]).max() <= 1.5 * accel * dt
+    # while imposed, the rider's torque was reported
+    out = model.step(st.copy(), switched.holding(st, model), dt)
+    assert np.isfinite(out[core.OUT_STEER_TORQUE])
+
+
+def test_bad_mode_is_rejected():
+    with pytest.raises(ValueError, match="steer_mode"):
+        Inputs(steer_mode="wheel")
+    with pytest.raises(ValueError, match="steer_torque"):
+        Inputs(steer_torque=float("nan"))
+
+
+def test_required_steer_torque_is_exact_at_a_state(model):
+    st = model.state(speed=5.0, lean=0.05, steer=0.02, lean_rate=0.1,
+                     steer_rate=0.3)
+    free = Inputs(steer_torque=0.7, speed=5.0, speed_mode="imposed")
+    dy, _, _, _ = model.evaluate(st, free)
+    held = Inputs(steer_mode="angle", steer_angle=st.steer,
+                  steer_rate=st.steer_rate, steer_accel=dy[core.STEER_RATE],
+                  speed=5.0, speed_mode="imposed")
+    dy2, out2, _, _ = model.evaluate(st, held)
+    assert out2[core.OUT_STEER_TORQUE] == pytest.approx(0.7, abs=1e-12)
+    assert dy2[core.LEAN_RATE] == pytest.approx(dy[core.LEAN_RATE], abs=1e-12)

@@ -1,0 +1,48 @@
+"""Check 7: bad parameters raise a clear error naming the parameter."""
+import dataclasses
+
+import pytest
+
+from bikesim.model import Model
+from bikesim.parameters import (Bicycle, ModelParameters, ParameterError,
+                                Rider, validate)
+from conftest import load_reference
+
+
+def test_benchmark_defaults_equal_the_reference_table():
+    ref = load_reference("benchmark_parameters.json")["values"]
+    assert Bicycle().as_benchmark() == ref
+    assert Bicycle.from_benchmark(ref) == Bicycle()
+
+
+@pytest.mark.parametrize("change, name", [
+    (dict(mB=-1.0), "mB"),
+    (dict(mH=0.0), "mH"),
+    (dict(rR=0.0), "rR"),
+    (dict(rF=-0.35), "rF"),
+    (dict(IBxz=20.0), "IB"),                 # not positive definite
+    (dict(IHxx=0.0001, IHyy=0.06, IHzz=0.00708, IHxz=0.0), "IH"),  # triangle
+    (dict(w=0.5), "front wheel cannot touch the ground"),  # wheels overlap
+    (dict(lam=1.7), "lambda"),
+    (dict(zB=0.2), "zB"),
+    (dict(c=float("nan")), "c"),
+])
+def test_bad_bicycle_parameter_is_named(change, name):
+    bike = dataclasses.replace(Bicycle(), **change)
+    with pytest.raises(ParameterError, match=name):
+        ModelParameters(bicycle=bike)
+
+
+def test_bad_rider_is_named():
+    with pytest.raises(ParameterError, match="rider.mass"):
+        ModelParameters(rider=Rider(mass=-2.0))
+    with pytest.raises(ParameterError, match="rider inertia"):
+        ModelParameters(rider=Rider(Ixz=5.0))
+    # a rider too big to be carved out of the benchmark rear frame
+    with pytest.raises(ParameterError, match="rear frame without the rider"):
+        ModelParameters(rider=Rider(Ixx=5.0, Iyy=5.0, Izz=4.0, Ixz=0.0))
+
+
+def test_valid_other_bicycle_builds():
+    bike = dataclasses.replace(Bicycle(), rF=0.4, rR=0.4, w=1.1)
+    Model(ModelParameters(bicycle=bike))
