@@ -21,12 +21,11 @@ import numpy as np
 from numba import njit
 
 from generated_eom.whipple import (
-    constraint_bias, constraint_jacobian, contact, eom, potential_energy,
-    vertical_row)
+    constraint_jacobian, contact, eom, potential_energy, vertical_row)
 
 # Changed by `python -m bikesim.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "f83ffe1b9611f661"
+GENERATED_FINGERPRINT = "b774c4a9e5b49a2a"
 
 # --- state vector y
 X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
@@ -59,6 +58,12 @@ STATUS_OK, STATUS_NEWTON_FAILED, STATUS_SINGULAR, STATUS_NOT_FINITE = 0, 1, 2, 3
 W_U1, W_U2, W_YAW, W_LEAN, W_PITCH, W_RW, W_STEER, W_FW, W_XI, W_UL = range(10)
 DEPENDENT = np.array([W_U1, W_U2, W_YAW, W_PITCH, W_FW, W_XI])
 INDEPENDENT = np.array([W_LEAN, W_STEER, W_RW, W_UL])
+FRONT_DEPENDENT = np.array([W_YAW, W_PITCH, W_FW, W_XI])
+# nonzero rows of B's columns 0..2 (its own speed, u1, the front dependents)
+B_ROWS = np.array([[W_LEAN, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
+                   [W_STEER, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
+                   [W_RW, W_U1, W_YAW, W_PITCH, W_FW, W_XI]])
+CA_ROWS = np.array([W_U1, W_YAW, W_PITCH, W_FW, W_XI])   # nonzero rows of c
 
 NEWTON_TOL = 1e-13      # m; residuals of the contact constraints
 NEWTON_MAX_ITER = 30
@@ -70,6 +75,7 @@ _P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
 Work = namedtuple("Work", [
     "q", "w", "M", "F", "D", "gamma", "Dd", "piv", "B", "ca", "M4", "F4",
     "acc", "vrow", "r", "lam", "wd", "loads", "sol", "A", "fidx", "c",
+    "Df", "pf", "MB", "hist", "hist_info", "trig",
     "scratch", "k", "yt", "ystart"])
 
 
@@ -84,6 +90,8 @@ def make_work():
         vrow=np.zeros(11), r=np.zeros(10), lam=np.zeros(6), wd=np.zeros(10),
         loads=np.zeros(6), sol=np.zeros(3), A=np.zeros((3, 3)),
         fidx=np.zeros(3, np.int64), c=np.zeros(9), scratch=np.zeros(6),
+        Df=np.zeros((4, 4)), pf=np.zeros(4, np.int64), MB=np.zeros((10, 4)),
+        hist=np.zeros((N_STATE, 3)), hist_info=np.zeros(4), trig=np.zeros(10),
         k=np.zeros((N_STATE, 4)), yt=np.zeros(N_STATE),
         ystart=np.zeros(N_STATE))
 
@@ -193,9 +201,12 @@ def solve_small(A, b, n):
 
 
 @njit(cache=True)
-def project(y, par, work):
+def project(y, par, work, max_iter=NEWTON_MAX_ITER):
     """Newton on the holonomic contact constraints: pitch and xi from lean
-    and steer. Returns the number of iterations, or -1 if it failed."""
+    and steer, to NEWTON_TOL. Returns the number of updates made, or -1 if
+    it did not converge within max_iter updates (max_iter=1: one update,
+    converged or not, the check being left to the next call). work.c holds
+    contact() at the returned configuration when it converged."""
     q = work.q
     c = work.c
     q[0] = y[LEAN]
@@ -203,19 +214,23 @@ def project(y, par, work):
     q[2] = y[STEER]
     q[3] = y[XI]
     q[4] = y[UPPER_LEAN]
-    for it in range(NEWTON_MAX_ITER):
+    for it in range(max_iter + 1):
         contact(q, par, c)
         if abs(c[0]) <= NEWTON_TOL and abs(c[1]) <= NEWTON_TOL:
             y[PITCH] = q[1]
             y[XI] = q[3]
             return it
+        if it == max_iter:
+            break
         det = c[2] * c[5] - c[3] * c[4]
         if det == 0.0 or not np.isfinite(det):
             return -1
-        d_pitch = (-c[0] * c[5] + c[3] * c[1]) / det
-        d_xi = (-c[2] * c[1] + c[4] * c[0]) / det
-        q[1] += d_pitch
-        q[3] += d_xi
+        q[1] += (-c[0] * c[5] + c[3] * c[1]) / det
+        q[3] += (-c[2] * c[1] + c[4] * c[0]) / det
+        if max_iter == 1:
+            y[PITCH] = q[1]
+            y[XI] = q[3]
+            return 1
     return -1
 
 
@@ -232,10 +247,11 @@ def _sat(x):
 def rhs(y, u, par, dy, out, want_out, work):
     """Time derivative dy of the state y under inputs u.
 
-    With want_out, also fills out (torques, contact forces, energy...).
-    Returns a status code (STATUS_OK when the solve succeeded)."""
-    q, w, M, F, D, Dd, piv, B, ca = (work.q, work.w, work.M, work.F, work.D,
-                                     work.Dd, work.piv, work.B, work.ca)
+    With want_out, also fills out (torques, contact forces, energy...);
+    that needs work.c from project() at this y. Returns a status code
+    (STATUS_OK when the solve succeeded)."""
+    q, w, M, F, D, B, ca = (work.q, work.w, work.M, work.F, work.D, work.B,
+                            work.ca)
     M4, F4, acc, scratch, loads = (work.M4, work.F4, work.acc, work.scratch,
                                    work.loads)
     steer_imposed = u[IN_STEER_MODE] > 0.5
@@ -246,39 +262,49 @@ def rhs(y, u, par, dy, out, want_out, work):
     q[2] = y[STEER]
     q[3] = y[XI]
     q[4] = y[UPPER_LEAN]
+    trig = work.trig
+    for i in range(5):
+        trig[i] = np.sin(q[i])
+        trig[5 + i] = np.cos(q[i])
 
-    # Partition: D_d (6x6, LU kept for the multipliers) and B (10x4).
-    constraint_jacobian(q, par, D)
-    for i in range(6):
-        for j in range(6):
-            Dd[i, j] = D[i, DEPENDENT[j]]
-    if not lu_factor(Dd, piv, 6):
+    # Partition. The rear rows are explicit (u2 = 0, u1 = rR (rear_wheel'
+    # - pitch')), so only the front block (4x4 in yaw', pitch',
+    # front_wheel', xi') needs a factorisation. D has no upper-lean column
+    # (the upper body touches no contact): B[:, 3] = e_upper_lean.
+    constraint_jacobian(trig, par, D)
+    rR = par[_P_RR]
+    Df, pf = work.Df, work.pf
+    for i in range(4):
+        row = 2 + i
+        du1 = D[row, W_U1]
+        for j in range(4):
+            Df[i, j] = D[row, FRONT_DEPENDENT[j]]
+        Df[i, 1] -= rR * du1
+    if not lu_factor(Df, pf, 4):
         return STATUS_SINGULAR
-    for j in range(4):
+    for j in range(3):
         col = INDEPENDENT[j]
-        for i in range(6):
-            scratch[i] = -D[i, col]
-        lu_solve(Dd, piv, scratch, 6)
+        for i in range(4):
+            row = 2 + i
+            scratch[i] = -D[row, col]
+            if col == W_RW:
+                scratch[i] -= rR * D[row, W_U1]
+        lu_solve(Df, pf, scratch, 4)
         for i in range(10):
             B[i, j] = 0.0
         B[col, j] = 1.0
-        for i in range(6):
-            B[DEPENDENT[i], j] = scratch[i]
+        for i in range(4):
+            B[FRONT_DEPENDENT[i], j] = scratch[i]
+        B[W_U1, j] = rR * (B[W_RW, j] - B[W_PITCH, j])
+    for i in range(10):
+        B[i, 3] = 0.0
+    B[W_UL, 3] = 1.0
     w_i0 = y[LEAN_RATE]
     w_i1 = y[STEER_RATE]
     w_i2 = y[REAR_WHEEL_RATE]
-    w_i3 = y[UPPER_LEAN_RATE]
     for i in range(10):
-        w[i] = B[i, 0] * w_i0 + B[i, 1] * w_i1 + B[i, 2] * w_i2 + B[i, 3] * w_i3
-
-    constraint_bias(q, w, par, work.gamma)
-    for i in range(6):
-        scratch[i] = -work.gamma[i]
-    lu_solve(Dd, piv, scratch, 6)
-    for i in range(10):
-        ca[i] = 0.0
-    for i in range(6):
-        ca[DEPENDENT[i]] = scratch[i]
+        w[i] = B[i, 0] * w_i0 + B[i, 1] * w_i1 + B[i, 2] * w_i2
+    w[W_UL] = y[UPPER_LEAN_RATE]
 
     # Loads (generalised-force inputs). Imposed coordinates take the torque
     # they need instead of the rider's.
@@ -292,39 +318,60 @@ def rhs(y, u, par, dy, out, want_out, work):
         loads[4] = (u[IN_DRIVE_TORQUE]
                     - u[IN_BRAKE_REAR] * _sat(w[W_RW] / BRAKE_SLIP_RATE))
     loads[5] = -u[IN_BRAKE_FRONT] * _sat(w[W_FW] / BRAKE_SLIP_RATE)
-    eom(q, w, loads, par, M, F)
+    eom(trig, w, loads, par, M, F, work.gamma)
 
-    # Reduced system M4 a = F4 + tau, with r = F - M c.
+    # c: the dependent accelerations' part that does not depend on w_i'
+
+    for i in range(4):
+        scratch[i] = -work.gamma[2 + i]
+    lu_solve(Df, pf, scratch, 4)
+    for i in range(10):
+        ca[i] = 0.0
+    for i in range(4):
+        ca[FRONT_DEPENDENT[i]] = scratch[i]
+    ca[W_U1] = -rR * ca[W_PITCH]
+
+    # Reduced system M4 a = F4 + tau, with r = F - M c. Columns 0..2 of B
+    # are nonzero only on the rows in B_ROWS; column 3 is e_upper_lean.
     r = work.r
     for i in range(10):
         s = F[i]
-        for j in range(10):
+        for jj in range(5):
+            j = CA_ROWS[jj]
             s -= M[i, j] * ca[j]
         r[i] = s
-    MB = work.wd  # 10 entries: one column of M B at a time
-    for b in range(4):
+    MB = work.MB
+    for b in range(3):
         for i in range(10):
             t = 0.0
-            for j in range(10):
+            for jj in range(6):
+                j = B_ROWS[b, jj]
                 t += M[i, j] * B[j, b]
-            MB[i] = t
-        for a in range(b + 1):
+            MB[i, b] = t
+    for i in range(10):
+        MB[i, 3] = M[i, W_UL]
+    for b in range(4):
+        for a in range(min(b + 1, 3)):
             s = 0.0
-            for i in range(10):
-                s += B[i, a] * MB[i]
+            for ii in range(6):
+                i = B_ROWS[a, ii]
+                s += B[i, a] * MB[i, b]
             M4[a, b] = s
             M4[b, a] = s
-    for a in range(4):
+    M4[3, 3] = MB[W_UL, 3]
+    for a in range(3):
         s = 0.0
-        for i in range(10):
+        for ii in range(6):
+            i = B_ROWS[a, ii]
             s += B[i, a] * r[i]
         F4[a] = s
+    F4[3] = r[W_UL]
 
     # Imposed accelerations, then solve for the free ones (lean always,
     # steer and rear wheel unless imposed; upper lean is always imposed).
     acc[0] = 0.0
     acc[1] = u[IN_STEER_ACCEL] if steer_imposed else 0.0
-    acc[2] = u[IN_SPEED_RATE] / par[_P_RR] if speed_imposed else 0.0
+    acc[2] = u[IN_SPEED_RATE] / rR if speed_imposed else 0.0
     acc[3] = u[IN_UPPER_LEAN_ACCEL]
     fidx = work.fidx
     fidx[0] = 0
@@ -370,7 +417,7 @@ def rhs(y, u, par, dy, out, want_out, work):
     dy[UPPER_LEAN_RATE] = acc[3]
 
     if want_out:
-        vertical_row(q, w, loads, par, work.vrow)
+        vertical_row(trig, w, loads, par, work.vrow)
         _outputs(u, par, work, out)
     return STATUS_OK
 
@@ -399,20 +446,40 @@ def _outputs(u, par, work, out):
     out[OUT_STEER_TORQUE] = tau[0] if steer_imposed else u[IN_STEER_TORQUE]
     out[OUT_DRIVE_TORQUE] = tau[1] if speed_imposed else work.loads[4]
     out[OUT_HIP_TORQUE] = tau[2]
+    # T = 1/2 w^T M w with w = B w_i: the reduced matrix gives it directly
     kin = 0.0
-    for i in range(10):
+    for a in range(4):
+        ia = INDEPENDENT[a]
         s = 0.0
+        for b in range(4):
+            s += M4[a, b] * w[INDEPENDENT[b]]
+        kin += 0.5 * w[ia] * s
+    # multipliers: D_d^T lambda = (F - M w')_d. With the explicit rear rows
+    # this is the transposed front block for the front rows, then the rear
+    # ones: lambda_1 = r_u1 - sum D[i, u1] lambda_i, lambda_2 likewise.
+    res = work.scratch
+    r = work.r
+    for ii in range(6):
+        i = DEPENDENT[ii]
+        s = F[i]
         for j in range(10):
-            s += M[i, j] * w[j]
-        kin += 0.5 * w[i] * s
-    # multipliers: D_d^T lambda = (F - M w')_d
-    for i in range(6):
-        k = DEPENDENT[i]
-        s = F[k]
-        for j in range(10):
-            s -= M[k, j] * wd[j]
-        lam[i] = s
-    lu_solve_transposed(work.Dd, work.piv, lam, 6)
+            s -= M[i, j] * wd[j]
+        r[i] = s
+    rR = par[_P_RR]
+    for j in range(4):
+        lam[2 + j] = r[FRONT_DEPENDENT[j]]
+    lam[3] -= rR * r[W_U1]
+    for j in range(4):
+        res[j] = lam[2 + j]
+    lu_solve_transposed(work.Df, work.pf, res, 4)
+    l0 = r[W_U1]
+    l1 = r[W_U2]
+    for i in range(4):
+        lam[2 + i] = res[i]
+        l0 -= work.D[2 + i, W_U1] * res[i]
+        l1 -= work.D[2 + i, W_U2] * res[i]
+    lam[0] = l0
+    lam[1] = l1
     # rear normal force: multiplier of the virtual vertical speed u3
     s = vrow[10]
     for j in range(10):
@@ -421,7 +488,7 @@ def _outputs(u, par, work, out):
     out[OUT_REAR_LATERAL] = -lam[1]
     out[OUT_REAR_NORMAL] = s - lam[4]
     # front: heading-frame components -> the front wheel's ground frame
-    contact(q, par, c)
+    # (c: contact() at this configuration, left by project())
     fx, fy = c[7], -c[6]
     norm = np.sqrt(fx * fx + fy * fy)
     fx /= norm
@@ -433,7 +500,7 @@ def _outputs(u, par, work, out):
     out[OUT_RESIDUAL_HEIGHT] = c[0]
     out[OUT_RESIDUAL_LOWEST] = c[1]
     pot = work.scratch
-    potential_energy(q, par, pot)
+    potential_energy(work.trig, par, pot)
     out[OUT_KINETIC] = kin
     out[OUT_POTENTIAL] = pot[0]
     out[OUT_ENERGY] = kin + pot[0]
@@ -468,55 +535,91 @@ def _all_finite(y):
     return True
 
 
+RK4 = 0
+AB4 = 1
+INTEGRATORS = {"rk4": RK4, "ab4": AB4}
+# hist_info: [valid history entries, dt, steer mode, speed mode]
+
+
 @njit(cache=True)
-def step(y, u, par, dt, out, work):
-    """One RK4 step in place. out describes the state at the step's start
-    (after the imposed coordinates took their values). Returns a status."""
+def reset_history(work):
+    work.hist_info[0] = 0.0
+
+
+@njit(cache=True)
+def step(y, u, par, dt, out, work, method):
+    """One step in place: classic RK4, or 4th-order Adams-Bashforth (one RHS
+    per step; RK4 until three past derivatives with the same step size and
+    modes exist). out describes the state at the step's start (after the
+    imposed coordinates took their values). Returns a status."""
     k = work.k
     yt = work.yt
+    hist = work.hist
+    info = work.hist_info
     out[OUT_STATUS] = STATUS_OK
     apply_rheonomic(y, u, par)
     it = project(y, par, work)
     out[OUT_NEWTON_ITERATIONS] = it
-    for i in range(y.shape[0]):
+    n = y.shape[0]
+    for i in range(n):
         work.ystart[i] = y[i]
     if it < 0:
         out[OUT_STATUS] = STATUS_NEWTON_FAILED
         return STATUS_NEWTON_FAILED
-    n = y.shape[0]
     status = rhs(y, u, par, k[:, 0], out, True, work)
-    if status == STATUS_OK:
-        for i in range(n):
-            yt[i] = y[i] + 0.5 * dt * k[i, 0]
-        status = rhs(yt, u, par, k[:, 1], out, False, work)
-    if status == STATUS_OK:
-        for i in range(n):
-            yt[i] = y[i] + 0.5 * dt * k[i, 1]
-        status = rhs(yt, u, par, k[:, 2], out, False, work)
-    if status == STATUS_OK:
-        for i in range(n):
-            yt[i] = y[i] + dt * k[i, 2]
-        status = rhs(yt, u, par, k[:, 3], out, False, work)
     if status != STATUS_OK:
         out[OUT_STATUS] = status
         return status
-    for i in range(n):
-        yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1] + 2.0 * k[i, 2]
-                                   + k[i, 3])
+    if (info[1] != dt or info[2] != u[IN_STEER_MODE]
+            or info[3] != u[IN_SPEED_MODE]):
+        info[0] = 0.0
+        info[1] = dt
+        info[2] = u[IN_STEER_MODE]
+        info[3] = u[IN_SPEED_MODE]
+    if method == AB4 and info[0] >= 3.0:
+        c = dt / 24.0
+        for i in range(n):
+            yt[i] = y[i] + c * (55.0 * k[i, 0] - 59.0 * hist[i, 0]
+                                + 37.0 * hist[i, 1] - 9.0 * hist[i, 2])
+    else:
+        for i in range(n):
+            yt[i] = y[i] + 0.5 * dt * k[i, 0]
+        status = rhs(yt, u, par, k[:, 1], out, False, work)
+        if status == STATUS_OK:
+            for i in range(n):
+                yt[i] = y[i] + 0.5 * dt * k[i, 1]
+            status = rhs(yt, u, par, k[:, 2], out, False, work)
+        if status == STATUS_OK:
+            for i in range(n):
+                yt[i] = y[i] + dt * k[i, 2]
+            status = rhs(yt, u, par, k[:, 3], out, False, work)
+        if status != STATUS_OK:
+            out[OUT_STATUS] = status
+            return status
+        for i in range(n):
+            yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1]
+                                       + 2.0 * k[i, 2] + k[i, 3])
+    if method == AB4:
+        for i in range(n):
+            hist[i, 2] = hist[i, 1]
+            hist[i, 1] = hist[i, 0]
+            hist[i, 0] = k[i, 0]
+        info[0] = min(info[0] + 1.0, 3.0)
     if not _all_finite(yt) or not _all_finite(out):
         out[OUT_STATUS] = STATUS_NOT_FINITE
         return STATUS_NOT_FINITE
-    if project(yt, par, work) < 0:
+    # One Newton update now (the integrated pitch and xi are within round-off
+    # of the solution); the next step's start checks convergence.
+    if project(yt, par, work, 1) < 0:
         out[OUT_STATUS] = STATUS_NEWTON_FAILED
         return STATUS_NEWTON_FAILED
     for i in range(n):
         y[i] = yt[i]
-    out[OUT_STATUS] = STATUS_OK
     return STATUS_OK
 
 
 @njit(cache=True)
-def simulate(y, inputs, par, dt, states, outs, work):
+def simulate(y, inputs, par, dt, states, outs, work, method):
     """Step through inputs (n x N_INPUT) from y (updated in place).
 
     states[k] is the state at the start of step k (n+1 rows: the last is the
@@ -524,7 +627,7 @@ def simulate(y, inputs, par, dt, states, outs, work):
     (less than n when a step failed; outs[k, OUT_STATUS] says why)."""
     n = inputs.shape[0]
     for k in range(n):
-        status = step(y, inputs[k], par, dt, outs[k], work)
+        status = step(y, inputs[k], par, dt, outs[k], work, method)
         for i in range(y.shape[0]):
             states[k, i] = work.ystart[i]
         if status != STATUS_OK:

@@ -81,7 +81,12 @@ PARAMETER_NAMES = (
     "m_ff", "x_ff", "z_ff", "Ixx_ff", "Iyy_ff", "Izz_ff", "Ixz_ff",
     "m_fw", "Ixx_fw", "Iyy_fw",
     "x_push", "z_push",
+    "sin_tilt", "cos_tilt",   # derived: sin and cos of steer_tilt
 )
+# Generated functions on the hot path take the sines and cosines of the
+# configuration, computed once per evaluation, in this order.
+TRIG_NAMES = ("sin_lean", "sin_pitch", "sin_steer", "sin_xi", "sin_upper_lean",
+              "cos_lean", "cos_pitch", "cos_steer", "cos_xi", "cos_upper_lean")
 # Loads: generalised-force inputs of the equations, in this order.
 LOAD_NAMES = (
     "steer_torque", "handlebar_torque", "roll_torque", "lateral_force",
@@ -264,9 +269,32 @@ def _code(expr):
     return _PRINTER.doprint(expr)
 
 
-def _cse_function(name, doc, args, unpack, targets_exprs):
+class _Trig:
+    """Replaces sin/cos of the configuration (and of the steer tilt) by
+    symbols: the hot-path functions get them precomputed."""
+
+    def __init__(self, d):
+        lam = d.P["steer_tilt"]
+        self.tilt = {sp.sin(lam): sp.Symbol("sin_tilt", real=True),
+                     sp.cos(lam): sp.Symbol("cos_tilt", real=True)}
+        self.config = dict(self.tilt)
+        for i, qk in enumerate(d.q):
+            self.config[sp.sin(qk)] = sp.Symbol(TRIG_NAMES[i], real=True)
+            self.config[sp.cos(qk)] = sp.Symbol(TRIG_NAMES[5 + i], real=True)
+        self.q = set(d.q)
+
+    def __call__(self, expr, config=True):
+        out = expr.xreplace(self.config if config else self.tilt)
+        if config:
+            left = [f for f in out.atoms(sp.Function)
+                    if f.free_symbols & self.q]
+            assert not left, f"trig of the configuration left: {left[:3]}"
+        return out
+
+
+def _cse_function(name, doc, args, unpack, targets_exprs, sub=None):
     targets = [t for t, _ in targets_exprs]
-    exprs = [e for _, e in targets_exprs]
+    exprs = [sub(e) if sub else e for _, e in targets_exprs]
     temps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("t"),
                             order="canonical")
     return _emit(name, doc, args, unpack, temps, list(zip(targets, reduced)))
@@ -281,8 +309,11 @@ def generate(d: Derivation) -> list:
     q_unpack = _unpack("", CONFIG_NAMES, "q")
     w_unpack = _unpack("", SPEED_NAMES, "w")
     load_unpack = _unpack("", LOAD_NAMES, "loads")
+    trig_unpack = _unpack("", TRIG_NAMES, "trig")
     n = len(d.w)
     funcs = []
+    trig = _Trig(d)
+    tilt_only = lambda e: trig(e, config=False)  # noqa: E731
 
     # --- eom: mass matrix and forces. Two stages: kinematic quantities
     # (Jacobians, bias accelerations, angular velocities) as temporaries,
@@ -342,12 +373,22 @@ def generate(d: Derivation) -> list:
             total -= Jw[:, k].dot(I * bw + oa.cross(I * om))
         return total
 
+    # constraints: D (q only) and gamma = (dD/dt) w, the latter CSE'd with
+    # the kinematics inside eom
+    rows = [r.subs(d.u3, 0) for r in d.rows]
+    Dm = sp.Matrix(rows).jacobian(d.w)
+    gamma = [temp(f"gam_{i}", sum(sp.diff(r, qk) * dqk
+                                  for qk, dqk in zip(d.q, d.dq)))
+             for i, r in enumerate(rows)]
+
     stage2 = []
     for k in range(n):
         for l in range(k, n):
             stage2.append((f"M[{k}, {l}]", mass(k, l)))
     for k in range(n):
         stage2.append((f"F[{k}]", force(k)))
+    for i in range(6):
+        stage2.append((f"gamma[{i}]", gamma[i]))
     lower = [f"    M[{l}, {k}] = M[{k}, {l}]" for k in range(n)
              for l in range(k + 1, n)]
 
@@ -355,11 +396,12 @@ def generate(d: Derivation) -> list:
 
     def two_stage(name, doc, args, unpack, outputs, tail=()):
         if not kin_cse:
-            temps, reduced = sp.cse([e for _, e in kin],
+            temps, reduced = sp.cse([trig(e) for _, e in kin],
                                     symbols=sp.numbered_symbols("t"),
                                     order="canonical")
             kin_cse.extend(temps + list(zip([s for s, _ in kin], reduced)))
         assigns = kin_cse
+        outputs = [(t, trig(e)) for t, e in outputs]
         # Keep only what the outputs need.
         needed = set()
         for _, e in outputs:
@@ -378,36 +420,27 @@ def generate(d: Derivation) -> list:
 
     funcs.append(two_stage(
         "eom",
-        "Mass matrix M (10x10) and forces F (10) of M w' = F - D^T lambda.",
-        ["q", "w", "loads", "par", "M", "F"],
-        q_unpack + w_unpack + load_unpack + par_unpack,
+        "Mass matrix M (10x10) and forces F (10) of M w' = F - D^T lambda, "
+        "and the constraint bias gamma = (dD/dt) w (D w' + gamma = 0).",
+        ["trig", "w", "loads", "par", "M", "F", "gamma"],
+        trig_unpack + w_unpack + load_unpack + par_unpack,
         stage2, lower))
 
     u3i = len(speeds_all) - 1
     funcs.append(two_stage(
         "vertical_row",
         "Row of the virtual vertical speed u3 of C: M row (10) and F.",
-        ["q", "w", "loads", "par", "row"],
-        q_unpack + w_unpack + load_unpack + par_unpack,
+        ["trig", "w", "loads", "par", "row"],
+        trig_unpack + w_unpack + load_unpack + par_unpack,
         [(f"row[{k}]", mass(u3i, k)) for k in range(n)]
         + [(f"row[{n}]", force(u3i))]))
 
-    # --- constraints
-    rows = [r.subs(d.u3, 0) for r in d.rows]
-    Dm = sp.Matrix(rows).jacobian(d.w)
-    gamma = [sum(sp.diff(r, qk) * dqk for qk, dqk in zip(d.q, d.dq))
-             for r in rows]
     funcs.append(_cse_function(
         "constraint_jacobian",
         "Velocity constraint matrix D (6x10): D w = 0.",
-        ["q", "par", "D"], q_unpack + par_unpack,
+        ["trig", "par", "D"], trig_unpack + par_unpack,
         [(f"D[{i}, {k}]", Dm[i, k]) for i in range(6) for k in range(n)
-         if Dm[i, k] != 0]))
-    funcs.append(_cse_function(
-        "constraint_bias",
-        "gamma = (dD/dt) w, so that D w' + gamma = 0.",
-        ["q", "w", "par", "gamma"], q_unpack + w_unpack + par_unpack,
-        [(f"gamma[{i}]", gamma[i]) for i in range(6)]))
+         if Dm[i, k] != 0], sub=trig))
 
     # --- holonomic contact constraints and their Jacobian in (pitch, xi)
     theta, xi = d.q[1], d.q[3]
@@ -421,14 +454,15 @@ def generate(d: Derivation) -> list:
         [("out[0]", f1), ("out[1]", f2),
          ("out[2]", sp.diff(f1, theta)), ("out[3]", sp.diff(f1, xi)),
          ("out[4]", sp.diff(f2, theta)), ("out[5]", sp.diff(f2, xi)),
-         ("out[6]", e2[0]), ("out[7]", e2[1]), ("out[8]", e2[2])]))
+         ("out[6]", e2[0]), ("out[7]", e2[1]), ("out[8]", e2[2])],
+        sub=tilt_only))
 
     funcs.append(_cse_function(
         "potential_energy",
         "Gravitational potential energy (J), zero with all mass centres at "
         "ground height.",
-        ["q", "par", "out"], q_unpack + par_unpack,
-        [("out[0]", d.potential)]))
+        ["trig", "par", "out"], trig_unpack + par_unpack,
+        [("out[0]", d.potential)], sub=trig))
 
     # --- positions of the bodies and contact points, for renderers/tests
     pts = [("rear_wheel_centre", d.bodies[0][2]), ("rear_frame_com", d.bodies[1][2]),
@@ -442,7 +476,7 @@ def generate(d: Derivation) -> list:
         "points",
         "Points relative to the rear contact, heading-frame comps (rows: "
         + ", ".join(n for n, _ in pts) + ").",
-        ["q", "par", "out"], q_unpack + par_unpack, outs))
+        ["q", "par", "out"], q_unpack + par_unpack, outs, sub=tilt_only))
 
     return funcs
 
@@ -465,6 +499,7 @@ def render(funcs, fingerprint: str) -> str:
         f"LOAD_NAMES = {LOAD_NAMES!r}",
         f"SPEED_NAMES = {SPEED_NAMES!r}",
         f"CONFIG_NAMES = {CONFIG_NAMES!r}",
+        f"TRIG_NAMES = {TRIG_NAMES!r}",
     ]
     body = []
     for f in funcs:

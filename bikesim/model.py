@@ -19,6 +19,8 @@ Input modes (switchable between any two steps):
 * the upper-body lean (``upper_lean`` with rate and acceleration) is always
   imposed; zero by default.
 
+Inputs are sampled once per step: each step uses the values given for its
+start (an imposed coordinate's angle, rate and acceleration at that instant).
 Imposed coordinates take their commanded values at the start of each step:
 to switch mode without a jump, command the current value (``Inputs.holding``).
 """
@@ -172,12 +174,22 @@ for _i, _n in enumerate(STATE_NAMES):
 class Model:
     """Immutable model constants plus compiled step functions."""
 
-    def __init__(self, params: ModelParameters | None = None):
+    def __init__(self, params: ModelParameters | None = None,
+                 integrator: str = "rk4"):
+        """integrator: "rk4" (classic Runge-Kutta, 4 RHS per step) or "ab4"
+        (4th-order Adams-Bashforth, 1 RHS per step after an RK4 start;
+        restarts by itself when the step size, an input mode or the state
+        outside of step() changes)."""
+        if integrator not in core.INTEGRATORS:
+            raise ValueError(f"integrator = {integrator!r}: expected one of "
+                             f"{', '.join(core.INTEGRATORS)}")
+        self.integrator = integrator
+        self._method = core.INTEGRATORS[integrator]
         self.params = params if params is not None else ModelParameters()
         self.par = self.params.as_array()
         self.rR = self.params.bicycle.rR
         self._work = core.make_work()
-        self._out = np.zeros(core.N_OUT)
+        self._last = None      # state vector after the last step()
         self._check_geometry()
 
     def _check_geometry(self):
@@ -211,13 +223,19 @@ class Model:
     # --- stepping
     def step(self, state: State, inputs: Inputs | np.ndarray, dt: float
              ) -> np.ndarray:
-        """Advance state by dt in place (RK4); return the outputs, which
-        describe the state at the start of the step."""
+        """Advance state by dt in place; return the outputs, which describe
+        the state at the start of the step. A multistep history is kept only
+        while the same state is stepped on unchanged."""
         u = inputs.as_array() if isinstance(inputs, Inputs) else inputs
         out = np.zeros(core.N_OUT)
-        status = core.step(state.vector, u, self.par, dt, out, self._work)
+        if self._last is None or not np.array_equal(self._last, state.vector):
+            core.reset_history(self._work)
+        status = core.step(state.vector, u, self.par, dt, out, self._work,
+                           self._method)
         if status != core.STATUS_OK:
+            self._last = None
             raise SolveError(f"t = {state.t:.6g} s: {STATUS_TEXT[status]}")
+        self._last = state.vector.copy()
         state.t += dt
         return out
 
@@ -231,7 +249,7 @@ class Model:
         states = np.full((n + 1, core.N_STATE), np.nan)
         outs = np.full((n, core.N_OUT), np.nan)
         done = core.simulate(state.vector, inputs, self.par, dt, states, outs,
-                             core.make_work())
+                             core.make_work(), self._method)
         state.t += done * dt
         return states, outs, done
 
@@ -242,6 +260,8 @@ class Model:
         dy = np.zeros(core.N_STATE)
         out = np.zeros(core.N_OUT)
         y = state.vector.copy()
+        if core.project(y, self.par, self._work) < 0:
+            raise SolveError(STATUS_TEXT[core.STATUS_NEWTON_FAILED])
         status = core.rhs(y, u, self.par, dy, out, True, self._work)
         if status != core.STATUS_OK:
             raise SolveError(STATUS_TEXT[status])

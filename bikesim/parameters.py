@@ -240,7 +240,8 @@ class ModelParameters:
             m_ff=b.mH, x_ff=b.xH, z_ff=b.zH, Ixx_ff=b.IHxx, Iyy_ff=b.IHyy,
             Izz_ff=b.IHzz, Ixz_ff=b.IHxz,
             m_fw=b.mF, Ixx_fw=b.IFxx, Iyy_fw=b.IFyy,
-            x_push=self.push_x, z_push=self.push_z)
+            x_push=self.push_x, z_push=self.push_z,
+            sin_tilt=math.sin(b.lam), cos_tilt=math.cos(b.lam))
         arr = np.array([v[n] for n in PARAMETER_NAMES], dtype=np.float64)
         arr.flags.writeable = False
         return arr

@@ -15,10 +15,11 @@ def load_reference(name):
     return json.loads(path.read_text())
 
 
-@pytest.fixture(scope="session")
-def model():
+@pytest.fixture(scope="session", params=["rk4", "ab4"])
+def model(request):
+    """The benchmark bicycle with the default rider, once per integrator."""
     from bikesim.model import Model
-    return Model()
+    return Model(integrator=request.param)
 
 
 @pytest.fixture(scope="session")

@@ -32,12 +32,19 @@ def basu_mandal_outputs(model):
     return y, cv.basu_mandal_from_moore(qm, um, udm, b.rR, b.lam)
 
 
-@pytest.mark.parametrize("which", ["model", "bare_model"])
-def test_all_nine_accelerations(request, which):
-    m = request.getfixturevalue(which)
+def assert_nine_accelerations(m):
     _, (coords, speeds, accels) = basu_mandal_outputs(m)
     for name, ref in ACCELS.items():
         assert abs(accels[name] - ref) <= 1e-10 * abs(ref), (name, accels[name], ref)
+
+
+def test_all_nine_accelerations_full_model(model):
+    """The model with the default rider at zero upper-body lean."""
+    assert_nine_accelerations(model)
+
+
+def test_all_nine_accelerations_bare_benchmark(bare_model):
+    assert_nine_accelerations(bare_model)
 
 
 def test_dependent_speeds_and_pitch_follow_from_constraints(model):

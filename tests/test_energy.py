@@ -46,3 +46,38 @@ def test_energy_changes_under_drive_torque(model):
     gained = outs[-1, core.OUT_ENERGY] - outs[0, core.OUT_ENERGY]
     # work = torque x wheel angle turned (5 m/s / 0.3 m for ~1 s)
     assert 0.9 * 20 * 16.6 < gained < 1.1 * 20 * 17.2
+
+
+def test_ab4_restarts_on_mode_change_and_matches_rk4():
+    """With steady inputs the multistep integrator follows RK4 closely,
+    through mode switches (each restarts its history). (With inputs that
+    change every step they differ at O(dt): RK4 holds each sample over its
+    stages, AB4 effectively interpolates between samples.)"""
+    from bikesim.model import Model
+    dt = 1e-3
+    results = []
+    for name in ("rk4", "ab4"):
+        m = Model(integrator=name)
+        st = m.state(speed=5.0, lean_rate=0.3)
+        u = Inputs(steer_torque=0.2)
+        trace = []
+        for k in range(3000):
+            if k == 1000:
+                u = u.holding(st, m, steer_mode="angle", speed_mode="imposed")
+            elif 1000 < k < 1100:
+                u = u.holding(st, m)    # steer on at constant rate
+            elif k == 1100:
+                u = u.holding(st, m, steer_mode="torque", speed_mode="free")
+            m.step(st, u, dt)
+            trace.append(st.vector.copy())
+        results.append(np.array(trace))
+    diff = np.abs(results[0] - results[1]).max()
+    assert 0.0 < diff < 1e-7, diff
+
+
+def test_unknown_integrator_is_rejected():
+    import pytest
+
+    from bikesim.model import Model
+    with pytest.raises(ValueError, match="integrator"):
+        Model(integrator="euler")

@@ -25,15 +25,12 @@ def replay_error(model, dt, seconds=1.0):
     assert done == n
     if seconds > 0.5:
         assert np.abs(states[:, core.STEER]).max() > 0.01   # it steered
-    # the command: angle and rate at each step, and the step's mean
-    # acceleration (as a trace player computes it), so the imposed rate is
-    # continuous from step to step
-    rate = states[:, core.STEER_RATE]
-    mean_accel = np.diff(rate) / dt
+    # the command: angle, rate and acceleration sampled at each step's start
     angle_inputs = np.array([
         Inputs(steer_mode="angle", steer_angle=a, steer_rate=r, steer_accel=c,
                speed=5.0, speed_mode="imposed").as_array()
-        for a, r, c in zip(states[:-1, core.STEER], rate[:-1], mean_accel)])
+        for a, r, c in zip(states[:-1, core.STEER], states[:-1, core.STEER_RATE],
+                           outs[:, core.OUT_STEER_ACCEL])])
     states2, outs2, done2 = model.simulate(model.state(speed=5.0),
                                            angle_inputs, dt)
     assert done2 == n
@@ -42,16 +39,17 @@ def replay_error(model, dt, seconds=1.0):
 
 
 def test_imposed_steer_angle_gives_back_the_steer_torque(model):
-    # Within integration accuracy: the command holds each step's mean
-    # acceleration, so the lean follows to second order in dt while the
-    # torque, reported for the step's start, carries a first-order inertial
-    # term M_steer (mean - instantaneous acceleration).
+    # Within integration accuracy: commands are sampled once per step (RK4
+    # holds the sampled acceleration through its stages: first order in dt;
+    # AB4 only uses step-start derivatives: second order), and a
+    # steer-locked bicycle amplifies the difference.
     err, lean_err = replay_error(model, 1e-3)
-    assert err < 1e-2 * np.abs(torque_pulse(np.arange(0, 1, 1e-3))).max()
-    assert lean_err < 1e-5
-    # and it is integration error: it shrinks in proportion to the step
-    err_half, _ = replay_error(model, 0.5e-3)
+    assert err < 3e-3 * np.abs(torque_pulse(np.arange(0, 1, 1e-3))).max()
+    assert lean_err < 2e-4
+    # and it is integration error: it shrinks at least in proportion to dt
+    err_half, lean_half = replay_error(model, 0.5e-3)
     assert err_half < err / 1.8
+    assert lean_half < lean_err / 1.8
 
 
 def test_imposed_speed_reports_the_drive_torque(model):

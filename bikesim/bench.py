@@ -1,0 +1,84 @@
+"""Benchmark of the model: ``python -m bikesim.bench``.
+
+Prints microseconds per physics step and the real-time factor at the default
+1 kHz step for each integrator (full model: rider, constraint solve, Newton
+projection and per-step outputs included), and the cost of one right-hand
+side evaluation. Best of several repeats, since machines are noisy; compare
+numbers only within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from numba import njit
+
+from bikesim import _core as core
+from bikesim.model import Inputs, Model
+
+
+@njit(cache=True)
+def _rhs_loop(n, y, u, par, dy, out, want_out, work):
+    for _ in range(n):
+        core.rhs(y, u, par, dy, out, want_out, work)
+
+
+def _best(fn, repeats):
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4")):
+    n = int(round(seconds / dt))
+    rows = []
+    for name in integrators:
+        model = Model(integrator=name)
+        inputs = np.tile(Inputs(steer_torque=0.1).as_array(), (n, 1))
+        model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs[:10], dt)
+
+        def ride():
+            model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs, dt)
+        t = _best(ride, repeats)
+        rows.append((name, t / n * 1e6, dt / (t / n)))
+    model = Model()
+    st = model.state(speed=5.0, lean=0.1, steer=0.05, lean_rate=0.2)
+    y, u = st.vector.copy(), Inputs().as_array()
+    dy, out, work = np.zeros(core.N_STATE), np.zeros(core.N_OUT), core.make_work()
+    core.project(y, model.par, work)
+    m = 200_000
+    rhs_cost = {}
+    for want_out in (False, True):
+        _rhs_loop(10, y, u, model.par, dy, out, want_out, work)
+        t = _best(lambda: _rhs_loop(m, y, u, model.par, dy, out, want_out,
+                                    work), repeats)
+        rhs_cost[want_out] = t / m * 1e6
+    return rows, rhs_cost
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0,
+                    help="simulated seconds per repeat (default 20)")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    Model()
+    print(f"model ready in {time.perf_counter() - t0:.2f} s "
+          "(compiles once, then numba's cache)")
+    rows, rhs_cost = run(args.seconds, repeats=args.repeats)
+    print(f"{args.seconds:g} s rides at 1 kHz, best of {args.repeats}:")
+    for name, us, factor in rows:
+        print(f"  {name}: {us:6.3f} us/step  {factor:7.0f} x real time")
+    print(f"  one RHS evaluation: {rhs_cost[False]:.3f} us "
+          f"({rhs_cost[True]:.3f} us with contact forces, torques, energy)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
