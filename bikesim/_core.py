@@ -66,6 +66,10 @@ B_ROWS = np.array([[W_LEAN, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
 CA_ROWS = np.array([W_U1, W_YAW, W_PITCH, W_FW, W_XI])   # nonzero rows of c
 
 NEWTON_TOL = 1e-13      # m; residuals of the contact constraints
+# The integrated pitch and xi stay within round-off of the constraint
+# solution (about 1e-13 rad per step); a larger end-of-step correction means
+# the step crossed a singular configuration and its result is not trusted.
+DRIFT_LIMIT = 1e-7      # rad
 NEWTON_MAX_ITER = 30
 BRAKE_SLIP_RATE = 0.5   # rad/s: brakes act as regularised Coulomb friction
 
@@ -205,8 +209,9 @@ def project(y, par, work, max_iter=NEWTON_MAX_ITER):
     """Newton on the holonomic contact constraints: pitch and xi from lean
     and steer, to NEWTON_TOL. Returns the number of updates made, or -1 if
     it did not converge within max_iter updates (max_iter=1: one update,
-    converged or not, the check being left to the next call). work.c holds
-    contact() at the returned configuration when it converged."""
+    which must be smaller than DRIFT_LIMIT; convergence is checked by the
+    next call). work.c holds contact() at the returned configuration when it
+    converged."""
     q = work.q
     c = work.c
     q[0] = y[LEAN]
@@ -225,9 +230,13 @@ def project(y, par, work, max_iter=NEWTON_MAX_ITER):
         det = c[2] * c[5] - c[3] * c[4]
         if det == 0.0 or not np.isfinite(det):
             return -1
-        q[1] += (-c[0] * c[5] + c[3] * c[1]) / det
-        q[3] += (-c[2] * c[1] + c[4] * c[0]) / det
+        d_pitch = (-c[0] * c[5] + c[3] * c[1]) / det
+        d_xi = (-c[2] * c[1] + c[4] * c[0]) / det
+        q[1] += d_pitch
+        q[3] += d_xi
         if max_iter == 1:
+            if abs(d_pitch) > DRIFT_LIMIT or abs(d_xi) > DRIFT_LIMIT:
+                return -1
             y[PITCH] = q[1]
             y[XI] = q[3]
             return 1

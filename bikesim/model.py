@@ -60,7 +60,8 @@ SPEED_MODES = {"free": 0.0, "imposed": 1.0}
 STATUS_TEXT = {
     core.STATUS_OK: "ok",
     core.STATUS_NEWTON_FAILED: "the contact constraints could not be solved "
-                               "(Newton did not converge)",
+                               "(Newton did not converge, or the step crossed "
+                               "a singular configuration)",
     core.STATUS_SINGULAR: "singular constraint or mass matrix",
     core.STATUS_NOT_FINITE: "the state became NaN or infinite",
 }
@@ -234,7 +235,7 @@ class Model:
                            self._method)
         if status != core.STATUS_OK:
             self._last = None
-            raise SolveError(f"t = {state.t:.6g} s: {STATUS_TEXT[status]}")
+            raise SolveError(STATUS_TEXT[status])
         self._last = state.vector.copy()
         state.t += dt
         return out

@@ -29,9 +29,12 @@ def test_energy_conserved_while_coasting(model):
 
 
 def test_holonomic_residual_below_1e12_every_step(model):
-    # a growing weave up to large lean and steer angles
-    states, outs = coast(model, seconds=3.0, speed=3.0, lean_rate=0.8)
+    # released at 17 degrees of lean: it swings up to 30 degrees of lean
+    # and 12 of steer into a steady turn, both wheels loaded throughout
+    states, outs = coast(model, seconds=5.0, speed=5.0, lean=0.3)
     assert np.abs(states[:, core.LEAN]).max() > 0.5
+    assert np.abs(states[:, core.STEER]).max() > 0.2
+    assert outs[:, core.OUT_FRONT_NORMAL].min() > 0
     assert np.abs(outs[:, core.OUT_RESIDUAL_HEIGHT]).max() < 1e-12
     assert np.abs(outs[:, core.OUT_RESIDUAL_LOWEST]).max() < 1e-12
 

@@ -1,0 +1,5 @@
+import sys
+
+from bikesim.cli import main
+
+sys.exit(main())

@@ -1,0 +1,80 @@
+"""Bicycle files: ``config/bicycles/NAME.toml`` (see benchmark.toml).
+
+Errors name the file and the key, and say what was expected."""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+import tomllib
+
+from bikesim.parameters import (BENCHMARK_NAMES, Bicycle, ModelParameters,
+                                ParameterError, Rider)
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BICYCLE_DIR = ROOT / "config" / "bicycles"
+
+
+class BicycleFileError(ValueError):
+    """A bicycle file that cannot be used; the message names file and key."""
+
+
+def available() -> list[str]:
+    return sorted(p.stem for p in BICYCLE_DIR.glob("*.toml"))
+
+
+def resolve(name_or_path: str) -> pathlib.Path:
+    p = pathlib.Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise BicycleFileError(f"{p}: no such bicycle file")
+        return p
+    p = BICYCLE_DIR / f"{name_or_path}.toml"
+    if not p.exists():
+        raise BicycleFileError(
+            f"unknown bicycle {name_or_path!r}: expected one of "
+            f"{', '.join(available())} or a path to a .toml file")
+    return p
+
+
+def _numbers(path, table_name, table, allowed):
+    out = {}
+    for key, value in table.items():
+        if key not in allowed:
+            raise BicycleFileError(
+                f"{path}: [{table_name}] unknown key {key!r}: expected one of "
+                f"{', '.join(allowed)}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise BicycleFileError(
+                f"{path}: [{table_name}] {key} = {value!r}: expected a number")
+        out[key] = float(value)
+    return out
+
+
+def load(name_or_path: str = "benchmark") -> ModelParameters:
+    """Model parameters from a bicycle file (by name or path)."""
+    path = resolve(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise BicycleFileError(f"{path}: not valid TOML: {e}") from None
+    for key in data:
+        if key not in ("name", "bicycle", "rider", "push"):
+            raise BicycleFileError(f"{path}: unknown key {key!r}: expected "
+                                   "name, [bicycle], [rider], [push]")
+    if "bicycle" not in data:
+        raise BicycleFileError(f"{path}: missing table [bicycle]")
+    b = _numbers(path, "bicycle", data["bicycle"], BENCHMARK_NAMES)
+    missing = [k for k in BENCHMARK_NAMES if k not in b]
+    if missing:
+        raise BicycleFileError(f"{path}: [bicycle] missing {', '.join(missing)}")
+    rider_keys = [f.name for f in dataclasses.fields(Rider)]
+    r = _numbers(path, "rider", data.get("rider", {}), rider_keys)
+    push = _numbers(path, "push", data.get("push", {}), ("x", "z"))
+    try:
+        rider = Rider(**r) if r else Rider(mass=0.0, Ixx=0, Iyy=0, Izz=0, Ixz=0)
+        return ModelParameters(bicycle=Bicycle.from_benchmark(b), rider=rider,
+                               push_x=push.get("x", 0.3),
+                               push_z=push.get("z", -0.9))
+    except ParameterError as e:
+        raise BicycleFileError(f"{path}: {e}") from None

@@ -1,0 +1,61 @@
+"""The bikesim command and bicycle files."""
+import subprocess
+import sys
+
+import pytest
+
+from bikesim import bicycles
+from bikesim.cli import main
+from bikesim.parameters import Bicycle, ModelParameters, Rider
+
+
+def test_shipped_benchmark_file_is_the_benchmark_with_default_rider():
+    p = bicycles.load("benchmark")
+    assert p == ModelParameters()
+    assert p.bicycle == Bicycle() and p.rider == Rider()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[bicycle]\nw = 1.0\n", "missing c"),
+    ("[bicycle]\nwheelbase = 1.0\n", "unknown key 'wheelbase'"),
+    ("[bike]\n", "unknown key 'bike'"),
+    ("[bicycle\n", "not valid TOML"),
+    ("name = 'x'\n", "missing table \\[bicycle\\]"),
+])
+def test_bad_bicycle_file_names_file_and_key(tmp_path, text, message):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(bicycles.BicycleFileError, match=message) as e:
+        bicycles.load(str(f))
+    assert str(f) in str(e.value)
+
+
+def test_unphysical_value_in_file_names_file_and_parameter(tmp_path):
+    text = bicycles.resolve("benchmark").read_text().replace(
+        "mH = 4.0", "mH = -4.0")
+    f = tmp_path / "neg.toml"
+    f.write_text(text)
+    with pytest.raises(bicycles.BicycleFileError, match="neg.toml: mH"):
+        bicycles.load(str(f))
+    f.write_text(text.replace("mH = -4.0", 'mH = "heavy"'))
+    with pytest.raises(bicycles.BicycleFileError, match="mH = 'heavy': expected a number"):
+        bicycles.load(str(f))
+
+
+def test_headless_ride_recovers_at_5_m_s(capsys):
+    assert main(["ride", "--seconds", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "recovered hands-free" in out
+
+
+def test_headless_ride_below_weave_speed_falls(capsys):
+    assert main(["ride", "--speed", "3", "--seconds", "6"]) == 1
+    assert "fell" in capsys.readouterr().out
+
+
+def test_bad_bicycle_name_is_a_clear_error_and_exit_2():
+    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--bike",
+                        "nosuchbike"], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "unknown bicycle 'nosuchbike'" in r.stderr
+    assert "Traceback" not in r.stderr
