@@ -1,8 +1,12 @@
 """The ``bikesim`` command.
 
-``bikesim ride`` runs a headless ride (no screen needed) and prints how the
-bicycle moves; ``bikesim bench`` prints the model's speed. Exit codes: 0 ok,
-1 the ride ended early (a fall or a failed solve), 2 bad usage or input.
+Subcommands: ``run`` (a headless run of an input trace, logged), ``ride``
+(the ride; until the 3D scene exists, a headless hands-free ride printed as
+a table), ``info`` (versions, configuration, bicycle, numba cache) and
+``bench``. Exit codes: 0 done, 1 the run stopped early (a fall with
+on_fall = "stop", or a failed constraint solve; the log is kept), 2 bad
+usage or input (config, trace, bicycle), 130 interrupted (Ctrl-C; the log is
+kept).
 """
 
 from __future__ import annotations
@@ -10,132 +14,263 @@ from __future__ import annotations
 import argparse
 import math
 import pathlib
+import platform
 import sys
 import time
 
-FALL_LEAN = math.radians(60.0)
+
+def _cache_files():
+    here = pathlib.Path(__file__).resolve()
+    dirs = [here.parent / "__pycache__", here.parents[1] / "generated_eom" / "__pycache__"]
+    return [p for d in dirs for p in d.glob("*.nbi")]
 
 
 def _cache_is_warm() -> bool:
-    cache = pathlib.Path(__file__).resolve().parent / "__pycache__"
-    return any(cache.glob("_core.step-*.nbi"))
+    return any(p.name.startswith("_core.simulate-") for p in _cache_files())
 
 
-def _model(args):
-    from bikesim.bicycles import BicycleFileError, load
+class UserError(Exception):
+    """A mistake in the user's input: printed without a traceback, exit 2."""
+
+
+def _setup(args):
+    """Configuration and model, or UserError with a message naming the
+    file and key."""
+    from bikesim import bicycles, config
     from bikesim.model import Model
-    if not _cache_is_warm():
-        print("compiling the model (first run only, about 20 s)...",
-              flush=True)
+    from bikesim.parameters import ParameterError
     try:
-        params = load(args.bike)
-    except BicycleFileError as e:
-        print(f"bikesim: {e}", file=sys.stderr)
-        raise SystemExit(2)
-    return Model(params, integrator=args.integrator)
+        cfg = config.load(args.config, args.set)
+        params = bicycles.load(cfg["model"]["bicycle"])
+    except (config.ConfigError, bicycles.BicycleFileError, ParameterError) as e:
+        raise UserError(str(e)) from None
+    if not _cache_is_warm():
+        print("compiling the model, about 20 s, once (later runs load it from "
+              "numba's cache)...", file=sys.stderr, flush=True)
+    t = time.perf_counter()
+    model = Model(params, integrator=cfg["physics"]["integrator"])
+    return cfg, model, time.perf_counter() - t
 
 
-def ride(args) -> int:
-    import numpy as np
-
-    from bikesim import _core as core
-    from bikesim.model import Inputs, SolveError
+def cmd_run(args) -> int:
+    from bikesim.engine import Engine
+    from bikesim.log import open_log
+    from bikesim.progress import Progress
+    from bikesim.trace import Trace, TraceError
+    try:
+        trace = Trace.load(args.trace)
+    except TraceError as e:
+        raise UserError(str(e)) from None
+    if args.format:
+        args.set.append(f"log.format={args.format}")
+    if args.realtime:
+        args.set.append("run.realtime=true")
+    cfg, model, _ = _setup(args)
+    out = pathlib.Path(args.out)
+    if not out.parent.exists():
+        raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    duration = args.duration if args.duration is not None else trace.duration
+    if duration <= 0:
+        raise UserError(f"{args.trace}: the trace lasts {duration:g} s; give "
+                        "--duration")
+    log = open_log(out, cfg)
+    engine = Engine(model, cfg, trace, [log])
+    show = args.progress if args.progress is not None else sys.stderr.isatty()
+    progress = Progress() if show else None
     t0 = time.perf_counter()
-    model = _model(args)
-    dt = 1.0 / args.rate
-    state = model.state(speed=args.speed, lean=math.radians(args.lean))
-    speed_mode = "imposed" if args.imposed_speed else "free"
-    steps = int(round(args.seconds / dt))
-    every = max(1, int(round(args.print_every / dt)))
-    push_start, push_end = args.push_at, args.push_at + args.push_duration
-    print(f"bicycle {args.bike!r}, {args.speed:g} m/s ({speed_mode} speed), hands "
-          f"free; a {args.push:g} N push to the right at "
-          f"{args.push_at:g}-{push_end:g} s; {args.integrator} at "
-          f"{args.rate:g} Hz")
-    print(f"{'t s':>6} {'speed m/s':>9} {'lean deg':>9} {'steer deg':>9} "
-          f"{'yaw deg':>8} {'x m':>7} {'y m':>7} {'N_rear':>7} {'N_front':>7}")
-    fell = None
-    for k in range(steps + 1):
-        t = k * dt
-        push = args.push if push_start <= t < push_end else 0.0
-        inputs = Inputs(lateral_force=push, speed=args.speed,
-                        speed_mode=speed_mode)
-        y = state.vector.copy()          # the step's outputs describe this
-        try:
-            out = (model.step(state, inputs, dt) if k < steps
-                   else model.evaluate(state, inputs)[1])
-        except SolveError as e:
-            fell = f"the model could not go on at t = {t:.3f} s: {e}"
-            break
-        if k % every == 0 or k == steps:
-            print(f"{t:6.2f} {out[core.OUT_SPEED]:9.3f} "
-                  f"{math.degrees(y[core.LEAN]):9.3f} "
-                  f"{math.degrees(y[core.STEER]):9.3f} "
-                  f"{math.degrees(y[core.YAW]):8.2f} {y[core.X]:7.2f} "
-                  f"{y[core.Y]:7.2f} {out[core.OUT_REAR_NORMAL]:7.1f} "
-                  f"{out[core.OUT_FRONT_NORMAL]:7.1f}")
-        if abs(y[core.LEAN]) > FALL_LEAN:
-            fell = f"fell: lean passed 60 degrees at t = {t:.3f} s"
-            break
-        lifted = [w for w, k_ in (("rear", core.OUT_REAR_NORMAL),
-                                  ("front", core.OUT_FRONT_NORMAL))
-                  if out[k_] < 0]
-        if lifted:
-            fell = (f"fell: the {lifted[0]} wheel would lift off at t = "
-                    f"{t:.3f} s (normal force < 0; the rolling-contact model "
-                    "ends there)")
-            break
+    try:
+        result = engine.run(duration, progress=progress)
+    except KeyboardInterrupt:
+        engine.close()
+        if progress:
+            progress.close()
+        print(f"\ninterrupted at t = {engine.t:.3f} s; the log {out} keeps "
+              "what was run", file=sys.stderr)
+        return 130
+    finally:
+        engine.close()
+    if progress:
+        progress.update(result.sim_time, duration, result.wall_time, force=True)
+        progress.close()
     wall = time.perf_counter() - t0
-    if fell:
-        print(fell)
+    for e in result.events:
+        print(e)
+    speedup = result.sim_time / wall if wall > 0 else float("inf")
+    print(f"{result.sim_time:.3f} s simulated in {wall:.2f} s "
+          f"({speedup:.0f}x real time); log: {out}")
+    if result.stopped:
+        print(f"stopped early: {result.stopped}", file=sys.stderr)
         return 1
-    final = abs(math.degrees(state.lean))
-    verdict = ("recovered hands-free" if final < 1.0 else
-               "still leaning" if final < 30 else "falling")
-    print(f"{verdict}: lean {math.degrees(state.lean):.2f} deg after "
-          f"{args.seconds:g} s ({wall:.2f} s wall time, model included)")
     return 0
 
 
-def bench(args) -> int:
+class _Printer:
+    """Prints a table row every `every` seconds (the ride's display)."""
+
+    def __init__(self, every):
+        self.every = every
+        self.next = 0.0
+
+    def on_batch(self, batch):
+        from bikesim import _core as core
+        for k in range(len(batch.times)):
+            t = batch.times[k]
+            if t + 1e-9 < self.next:
+                continue
+            self.next += self.every
+            y, o = batch.states[k], batch.outputs[k]
+            print(f"{t:6.2f} {o[core.OUT_SPEED]:9.3f} "
+                  f"{math.degrees(y[core.LEAN]):9.3f} "
+                  f"{math.degrees(y[core.STEER]):9.3f} "
+                  f"{math.degrees(y[core.YAW]):8.2f} {y[core.X]:7.2f} "
+                  f"{y[core.Y]:7.2f} {o[core.OUT_REAR_NORMAL]:7.1f} "
+                  f"{o[core.OUT_FRONT_NORMAL]:7.1f}", flush=True)
+
+    def on_event(self, event):
+        if event.kind != "reset":
+            print(event, flush=True)
+
+    def close(self):
+        pass
+
+
+def cmd_ride(args) -> int:
+    from bikesim.engine import Engine, ZeroSource
+    if args.speed is not None:
+        args.set.append(f"initial.speed={args.speed}")
+    if args.imposed_speed:
+        args.set.append('modes.speed="imposed"')
+    cfg, model, _ = _setup(args)
+    source = ZeroSource(args.push, args.push_at, args.push_duration)
+    engine = Engine(model, cfg, source, [_Printer(args.print_every)])
+    print(f"bicycle {cfg['model']['bicycle']!r}, "
+          f"{cfg['initial']['speed']:g} m/s ({cfg['modes']['speed']} speed), "
+          f"hands free; a {args.push:g} N push to the right at "
+          f"{args.push_at:g} s for {args.push_duration:g} s; "
+          f"{cfg['physics']['integrator']} at {cfg['physics']['rate']:g} Hz"
+          f"{'' if args.fast else ', in real time'}")
+    print(f"{'t s':>6} {'speed m/s':>9} {'lean deg':>9} {'steer deg':>9} "
+          f"{'yaw deg':>8} {'x m':>7} {'y m':>7} {'N_rear':>7} {'N_front':>7}")
+    try:
+        result = engine.run(args.seconds, realtime=not args.fast)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted at t = {engine.t:.2f} s")
+        return 130
+    if result.stopped:
+        print(f"stopped: {result.stopped}")
+        return 1
+    lean = math.degrees(engine.state.lean)
+    verdict = ("recovered hands-free" if abs(lean) < 1.0 else
+               "still leaning" if abs(lean) < 30 else "falling")
+    print(f"{verdict}: lean {lean:.2f} deg after {args.seconds:g} s")
+    return 0
+
+
+def cmd_info(args) -> int:
+    import numba
+    import numpy
+
+    import bikesim
+    from bikesim import config
+    from bikesim.parameters import _carve
+    cfg, model, load_time = _setup(args)
+    print(f"bikesim {bikesim.__version__}, Python {platform.python_version()}, "
+          f"numpy {numpy.__version__}, numba {numba.__version__}", end="")
+    try:
+        import sympy
+        print(f", sympy {sympy.__version__} (can regenerate generated_eom/)")
+    except ImportError:
+        print(" (sympy not installed: riding does not need it)")
+    files = _cache_files()
+    print(f"numba cache: {len(files)} compiled functions cached "
+          f"({'warm' if _cache_is_warm() else 'cold: the next run compiles'}); "
+          f"model loaded in {load_time:.2f} s")
+    print("\nconfiguration in force:\n")
+    print(config.dumps(cfg))
+    p = model.params
+    print(f"bicycle {cfg['model']['bicycle']!r} (Meijaard 2007 parameters, SI):")
+    for name, value in p.bicycle.as_benchmark().items():
+        print(f"  {name:7s} = {value:.10g}")
+    r = p.rider
+    print(f"rider's upper body: mass {r.mass:g} kg at ({r.x:g}, {r.z:g}) m, "
+          f"hip ({r.hip_x:g}, {r.hip_z:g}) m, inertia Ixx {r.Ixx:g} Iyy "
+          f"{r.Iyy:g} Izz {r.Izz:g} Ixz {r.Ixz:g} kg m^2")
+    if r.mass > 0:
+        m, x, z, _ = _carve(p.bicycle, r)
+        print(f"rear frame without it: {m:g} kg at ({x:.4g}, {z:.4g}) m")
+    return 0
+
+
+def cmd_bench(args) -> int:
     from bikesim import bench as b
-    return b.main(["--seconds", str(args.seconds), "--repeats",
-                   str(args.repeats)])
+    return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)])
+
+
+def build_parser():
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--config", action="append", default=[],
+                        metavar="FILE", help="configuration file(s) over "
+                        "config/default.toml")
+    common.add_argument("--set", action="append", default=[],
+                        metavar="KEY=VALUE", help="override one key, e.g. "
+                        "--set initial.speed=4 (repeatable)")
+    ap = argparse.ArgumentParser(prog="bikesim", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", parents=[common], help="headless run of an input trace",
+                       description="Run an input trace (CSV, see the README) "
+                       "headless and log the ride.")
+    r.add_argument("trace", help="input trace, CSV")
+    r.add_argument("--out", required=True, help="log file (.csv, or .npz)")
+    r.add_argument("--format", choices=("csv", "npz"), help="log format "
+                   "(default: from the --out suffix, else the config)")
+    r.add_argument("--duration", type=float, help="seconds to run (default: "
+                   "to the trace's last time)")
+    r.add_argument("--realtime", action="store_true", help="pace to real time")
+    r.add_argument("--progress", dest="progress", action="store_true",
+                   default=None, help="show a progress bar (default: on a terminal)")
+    r.add_argument("--no-progress", dest="progress", action="store_false")
+    r.set_defaults(func=cmd_run)
+
+    d = sub.add_parser("ride", parents=[common], help="ride (now: headless, hands free)",
+                       description="Ride hands-free: push the bicycle sideways "
+                       "and watch it recover, or not, below the weave speed. "
+                       "Headless for now, printed as a table.")
+    d.add_argument("--speed", type=float, help="m/s (default: initial.speed, 5)")
+    d.add_argument("--imposed-speed", action="store_true", help="hold the speed")
+    d.add_argument("--push", type=float, default=50.0, help="lateral push, N")
+    d.add_argument("--push-at", type=float, default=1.0, help="s")
+    d.add_argument("--push-duration", type=float, default=0.2, help="s")
+    d.add_argument("--seconds", type=float, default=8.0)
+    d.add_argument("--print-every", type=float, default=0.5, help="s")
+    d.add_argument("--fast", action="store_true", help="as fast as possible, "
+                   "not in real time")
+    d.set_defaults(func=cmd_ride)
+
+    i = sub.add_parser("info", parents=[common], help="versions, configuration, "
+                       "bicycle, numba cache")
+    i.set_defaults(func=cmd_info)
+
+    b = sub.add_parser("bench", help="the model's speed")
+    b.add_argument("--seconds", type=float, default=20.0)
+    b.add_argument("--repeats", type=int, default=5)
+    b.set_defaults(func=cmd_bench)
+    return ap
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="bikesim", description=__doc__.split(
-        "\n\n")[0])
-    sub = ap.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("ride", help="a headless ride, printed as a table",
-                       description="Ride the bicycle hands-free without a "
-                       "screen: push it sideways and watch it recover (or "
-                       "not, below the weave speed).")
-    r.add_argument("--bike", default="benchmark",
-                   help="bicycle name in config/bicycles or a .toml path")
-    r.add_argument("--speed", type=float, default=5.0, help="m/s (default 5)")
-    r.add_argument("--lean", type=float, default=0.0,
-                   help="initial lean, degrees (positive right)")
-    r.add_argument("--imposed-speed", action="store_true",
-                   help="hold the speed (otherwise the bicycle coasts)")
-    r.add_argument("--push", type=float, default=50.0,
-                   help="lateral push on the saddle, N (default 50)")
-    r.add_argument("--push-at", type=float, default=1.0, help="s")
-    r.add_argument("--push-duration", type=float, default=0.2, help="s")
-    r.add_argument("--seconds", type=float, default=8.0)
-    r.add_argument("--rate", type=float, default=1000.0,
-                   help="physics rate, Hz (default 1000)")
-    r.add_argument("--integrator", choices=("rk4", "ab4"), default="rk4")
-    r.add_argument("--print-every", type=float, default=0.5, help="s")
-    r.set_defaults(func=ride)
-    b = sub.add_parser("bench", help="the model's speed (python -m bikesim.bench)")
-    b.add_argument("--seconds", type=float, default=20.0)
-    b.add_argument("--repeats", type=int, default=5)
-    b.set_defaults(func=bench)
-    args = ap.parse_args(argv)
-    if getattr(args, "rate", 1.0) <= 0 or getattr(args, "seconds", 1.0) <= 0:
-        ap.error("--rate and --seconds must be > 0")
-    return args.func(args)
+    args = build_parser().parse_args(argv)
+    for name in ("seconds", "duration", "print_every"):
+        v = getattr(args, name, None)
+        if v is not None and not v > 0:
+            print(f"bikesim: --{name.replace('_', '-')} {v}: expected > 0",
+                  file=sys.stderr)
+            return 2
+    try:
+        return args.func(args)
+    except UserError as e:
+        print(f"bikesim: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -241,16 +241,21 @@ class Model:
         return out
 
     def simulate(self, state: State, inputs: np.ndarray, dt: float):
-        """Run len(inputs) steps (inputs: rows of Inputs.as_array()).
-        Returns (states, outputs, completed): states has one more row than
-        inputs (the final state); completed < len(inputs) if a step failed
-        (its status is in outputs[completed, 'status'])."""
+        """Run len(inputs) steps (inputs: rows of Inputs.as_array()), in
+        numba. Returns (states, outputs, completed): states[k] is the state
+        at the start of step k and states[n] the final one; completed <
+        len(inputs) if a step failed (its status is in
+        outputs[completed, OUT_STATUS]). Continues the multistep history
+        when called again on the state it left."""
         inputs = np.ascontiguousarray(inputs, dtype=np.float64)
         n = inputs.shape[0]
         states = np.full((n + 1, core.N_STATE), np.nan)
         outs = np.full((n, core.N_OUT), np.nan)
+        if self._last is None or not np.array_equal(self._last, state.vector):
+            core.reset_history(self._work)
         done = core.simulate(state.vector, inputs, self.par, dt, states, outs,
-                             core.make_work(), self._method)
+                             self._work, self._method)
+        self._last = state.vector.copy() if done == n else None
         state.t += done * dt
         return states, outs, done
 

@@ -43,19 +43,37 @@ def test_unphysical_value_in_file_names_file_and_parameter(tmp_path):
 
 
 def test_headless_ride_recovers_at_5_m_s(capsys):
-    assert main(["ride", "--seconds", "6"]) == 0
+    assert main(["ride", "--fast", "--seconds", "6"]) == 0
     out = capsys.readouterr().out
     assert "recovered hands-free" in out
 
 
 def test_headless_ride_below_weave_speed_falls(capsys):
-    assert main(["ride", "--speed", "3", "--seconds", "6"]) == 1
-    assert "fell" in capsys.readouterr().out
+    assert main(["ride", "--fast", "--speed", "3", "--seconds", "6"]) == 1
+    out = capsys.readouterr().out
+    assert "lift_off" in out and "stopped" in out
+
+
+def test_info_shows_versions_config_bicycle_and_cache(capsys):
+    assert main(["info", "--set", "initial.speed=4"]) == 0
+    out = capsys.readouterr().out
+    assert "numba" in out and "numba cache:" in out
+    assert "speed = 4.0" in out           # the configuration in force
+    assert "IBxz    = 2.4" in out         # the bicycle
+    assert "rider's upper body: mass 30 kg" in out
+
+
+def test_help_on_every_subcommand():
+    for cmd in ("run", "ride", "info", "bench"):
+        r = subprocess.run([sys.executable, "-m", "bikesim", cmd, "--help"],
+                           capture_output=True, text=True)
+        assert r.returncode == 0 and "usage: bikesim " + cmd in r.stdout
 
 
 def test_bad_bicycle_name_is_a_clear_error_and_exit_2():
-    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--bike",
-                        "nosuchbike"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--fast",
+                        "--set", "model.bicycle=nosuchbike"],
+                       capture_output=True, text=True)
     assert r.returncode == 2
     assert "unknown bicycle 'nosuchbike'" in r.stderr
     assert "Traceback" not in r.stderr

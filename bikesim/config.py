@@ -1,0 +1,140 @@
+"""Configuration: ``config/default.toml`` overridden by ``--config FILE`` and
+``--set section.key=value``. Every key is checked: unknown keys, wrong types
+and out-of-range values are errors naming the key and the file."""
+
+from __future__ import annotations
+
+import copy
+import pathlib
+import tomllib
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DEFAULT_FILE = ROOT / "config" / "default.toml"
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be used; the message names file and key."""
+
+
+def _num(lo=None, hi=None, lo_open=False):
+    def check(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return "a number"
+        if lo is not None and (v <= lo if lo_open else v < lo):
+            return f"a number {'>' if lo_open else '>='} {lo}"
+        if hi is not None and v > hi:
+            return f"a number <= {hi}"
+        return None
+    return check
+
+
+def _choice(*options):
+    def check(v):
+        return None if v in options else "one of " + ", ".join(
+            repr(o) for o in options)
+    return check
+
+
+def _bool(v):
+    return None if isinstance(v, bool) else "true or false"
+
+
+def _str(v):
+    return None if isinstance(v, str) and v else "a non-empty string"
+
+
+# section -> key -> check (returns None when valid, else what was expected)
+SCHEMA = {
+    "physics": {"rate": _num(10.0, 100000.0), "integrator": _choice("rk4", "ab4")},
+    "model": {"bicycle": _str},
+    "initial": {"speed": _num(-50.0, 50.0), "lean": _num(-1.5, 1.5),
+                "steer": _num(-1.5, 1.5), "heading": _num(),
+                "x": _num(), "y": _num(), "lean_rate": _num(-20.0, 20.0),
+                "steer_rate": _num(-50.0, 50.0)},
+    "modes": {"steer": _choice("torque", "angle"),
+              "speed": _choice("free", "imposed")},
+    "events": {"fall_lean": _num(0.0, 1.5707963267948966, lo_open=True),
+               "friction": _num(0.0, 10.0, lo_open=True),
+               "on_fall": _choice("stop", "reset")},
+    "log": {"rate": _num(0.0, 100000.0, lo_open=True),
+            "format": _choice("csv", "npz"),
+            "flush_interval": _num(0.0, 3600.0)},
+    "run": {"realtime": _bool, "time_scale": _num(0.1, 10.0),
+            "max_catch_up": _num(0.0, 10.0, lo_open=True)},
+}
+
+
+def _read(path: pathlib.Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such configuration file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+
+
+def _merge(base: dict, extra: dict, source: str) -> None:
+    for section, table in extra.items():
+        if section not in SCHEMA:
+            raise ConfigError(f"{source}: unknown section [{section}]: "
+                              f"expected one of {', '.join(SCHEMA)}")
+        if not isinstance(table, dict):
+            raise ConfigError(f"{source}: {section} must be a table "
+                              f"[{section}]")
+        for key, value in table.items():
+            if key not in SCHEMA[section]:
+                raise ConfigError(
+                    f"{source}: unknown key {section}.{key}: expected one of "
+                    f"{', '.join(section + '.' + k for k in SCHEMA[section])}")
+            expected = SCHEMA[section][key](value)
+            if expected:
+                raise ConfigError(f"{source}: {section}.{key} = {value!r}: "
+                                  f"expected {expected}")
+            if isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            base[section][key] = value
+
+
+def _parse_set(item: str) -> tuple[str, str, object]:
+    if "=" not in item or "." not in item.split("=", 1)[0]:
+        raise ConfigError(f"--set {item}: expected section.key=value")
+    name, text = item.split("=", 1)
+    section, key = name.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()          # a bare word: a string
+    return section, key, value
+
+
+def load(config_files=(), sets=()) -> dict:
+    """The configuration in force: defaults, then each file, then each
+    --set (later ones win)."""
+    cfg = {s: {} for s in SCHEMA}
+    _merge(cfg, _read(DEFAULT_FILE), str(DEFAULT_FILE))
+    missing = [f"{s}.{k}" for s in SCHEMA for k in SCHEMA[s] if k not in cfg[s]]
+    if missing:
+        raise ConfigError(f"{DEFAULT_FILE}: missing {', '.join(missing)}")
+    for f in config_files:
+        _merge(cfg, _read(pathlib.Path(f)), str(f))
+    for item in sets:
+        section, key, value = _parse_set(item)
+        _merge(cfg, {section: {key: value}}, f"--set {item}")
+    return copy.deepcopy(cfg)
+
+
+def dumps(cfg: dict) -> str:
+    """TOML text of a configuration (for ``bikesim info``)."""
+    lines = []
+    for section, table in cfg.items():
+        lines.append(f"[{section}]")
+        for key, value in table.items():
+            if isinstance(value, bool):
+                text = "true" if value else "false"
+            elif isinstance(value, str):
+                text = f'"{value}"'
+            else:
+                text = repr(value)
+            lines.append(f"{key} = {text}")
+        lines.append("")
+    return "\n".join(lines)

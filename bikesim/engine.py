@@ -1,0 +1,395 @@
+"""The riding loop: one engine for every way of running.
+
+Data flows one way: an input source (trace, keyboard, device) gives input
+rows for the coming steps -> the rider stage applies the controls (mode
+switches without a jump) -> the model steps (fixed step, batched in numba) ->
+each batch of steps (state at each step's start, its inputs and outputs) and
+the events found in it are published to the listeners (logger, HUD,
+renderer). The engine is the one place that knows about time: ``Pacer``
+paces it to a clock ("Fix your timestep": accumulator, bounded catch-up,
+interpolation factor).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from bikesim import _core as core
+from bikesim.model import STATUS_TEXT, Model, State
+from generated_eom.whipple import points
+
+# the parts of the bicycle and rider checked against the ground (rows of
+# generated points(): wheel centres, rear frame, upper body, front frame)
+_BODY_ROWS = (0, 1, 2, 3, 4)
+HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the engine detected: fall, lift_off, skid, solve_failed,
+    reset, dropped_time."""
+    time: float
+    kind: str
+    message: str
+    values: dict = field(default_factory=dict)
+
+    def __str__(self):
+        return f"t = {self.time:.3f} s: {self.kind}: {self.message}"
+
+
+@dataclass
+class Batch:
+    """Consecutive steps: times (n), states at each step's start (n x
+    N_STATE), their inputs (n x N_INPUT) and outputs (n x N_OUT)."""
+    times: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    outputs: np.ndarray
+    events: list
+
+
+class Listener:
+    """Receives what the engine publishes. Override what you need."""
+
+    def on_batch(self, batch: Batch) -> None:
+        pass
+
+    def on_event(self, event: Event) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+class ZeroSource:
+    """No rider input: hands free (optionally a push)."""
+
+    def __init__(self, push=0.0, push_at=0.0, push_duration=0.0):
+        self.push, self.push_at = push, push_at
+        self.push_end = push_at + push_duration
+        self.duration = None
+
+    def inputs(self, t0, dt, n, steer_mode=0.0, speed_mode=0.0):
+        u = np.zeros((n, core.N_INPUT))
+        t = t0 + dt * np.arange(n)
+        u[:, core.IN_LATERAL_FORCE] = np.where(
+            (t >= self.push_at) & (t < self.push_end), self.push, 0.0)
+        u[:, core.IN_STEER_MODE] = steer_mode
+        u[:, core.IN_SPEED_MODE] = speed_mode
+        return u
+
+
+@njit(cache=True)
+def lowest_heights(states, par, out):
+    """Height above the ground (m) of the lowest body part, per state."""
+    q = np.zeros(5)
+    pts = np.zeros((6, 3))
+    for k in range(states.shape[0]):
+        q[0] = states[k, core.LEAN]
+        q[1] = states[k, core.PITCH]
+        q[2] = states[k, core.STEER]
+        q[3] = states[k, core.XI]
+        q[4] = states[k, core.UPPER_LEAN]
+        points(q, par, pts)
+        low = np.inf
+        for i in range(5):
+            h = -pts[i, 2]
+            if h < low:
+                low = h
+        out[k] = low
+
+
+class Pacer:
+    """Fixed physics step against a monotonic clock.
+
+    frame() says how many steps to run now: real time since the last frame,
+    times time_scale, is added to an accumulator and whole steps are taken
+    from it. A late frame catches up, but at most max_catch_up of simulated
+    time per frame; beyond that the real time is dropped and counted in
+    dropped_time. alpha (0..1) is the fraction of a step left over, for the
+    renderer to interpolate between the last two states."""
+
+    def __init__(self, dt, clock=time.monotonic, time_scale=1.0,
+                 max_catch_up=0.25):
+        self.dt = dt
+        self.clock = clock
+        self.time_scale = time_scale
+        self.max_steps = max(1, int(max_catch_up / dt))
+        self.accumulator = 0.0
+        self.dropped_time = 0.0
+        self.paused = False
+        self._last = None
+
+    def set_time_scale(self, scale):
+        if not 0.1 <= scale <= 10.0:
+            raise ValueError(f"time scale {scale}: expected 0.1 to 10")
+        self.time_scale = scale
+
+    def frame(self) -> int:
+        now = self.clock()
+        if self._last is None or self.paused:
+            self._last = now
+            return 0
+        self.accumulator += (now - self._last) * self.time_scale
+        self._last = now
+        steps = int(self.accumulator / self.dt + 1e-9)
+        if steps > self.max_steps:
+            self.dropped_time += (steps - self.max_steps) * self.dt
+            self.accumulator -= (steps - self.max_steps) * self.dt
+            steps = self.max_steps
+        self.accumulator = max(0.0, self.accumulator - steps * self.dt)
+        return steps
+
+    @property
+    def alpha(self) -> float:
+        return min(1.0, self.accumulator / self.dt)
+
+
+@dataclass
+class RunResult:
+    steps: int
+    sim_time: float
+    wall_time: float
+    events: list
+    stopped: str | None        # why the run ended early, None if it did not
+    dropped_time: float = 0.0
+
+
+class Engine:
+    """Steps a Model from an input source, publishing to listeners."""
+
+    def __init__(self, model: Model, cfg: dict, source, listeners=()):
+        self.model = model
+        self.cfg = cfg
+        self.source = source
+        self.listeners = list(listeners)
+        self.dt = 1.0 / cfg["physics"]["rate"]
+        self.t = 0.0
+        self.steps = 0
+        self.paused = False
+        self.stopped: str | None = None
+        self.events: list[Event] = []
+        self._steer_override = None     # None: the source decides
+        self._speed_override = None
+        self._hold = None               # (t0, steer0, rate0) while holding
+        self._held_speed = None
+        self._conditions = {}           # edge detection of lift-off/skid
+        self._heights = np.zeros(0)
+        self.state = self._initial_state()
+
+    # --- state
+    def _initial_state(self) -> State:
+        c = self.cfg["initial"]
+        return self.model.state(
+            speed=c["speed"], lean=c["lean"], steer=c["steer"],
+            yaw=c["heading"], x=c["x"], y=c["y"], lean_rate=c["lean_rate"],
+            steer_rate=c["steer_rate"])
+
+    def reset(self):
+        """Back to the initial condition; time goes on."""
+        self.state = self._initial_state()
+        self._hold = None
+        self._held_speed = None
+        self._conditions.clear()
+        self._emit(Event(self.t, "reset", "back to the initial condition"))
+
+    # --- controls
+    def pause(self):
+        self.paused = True
+
+    def resume(self):
+        self.paused = False
+
+    def single_step(self):
+        """One physics step, also while paused."""
+        return self.advance(1, force=True)
+
+    def switch_steer_mode(self, mode: str):
+        """"angle": the steer is caught where it is and brought to rest
+        smoothly (no jump in angle or rate) unless the source commands an
+        angle; "torque": the steer is freed as it is."""
+        if mode not in ("torque", "angle"):
+            raise ValueError(f"steer mode {mode!r}: expected torque or angle")
+        self._steer_override = mode
+        self._hold = ((self.t, self.state.steer, self.state.steer_rate)
+                      if mode == "angle" else None)
+
+    def switch_speed_mode(self, mode: str):
+        """"imposed": hold the current speed; "free": let it go."""
+        if mode not in ("free", "imposed"):
+            raise ValueError(f"speed mode {mode!r}: expected free or imposed")
+        self._speed_override = mode
+        self._held_speed = (self.state.rear_wheel_rate * self.model.rR
+                            if mode == "imposed" else None)
+
+    @property
+    def steer_mode(self):
+        return self._steer_override or self.cfg["modes"]["steer"]
+
+    # --- the rider stage: controls applied on the source's inputs
+    def _inputs(self, n):
+        modes = self.cfg["modes"]
+        u = self.source.inputs(self.t, self.dt, n,
+                               1.0 if modes["steer"] == "angle" else 0.0,
+                               1.0 if modes["speed"] == "imposed" else 0.0)
+        if self._steer_override == "torque":
+            u[:, core.IN_STEER_MODE] = 0.0
+        elif self._steer_override == "angle":
+            from_source = u[:, core.IN_STEER_MODE] > 0.5
+            u[:, core.IN_STEER_MODE] = 1.0
+            if self._hold is not None:
+                t0, d0, r0 = self._hold
+                tau = HOLD_TIME_CONSTANT
+                s = (self.t + self.dt * np.arange(n) - t0)
+                e = np.exp(-s / tau)
+                hold = ~from_source
+                u[hold, core.IN_STEER_ANGLE] = (d0 + r0 * tau * (1 - e))[hold]
+                u[hold, core.IN_STEER_RATE] = (r0 * e)[hold]
+                u[hold, core.IN_STEER_ACCEL] = (-r0 / tau * e)[hold]
+        if self._speed_override == "free":
+            u[:, core.IN_SPEED_MODE] = 0.0
+        elif self._speed_override == "imposed":
+            u[:, core.IN_SPEED_MODE] = 1.0
+            u[:, core.IN_SPEED] = self._held_speed
+            u[:, core.IN_SPEED_RATE] = 0.0
+        return u
+
+    # --- stepping
+    def advance(self, n: int, force=False) -> list:
+        """Run up to n physics steps (fewer if the run stops); returns the
+        events found."""
+        if self.stopped or n <= 0 or (self.paused and not force):
+            return []
+        found = []
+        while n > 0 and not self.stopped:
+            u = self._inputs(n)
+            states, outs, done = self.model.simulate(self.state, u, self.dt)
+            events, keep, stop = self._detect(states, outs, done, u)
+            for e in events:           # first, so a batch's rows see them
+                self._emit(e)
+                found.append(e)
+            if keep > 0:
+                times = self.t + self.dt * np.arange(keep)
+                batch = Batch(times, states[:keep], u[:keep], outs[:keep],
+                              events)
+                for listener in self.listeners:
+                    listener.on_batch(batch)
+            self.t += keep * self.dt
+            self.steps += keep
+            n -= keep
+            if stop == "fall" and self.cfg["events"]["on_fall"] == "reset":
+                self.reset()
+                if keep == 0:
+                    break
+            elif stop is not None:
+                self.stopped = stop
+            else:
+                self.state = State(states[keep].copy(), self.t)
+        return found
+
+    def _detect(self, states, outs, done, u):
+        """Events in a simulated batch: (events, steps to keep, stop)."""
+        ev_cfg = self.cfg["events"]
+        n_ok = done
+        events = []
+        stop = None
+        keep = n_ok
+        lean = states[:n_ok, core.LEAN]
+        if len(self._heights) < n_ok:
+            self._heights = np.zeros(n_ok)
+        heights = self._heights[:n_ok]
+        lowest_heights(states[:n_ok], self.model.par, heights)
+        fallen = (np.abs(lean) > ev_cfg["fall_lean"]) | (heights < 0.0)
+        if fallen.any():
+            k = int(np.argmax(fallen))
+            why = (f"lean {math.degrees(lean[k]):.1f} degrees passed "
+                   f"{math.degrees(ev_cfg['fall_lean']):.0f}"
+                   if abs(lean[k]) > ev_cfg["fall_lean"] else
+                   f"a part of the bicycle or rider is {-heights[k]:.3f} m "
+                   "below the ground")
+            events.append(Event(self.t + k * self.dt, "fall", why,
+                                {"lean": float(lean[k]),
+                                 "lowest_height": float(heights[k])}))
+            keep = k + 1
+            stop = "fall"
+        o = outs[:keep]
+        mu = ev_cfg["friction"]
+        for wheel, n_idx, l_idx in (
+                ("rear", core.OUT_REAR_NORMAL, core.OUT_REAR_LATERAL),
+                ("front", core.OUT_FRONT_NORMAL, core.OUT_FRONT_LATERAL)):
+            normal, lateral = o[:, n_idx], o[:, l_idx]
+            lift = normal < 0.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(normal > 0, np.abs(lateral) / normal, np.inf)
+            skid = ~lift & (ratio > mu)
+            for kind, mask, text in (
+                    ("lift_off", lift, "normal force {n:.1f} N < 0: the "
+                     "{w} wheel would lift off"),
+                    ("skid", skid, "lateral/normal force {r:.2f} > {mu}: the "
+                     "{w} wheel would skid")):
+                key = (kind, wheel)
+                prev = self._conditions.get(key, False)
+                starts = np.flatnonzero(mask & ~np.concatenate(([prev], mask[:-1])))
+                for k in starts:
+                    events.append(Event(
+                        self.t + k * self.dt, kind,
+                        text.format(n=normal[k], r=ratio[k], mu=mu, w=wheel),
+                        {"wheel": wheel, "normal": float(normal[k]),
+                         "lateral": float(lateral[k])}))
+                if len(mask):
+                    self._conditions[key] = bool(mask[-1])
+        if done < len(u) and stop is None:
+            status = int(outs[done, core.OUT_STATUS])
+            events.append(Event(self.t + done * self.dt, "solve_failed",
+                                STATUS_TEXT.get(status, f"status {status}"),
+                                {"status": status}))
+            stop = "solve_failed"
+        events.sort(key=lambda e: e.time)
+        return events, keep, stop
+
+    def _emit(self, event):
+        self.events.append(event)
+        for listener in self.listeners:
+            listener.on_event(event)
+
+    # --- running
+    def run(self, duration=None, realtime=None, clock=time.monotonic,
+            sleep=time.sleep, progress=None, chunk=1.0) -> RunResult:
+        """Run for duration seconds of simulated time (default: the source's
+        duration), as fast as possible or paced to the clock."""
+        if duration is None:
+            duration = self.source.duration
+        if duration is None:
+            raise ValueError("a run needs a duration")
+        realtime = (self.cfg["run"]["realtime"] if realtime is None
+                    else realtime)
+        total = int(round(duration / self.dt))
+        wall0 = clock()
+        pacer = None
+        if realtime:
+            pacer = Pacer(self.dt, clock, self.cfg["run"]["time_scale"],
+                          self.cfg["run"]["max_catch_up"])
+            pacer.frame()
+        per_chunk = max(1, int(round(chunk / self.dt)))
+        target = self.steps + total
+        while self.steps < target and not self.stopped:
+            if pacer is None:
+                self.advance(min(per_chunk, target - self.steps))
+            else:
+                sleep(0.005)
+                self.advance(min(pacer.frame(), target - self.steps))
+            if progress is not None:
+                progress.update(self.steps * self.dt, total * self.dt,
+                                clock() - wall0)
+        dropped = pacer.dropped_time if pacer else 0.0
+        return RunResult(self.steps, self.steps * self.dt, clock() - wall0,
+                         list(self.events), self.stopped, dropped)
+
+    def close(self):
+        for listener in self.listeners:
+            listener.close()

@@ -1,0 +1,168 @@
+"""Run logs: CSV (default) or NPZ, one row per output sample.
+
+Columns (units in the README): time, the state, derived speeds, the inputs
+in force (steer and drive torque applied or, when imposed, required),
+contact forces, energy, constraint residuals, and the events since the
+previous row. A headless run's log is byte-identical across repeated runs
+(floats written in Python's shortest round-trip form). The CSV is flushed
+every flush_interval seconds of wall time and on close, so an interrupted
+run keeps what it had; NPZ is written on close (Ctrl-C included).
+"""
+
+from __future__ import annotations
+
+import io
+import pathlib
+import time
+import zipfile
+
+import numpy as np
+
+from bikesim import _core as core
+from bikesim.engine import Listener
+from bikesim.model import STATE_NAMES
+
+# (column, source, index): source "s" state, "o" outputs, "u" inputs
+COLUMNS = (
+    [(n, "s", i) for i, n in enumerate(STATE_NAMES)]
+    + [("speed", "o", core.OUT_SPEED), ("lateral_speed", "o", core.OUT_LATERAL_SPEED),
+       ("yaw_rate", "o", core.OUT_YAW_RATE), ("pitch_rate", "o", core.OUT_PITCH_RATE),
+       ("front_wheel_rate", "o", core.OUT_FRONT_WHEEL_RATE),
+       ("lean_accel", "o", core.OUT_LEAN_ACCEL), ("steer_accel", "o", core.OUT_STEER_ACCEL),
+       ("steer_torque", "o", core.OUT_STEER_TORQUE),
+       ("handlebar_torque", "u", core.IN_HANDLEBAR_TORQUE),
+       ("roll_torque", "u", core.IN_ROLL_TORQUE),
+       ("lateral_force", "u", core.IN_LATERAL_FORCE),
+       ("drive_torque", "o", core.OUT_DRIVE_TORQUE),
+       ("brake_front", "u", core.IN_BRAKE_FRONT), ("brake_rear", "u", core.IN_BRAKE_REAR),
+       ("hip_torque", "o", core.OUT_HIP_TORQUE),
+       ("steer_mode", "u", core.IN_STEER_MODE), ("speed_mode", "u", core.IN_SPEED_MODE),
+       ("rear_longitudinal_force", "o", core.OUT_REAR_LONGITUDINAL),
+       ("rear_lateral_force", "o", core.OUT_REAR_LATERAL),
+       ("rear_normal_force", "o", core.OUT_REAR_NORMAL),
+       ("front_longitudinal_force", "o", core.OUT_FRONT_LONGITUDINAL),
+       ("front_lateral_force", "o", core.OUT_FRONT_LATERAL),
+       ("front_normal_force", "o", core.OUT_FRONT_NORMAL),
+       ("kinetic_energy", "o", core.OUT_KINETIC),
+       ("potential_energy", "o", core.OUT_POTENTIAL),
+       ("energy", "o", core.OUT_ENERGY),
+       ("residual_height", "o", core.OUT_RESIDUAL_HEIGHT),
+       ("residual_lowest", "o", core.OUT_RESIDUAL_LOWEST)])
+NAMES = ["time"] + [c for c, _, _ in COLUMNS] + ["events"]
+_S = np.array([i for _, s, i in COLUMNS if s == "s"])
+
+
+def _table(batch, rows):
+    """The logged columns of the chosen step indices (rows x columns)."""
+    parts = {"s": batch.states, "o": batch.outputs, "u": batch.inputs}
+    out = np.empty((len(rows), len(COLUMNS) + 1))
+    out[:, 0] = batch.times[rows]
+    for j, (_, src, i) in enumerate(COLUMNS, start=1):
+        out[:, j] = parts[src][rows, i]
+    return out
+
+
+class _Sampler(Listener):
+    """Picks the steps to log (every physics_rate / log_rate steps) and
+    collects the events that happened since the previous row."""
+
+    def __init__(self, physics_rate, log_rate):
+        self.every = max(1, int(round(physics_rate / log_rate)))
+        self.count = 0
+        self.pending = []
+
+    def on_event(self, event):
+        self.pending.append((event.time, event.kind))
+
+    def rows(self, batch):
+        """Regular rows, plus a row at each step where an event happened."""
+        n = len(batch.times)
+        first = (-self.count) % self.every
+        self.count += n
+        rows = np.arange(first, n, self.every)
+        if batch.events and n:
+            dt = (batch.times[1] - batch.times[0]) if n > 1 else 1.0
+            at = [int(round((e.time - batch.times[0]) / dt)) for e in batch.events]
+            rows = np.union1d(rows, [k for k in at if 0 <= k < n])
+        return rows.astype(np.int64)
+
+
+class CsvLog(_Sampler):
+    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5):
+        super().__init__(physics_rate, log_rate)
+        self.path = pathlib.Path(path)
+        self.file = open(self.path, "w", newline="")
+        self.file.write(",".join(NAMES) + "\n")
+        self.file.flush()
+        self.flush_interval = flush_interval
+        self._flushed = time.monotonic()
+
+    def on_batch(self, batch):
+        rows = self.rows(batch)
+        if len(rows) == 0:
+            return
+        buf = io.StringIO()
+        for row in _table(batch, rows).tolist():
+            # events go to the first row at or after them
+            here = [k for et, k in self.pending if et <= row[0] + 1e-9]
+            if here:
+                self.pending = [(et, k) for et, k in self.pending
+                                if et > row[0] + 1e-9]
+            buf.write(",".join(map(repr, row)) + "," + ";".join(here) + "\n")
+        self.file.write(buf.getvalue())
+        now = time.monotonic()
+        if now - self._flushed >= self.flush_interval:
+            self.file.flush()
+            self._flushed = now
+
+    def close(self):
+        if not self.file.closed:
+            self.file.flush()
+            self.file.close()
+
+
+class NpzLog(_Sampler):
+    """Columns as arrays in a .npz (deterministic: fixed zip timestamps)."""
+
+    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5):
+        super().__init__(physics_rate, log_rate)
+        self.path = pathlib.Path(path)
+        self.tables = []
+        self.event_log = []
+        self._closed = False
+
+    def on_batch(self, batch):
+        rows = self.rows(batch)
+        if len(rows):
+            self.tables.append(_table(batch, rows))
+
+    def on_event(self, event):
+        self.event_log.append((event.time, event.kind, event.message))
+        super().on_event(event)
+
+    def close(self):
+        if self._closed:
+            return
+        self._closed = True
+        table = (np.concatenate(self.tables) if self.tables
+                 else np.zeros((0, len(COLUMNS) + 1)))
+        arrays = {name: table[:, j] for j, name in enumerate(NAMES[:-1])}
+        arrays["event_time"] = np.array([e[0] for e in self.event_log], float)
+        arrays["event_kind"] = np.array([e[1] for e in self.event_log], str)
+        arrays["event_message"] = np.array([e[2] for e in self.event_log], str)
+        with zipfile.ZipFile(self.path, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name, arr in arrays.items():
+                info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                with zf.open(info, "w", force_zip64=True) as f:
+                    np.lib.format.write_array(f, np.ascontiguousarray(arr),
+                                              allow_pickle=False)
+
+
+def open_log(path, cfg):
+    fmt = cfg["log"]["format"]
+    if str(path).endswith(".npz"):
+        fmt = "npz"
+    cls = NpzLog if fmt == "npz" else CsvLog
+    return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
+               cfg["log"]["flush_interval"])
