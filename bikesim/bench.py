@@ -61,11 +61,41 @@ def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4")):
     return rows, rhs_cost
 
 
+def ride_benchmark(integrator, seconds=60.0, repeats=3):
+    """Wall time of a headless engine run with a 100 Hz CSV log, and of the
+    same steps bare (model.simulate alone)."""
+    import pathlib
+    import tempfile
+
+    from bikesim import config
+    from bikesim.engine import Engine, ZeroSource
+    from bikesim.log import open_log
+    cfg = config.load(sets=[f'physics.integrator="{integrator}"'])
+    model = Model(integrator=integrator)
+    tmp = pathlib.Path(tempfile.mkdtemp())
+
+    def engine_run():
+        log = open_log(tmp / "bench.csv", cfg)
+        eng = Engine(model, cfg, ZeroSource(50.0, 1.0, 0.2), [log])
+        eng.run(seconds)
+        eng.close()
+    n = int(round(seconds * cfg["physics"]["rate"]))
+    inputs = np.tile(Inputs().as_array(), (n, 1))
+
+    def bare():
+        model.simulate(model.state(speed=5.0), inputs, 1e-3)
+    engine_run()
+    return _best(engine_run, repeats), _best(bare, repeats)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0,
                     help="simulated seconds per repeat (default 20)")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--ride", action="store_true",
+                    help="also time a 60 s headless ride through the engine "
+                    "with logging")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     Model()
@@ -77,6 +107,14 @@ def main(argv=None):
         print(f"  {name}: {us:6.3f} us/step  {factor:7.0f} x real time")
     print(f"  one RHS evaluation: {rhs_cost[False]:.3f} us "
           f"({rhs_cost[True]:.3f} us with contact forces, torques, energy)")
+    if args.ride:
+        print("headless 60 s ride at 1 kHz, CSV log at 100 Hz, events on:")
+        for name in ("rk4", "ab4"):
+            ride, bare = ride_benchmark(name, repeats=args.repeats)
+            print(f"  {name}: {ride:.3f} s ({60 / ride:.0f}x real time); "
+                  f"bare steps {bare:.3f} s ({60 / bare:.0f}x): loop and "
+                  f"logging {ride - bare:.3f} s = {(ride - bare) / bare:.0%} "
+                  "of the physics")
     return 0
 
 

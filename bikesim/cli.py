@@ -29,6 +29,19 @@ def _cache_is_warm() -> bool:
     return any(p.name.startswith("_core.simulate-") for p in _cache_files())
 
 
+def _stop_summary(result) -> str:
+    """Why a run stopped, in words, with what came before it."""
+    last = next((e for e in reversed(result.events)
+                 if e.kind in ("fall", "solve_failed")), None)
+    text = f"stopped at t = {last.time:.3f} s: {last.message}" if last else \
+        f"stopped: {result.stopped}"
+    lift = next((e for e in result.events if e.kind == "lift_off"), None)
+    if result.stopped == "solve_failed" and lift is not None:
+        text += (f" (the {lift.values['wheel']} wheel had lost contact at "
+                 f"t = {lift.time:.3f} s: the bicycle was falling)")
+    return text
+
+
 class UserError(Exception):
     """A mistake in the user's input: printed without a traceback, exit 2."""
 
@@ -99,17 +112,27 @@ def cmd_run(args) -> int:
     print(f"{result.sim_time:.3f} s simulated in {wall:.2f} s "
           f"({speedup:.0f}x real time); log: {out}")
     if result.stopped:
-        print(f"stopped early: {result.stopped}", file=sys.stderr)
+        print(_stop_summary(result), file=sys.stderr)
         return 1
     return 0
 
 
 class _Printer:
-    """Prints a table row every `every` seconds (the ride's display)."""
+    """The ride's display: a table row every `every` seconds, with the
+    events in time order between the rows."""
 
     def __init__(self, every):
         self.every = every
         self.next = 0.0
+        self.pending = []
+
+    def on_event(self, event):
+        if event.kind != "reset":
+            self.pending.append(event)
+
+    def _events_until(self, t):
+        while self.pending and self.pending[0].time <= t + 1e-9:
+            print(self.pending.pop(0), flush=True)
 
     def on_batch(self, batch):
         from bikesim import _core as core
@@ -117,6 +140,7 @@ class _Printer:
             t = batch.times[k]
             if t + 1e-9 < self.next:
                 continue
+            self._events_until(t)
             self.next += self.every
             y, o = batch.states[k], batch.outputs[k]
             print(f"{t:6.2f} {o[core.OUT_SPEED]:9.3f} "
@@ -125,13 +149,10 @@ class _Printer:
                   f"{math.degrees(y[core.YAW]):8.2f} {y[core.X]:7.2f} "
                   f"{y[core.Y]:7.2f} {o[core.OUT_REAR_NORMAL]:7.1f} "
                   f"{o[core.OUT_FRONT_NORMAL]:7.1f}", flush=True)
-
-    def on_event(self, event):
-        if event.kind != "reset":
-            print(event, flush=True)
+        self._events_until(batch.times[-1])
 
     def close(self):
-        pass
+        self._events_until(float("inf"))
 
 
 def cmd_ride(args) -> int:
@@ -142,7 +163,8 @@ def cmd_ride(args) -> int:
         args.set.append('modes.speed="imposed"')
     cfg, model, _ = _setup(args)
     source = ZeroSource(args.push, args.push_at, args.push_duration)
-    engine = Engine(model, cfg, source, [_Printer(args.print_every)])
+    printer = _Printer(args.print_every)
+    engine = Engine(model, cfg, source, [printer])
     print(f"bicycle {cfg['model']['bicycle']!r}, "
           f"{cfg['initial']['speed']:g} m/s ({cfg['modes']['speed']} speed), "
           f"hands free; a {args.push:g} N push to the right at "
@@ -156,8 +178,10 @@ def cmd_ride(args) -> int:
     except KeyboardInterrupt:
         print(f"\ninterrupted at t = {engine.t:.2f} s")
         return 130
+    finally:
+        printer.close()
     if result.stopped:
-        print(f"stopped: {result.stopped}")
+        print(_stop_summary(result))
         return 1
     lean = math.degrees(engine.state.lean)
     verdict = ("recovered hands-free" if abs(lean) < 1.0 else
@@ -203,7 +227,8 @@ def cmd_info(args) -> int:
 
 def cmd_bench(args) -> int:
     from bikesim import bench as b
-    return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)])
+    return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
+                  + (["--ride"] if args.ride else []))
 
 
 def build_parser():
@@ -254,6 +279,8 @@ def build_parser():
     b = sub.add_parser("bench", help="the model's speed")
     b.add_argument("--seconds", type=float, default=20.0)
     b.add_argument("--repeats", type=int, default=5)
+    b.add_argument("--ride", action="store_true", help="also a 60 s headless "
+                   "ride through the engine with logging")
     b.set_defaults(func=cmd_bench)
     return ap
 
@@ -271,6 +298,9 @@ def main(argv=None) -> int:
     except UserError as e:
         print(f"bikesim: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:          # output piped into head, say
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":
