@@ -111,6 +111,9 @@ def cmd_run(args) -> int:
     speedup = result.sim_time / wall if wall > 0 else float("inf")
     print(f"{result.sim_time:.3f} s simulated in {wall:.2f} s "
           f"({speedup:.0f}x real time); log: {out}")
+    if result.dropped_time > 0:
+        print(f"the machine could not keep up: {result.dropped_time:.3f} s of "
+              "real time dropped (physics time is never dropped)")
     if result.stopped:
         print(_stop_summary(result), file=sys.stderr)
         return 1

@@ -32,7 +32,7 @@ HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
 @dataclass(frozen=True)
 class Event:
     """Something the engine detected: fall, lift_off, skid, solve_failed,
-    reset, dropped_time."""
+    reset."""
     time: float
     kind: str
     message: str
@@ -180,6 +180,7 @@ class Engine:
         self._held_speed = None
         self._conditions = {}           # edge detection of lift-off/skid
         self._heights = np.zeros(0)
+        self.pacer: Pacer | None = None   # while a paced run goes on
         self.state = self._initial_state()
 
     # --- state
@@ -204,6 +205,14 @@ class Engine:
 
     def resume(self):
         self.paused = False
+
+    def set_time_scale(self, scale: float):
+        """Slow motion (0.1) to fast (10) for paced runs."""
+        if not 0.1 <= scale <= 10.0:
+            raise ValueError(f"time scale {scale}: expected 0.1 to 10")
+        self.cfg["run"]["time_scale"] = scale
+        if self.pacer is not None:
+            self.pacer.set_time_scale(scale)
 
     def single_step(self):
         """One physics step, also while paused."""
@@ -372,8 +381,9 @@ class Engine:
         wall0 = clock()
         pacer = None
         if realtime:
-            pacer = Pacer(self.dt, clock, self.cfg["run"]["time_scale"],
-                          self.cfg["run"]["max_catch_up"])
+            pacer = self.pacer = Pacer(self.dt, clock,
+                                       self.cfg["run"]["time_scale"],
+                                       self.cfg["run"]["max_catch_up"])
             pacer.frame()
         per_chunk = max(1, int(round(chunk / self.dt)))
         target = self.steps + total
@@ -387,6 +397,7 @@ class Engine:
                 progress.update(self.steps * self.dt, total * self.dt,
                                 clock() - wall0)
         dropped = pacer.dropped_time if pacer else 0.0
+        self.pacer = None
         return RunResult(self.steps, self.steps * self.dt, clock() - wall0,
                          list(self.events), self.stopped, dropped)
 

@@ -76,3 +76,37 @@ def test_engine_paced_run_follows_the_fake_clock():
     assert r.wall_time == pytest.approx(0.5, abs=0.021)
     assert r.dropped_time == 0.0
     assert len(slept) == pytest.approx(25, abs=1)
+
+
+def test_engine_time_scale_control_reaches_the_pacer():
+    clock = FakeClock()
+    cfg = config.load()
+    eng = Engine(Model(), cfg, ZeroSource())
+    calls = []
+
+    def sleep(s):
+        if len(calls) == 5:
+            eng.set_time_scale(0.1)      # slow motion mid-run
+        calls.append(eng.steps)
+        clock.now += 0.01
+
+    eng.run(0.1, realtime=True, clock=clock, sleep=sleep)
+    steps_per_frame = [b - a for a, b in zip(calls, calls[1:])]
+    assert steps_per_frame[1] == 10       # 10 ms of real time, 1 kHz
+    assert steps_per_frame[-1] == 1       # a tenth of that in slow motion
+    with pytest.raises(ValueError):
+        eng.set_time_scale(0.01)
+
+
+def test_progress_bar_shows_time_speedup_and_eta():
+    import io
+
+    from bikesim.progress import Progress
+    buf = io.StringIO()
+    p = Progress(buf, interval=0.0)
+    p.update(15.0, 60.0, 0.1)
+    p.close()
+    text = buf.getvalue()
+    assert "15.00 / 60.00 s" in text
+    assert "150x real time" in text
+    assert "ETA    0.3 s" in text
