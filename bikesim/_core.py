@@ -25,7 +25,7 @@ from generated_eom.whipple import (
 
 # Changed by `python -m bikesim.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "b774c4a9e5b49a2a"
+GENERATED_FINGERPRINT = "5d648bfa37142f75"
 
 # --- state vector y
 X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
@@ -77,7 +77,7 @@ _P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
 
 
 Work = namedtuple("Work", [
-    "q", "w", "M", "F", "D", "gamma", "Dd", "piv", "B", "ca", "M4", "F4",
+    "q", "w", "M", "F", "D", "gamma", "B", "ca", "M4", "F4",
     "acc", "vrow", "r", "lam", "wd", "loads", "sol", "A", "fidx", "c",
     "Df", "pf", "MB", "hist", "hist_info", "trig",
     "scratch", "k", "yt", "ystart"])
@@ -88,8 +88,8 @@ def make_work():
     hot loop)."""
     return Work(
         q=np.zeros(5), w=np.zeros(10), M=np.zeros((10, 10)), F=np.zeros(10),
-        D=np.zeros((6, 10)), gamma=np.zeros(6), Dd=np.zeros((6, 6)),
-        piv=np.zeros(6, np.int64), B=np.zeros((10, 4)), ca=np.zeros(10),
+        D=np.zeros((6, 10)), gamma=np.zeros(6), B=np.zeros((10, 4)),
+        ca=np.zeros(10),
         M4=np.zeros((4, 4)), F4=np.zeros(4), acc=np.zeros(4),
         vrow=np.zeros(11), r=np.zeros(10), lam=np.zeros(6), wd=np.zeros(10),
         loads=np.zeros(6), sol=np.zeros(3), A=np.zeros((3, 3)),
@@ -435,8 +435,8 @@ def rhs(y, u, par, dy, out, want_out, work):
 def _outputs(u, par, work, out):
     """Multipliers -> contact forces; torques of imposed coordinates;
     energy. Called once per step, from the first RK4 stage."""
-    q, w, M, F, B, ca, acc = (work.q, work.w, work.M, work.F, work.B,
-                              work.ca, work.acc)
+    w, M, F, B, ca, acc = (work.w, work.M, work.F, work.B, work.ca,
+                           work.acc)
     M4, F4, lam, wd, vrow, c = (work.M4, work.F4, work.lam, work.wd,
                                 work.vrow, work.c)
     steer_imposed = u[IN_STEER_MODE] > 0.5

@@ -300,16 +300,16 @@ def _cse_function(name, doc, args, unpack, targets_exprs, sub=None):
     return _emit(name, doc, args, unpack, temps, list(zip(targets, reduced)))
 
 
-def _unpack(prefix, names, array):
+def _unpack(names, array):
     return [f"{n} = {array}[{i}]" for i, n in enumerate(names)]
 
 
 def generate(d: Derivation) -> list:
-    par_unpack = _unpack("", PARAMETER_NAMES, "par")
-    q_unpack = _unpack("", CONFIG_NAMES, "q")
-    w_unpack = _unpack("", SPEED_NAMES, "w")
-    load_unpack = _unpack("", LOAD_NAMES, "loads")
-    trig_unpack = _unpack("", TRIG_NAMES, "trig")
+    par_unpack = _unpack(PARAMETER_NAMES, "par")
+    q_unpack = _unpack(CONFIG_NAMES, "q")
+    w_unpack = _unpack(SPEED_NAMES, "w")
+    load_unpack = _unpack(LOAD_NAMES, "loads")
+    trig_unpack = _unpack(TRIG_NAMES, "trig")
     n = len(d.w)
     funcs = []
     trig = _Trig(d)
@@ -512,11 +512,6 @@ def fingerprint() -> str:
     h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
     h.update(sp.__version__.encode())
     return h.hexdigest()[:16]
-
-
-def source_fingerprint() -> str:
-    """The same hash without sympy (for the test that needs no sympy)."""
-    return fingerprint()
 
 
 def main(argv=None):

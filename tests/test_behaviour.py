@@ -1,6 +1,5 @@
 """Check 4: the benchmark bicycle's hands-free behaviour at imposed speed."""
 import numpy as np
-import pytest
 
 from bikesim import _core as core
 from bikesim.model import Inputs

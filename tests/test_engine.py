@@ -1,6 +1,5 @@
 """The engine: determinism, events, fall handling, controls, and that no
 NaN ever reaches a listener."""
-import math
 import os
 import pathlib
 import signal

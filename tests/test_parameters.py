@@ -5,7 +5,7 @@ import pytest
 
 from bikesim.model import Model
 from bikesim.parameters import (Bicycle, ModelParameters, ParameterError,
-                                Rider, validate)
+                                Rider)
 from conftest import load_reference
 
 

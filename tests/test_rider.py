@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from bikesim import _core as core
-from bikesim.model import Inputs, State
-from bikesim.parameters import Rider, _carve
+from bikesim.model import Inputs
+from bikesim.parameters import _carve
 
 
 def test_default_rider_is_carved_out_of_the_benchmark_rear_frame(model):
