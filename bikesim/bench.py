@@ -88,11 +88,54 @@ def ride_benchmark(integrator, seconds=60.0, repeats=3):
     return _best(engine_run, repeats), _best(bare, repeats)
 
 
+def render_benchmark(size=(1280, 720), frames=60):
+    """Per-frame cost of the default scene drawn offscreen (chase camera,
+    HUD, tracks) with and without 4x MSAA, and the physics of one 60 Hz
+    frame (17 steps through the engine)."""
+    import statistics
+
+    from bikesim import config
+    from bikesim.engine import Engine, ZeroSource
+    from bikesim.render.camera import Camera
+    from bikesim.render.hud import Hud
+    from bikesim.render.scene import Renderer, create_offscreen_context
+    ctx = create_offscreen_context()
+    target = ctx.framebuffer(color_attachments=[ctx.texture(size, 3)])
+    cfg = config.load()
+    model = Model()
+    rows = []
+    for samples in (4, 0):
+        eng = Engine(model, cfg, ZeroSource(50.0, 0.2, 0.2))
+        renderer = Renderer(ctx, model.params, size, samples)
+        cam, hud = Camera(model.params), Hud()
+        physics, render = [], []
+        for k in range(frames + 5):
+            t0 = time.perf_counter()
+            eng.advance(17)
+            t1 = time.perf_counter()
+            y = eng.state.vector
+            _, out, _, _ = model.evaluate(eng.state)
+            hud.record(eng.t, y[core.LEAN], y[core.STEER])
+            info = dict(steer_mode="torque", speed_mode="free", t=eng.t,
+                        time_scale=1.0, fps=60.0, warnings=[], camera="chase")
+            renderer.render(y, cam, target, hud=hud.overlays(y, out, info, size))
+            ctx.finish()
+            t2 = time.perf_counter()
+            if k >= 5:
+                physics.append(t1 - t0)
+                render.append(t2 - t1)
+        rows.append((renderer.samples, statistics.median(physics) * 1e3,
+                     statistics.median(render) * 1e3))
+    return ctx.info["GL_RENDERER"], rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0,
                     help="simulated seconds per repeat (default 20)")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--render", action="store_true",
+                    help="also the 3D scene's frame time at 1280x720")
     ap.add_argument("--ride", action="store_true",
                     help="also time a 60 s headless ride through the engine "
                     "with logging")
@@ -107,6 +150,13 @@ def main(argv=None):
         print(f"  {name}: {us:6.3f} us/step  {factor:7.0f} x real time")
     print(f"  one RHS evaluation: {rhs_cost[False]:.3f} us "
           f"({rhs_cost[True]:.3f} us with contact forces, torques, energy)")
+    if args.render:
+        renderer, rows = render_benchmark()
+        print(f"scene at 1280x720 on {renderer} (median of 60 frames):")
+        for samples, phys, rend in rows:
+            print(f"  MSAA {samples or 'off'}: {phys + rend:5.1f} ms/frame "
+                  f"({1000 / (phys + rend):3.0f} fps): physics {phys:.2f} ms, "
+                  f"drawing {rend:.1f} ms")
     if args.ride:
         print("headless 60 s ride at 1 kHz, CSV log at 100 Hz, events on:")
         for name in ("rk4", "ab4"):

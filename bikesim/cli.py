@@ -1,9 +1,10 @@
 """The ``bikesim`` command.
 
-Subcommands: ``run`` (a headless run of an input trace, logged), ``ride``
-(the ride; until the 3D scene exists, a headless hands-free ride printed as
-a table), ``info`` (versions, configuration, bicycle, numba cache) and
-``bench``. Exit codes: 0 done, 1 the run stopped early (a fall with
+Subcommands: ``ride`` (the 3D window with keyboard riding; ``--headless``:
+a hands-free ride printed as a table), ``run`` (a headless run of an input
+trace, logged, optionally rendered to frames or a video), ``snapshot`` (one
+PNG of a state), ``info`` (versions, configuration, bicycle, numba cache)
+and ``bench``. Exit codes: 0 done, 1 the run stopped early (a fall with
 on_fall = "stop", or a failed constraint solve; the log is kept), 2 bad
 usage or input (config, trace, bicycle), 130 interrupted (Ctrl-C; the log is
 kept).
@@ -40,6 +41,9 @@ def _stop_summary(result) -> str:
         text += (f" (the {lift.values['wheel']} wheel had lost contact at "
                  f"t = {lift.time:.3f} s: the bicycle was falling)")
     return text
+
+
+CAMERAS = ("chase", "first_person", "orbit", "top_down")
 
 
 class UserError(Exception):
@@ -86,8 +90,18 @@ def cmd_run(args) -> int:
     if duration <= 0:
         raise UserError(f"{args.trace}: the trace lasts {duration:g} s; give "
                         "--duration")
-    log = open_log(out, cfg)
-    engine = Engine(model, cfg, trace, [log])
+    listeners = [open_log(out, cfg)]
+    if args.frames or args.video:
+        from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+        from bikesim.render.scene import RenderError
+        try:
+            listeners.append(FrameWriter(model.params, args.frames, args.video,
+                                         args.fps, parse_size(args.size),
+                                         args.camera, trace.markers))
+        except (VideoError, RenderError, ValueError) as e:
+            listeners[0].close()
+            raise UserError(str(e)) from None
+    engine = Engine(model, cfg, trace, listeners)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     progress = Progress() if show else None
     t0 = time.perf_counter()
@@ -111,6 +125,11 @@ def cmd_run(args) -> int:
     speedup = result.sim_time / wall if wall > 0 else float("inf")
     print(f"{result.sim_time:.3f} s simulated in {wall:.2f} s "
           f"({speedup:.0f}x real time); log: {out}")
+    for listener in listeners[1:]:
+        if args.frames:
+            print(f"{listener.count} frames in {args.frames}")
+        if args.video:
+            print(f"video: {args.video}")
     if result.dropped_time > 0:
         print(f"the machine could not keep up: {result.dropped_time:.3f} s of "
               "real time dropped (physics time is never dropped)")
@@ -159,11 +178,40 @@ class _Printer:
 
 
 def cmd_ride(args) -> int:
-    from bikesim.engine import Engine, ZeroSource
     if args.speed is not None:
         args.set.append(f"initial.speed={args.speed}")
     if args.imposed_speed:
         args.set.append('modes.speed="imposed"')
+    if args.headless:
+        return _ride_headless(args)
+    from bikesim.render.app import App, NoDisplayError
+    from bikesim.render.offscreen import parse_size
+    from bikesim.render.scene import RenderError
+    try:
+        size = parse_size(args.size)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    cfg, model, _ = _setup(args)
+    try:
+        app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen)
+    except (NoDisplayError, RenderError) as e:
+        raise UserError(
+            f"ride: no display to open the 3D window on ({e}).\n"
+            "Ride headless instead:  bikesim ride --headless\n"
+            "or run a trace:         bikesim run config/traces/coast_push.csv "
+            "--out ride.csv --frames frames/") from None
+    print("riding: arrow keys steer and pedal, A/D lean, H for all keys, Esc quits")
+    try:
+        app.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.close()
+    return 0
+
+
+def _ride_headless(args) -> int:
+    from bikesim.engine import Engine, ZeroSource
     cfg, model, _ = _setup(args)
     source = ZeroSource(args.push, args.push_at, args.push_duration)
     printer = _Printer(args.print_every)
@@ -190,6 +238,28 @@ def cmd_ride(args) -> int:
     verdict = ("recovered hands-free" if abs(lean) < 1.0 else
                "still leaning" if abs(lean) < 30 else "falling")
     print(f"{verdict}: lean {lean:.2f} deg after {args.seconds:g} s")
+    return 0
+
+
+def cmd_snapshot(args) -> int:
+    from bikesim.engine import Engine, ZeroSource
+    from bikesim.render.offscreen import Offscreen, parse_size, save_png
+    from bikesim.render.scene import RenderError
+    try:
+        size = parse_size(args.size)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    cfg, model, _ = _setup(args)
+    y = Engine(model, cfg, ZeroSource()).state.vector
+    try:
+        off = Offscreen(model.params, size, args.camera)
+    except RenderError as e:
+        raise UserError(str(e)) from None
+    out = pathlib.Path(args.out)
+    if not out.parent.exists():
+        raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    save_png(off.image(y), out)
+    print(f"{out}: {size[0]}x{size[1]}, camera {args.camera}")
     return 0
 
 
@@ -231,7 +301,8 @@ def cmd_info(args) -> int:
 def cmd_bench(args) -> int:
     from bikesim import bench as b
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
-                  + (["--ride"] if args.ride else []))
+                  + (["--ride"] if args.ride else [])
+                  + (["--render"] if args.render else []))
 
 
 def build_parser():
@@ -258,12 +329,28 @@ def build_parser():
     r.add_argument("--progress", dest="progress", action="store_true",
                    default=None, help="show a progress bar (default: on a terminal)")
     r.add_argument("--no-progress", dest="progress", action="store_false")
+    r.add_argument("--frames", metavar="DIR", help="write PNG frames of the ride here")
+    r.add_argument("--video", metavar="FILE", help="write a video: .gif (Pillow) "
+                   "or .mp4/.webm (ffmpeg)")
+    r.add_argument("--fps", type=float, default=30.0, help="frames per simulated "
+                   "second (default 30)")
+    r.add_argument("--size", default="640x360", help="frame size (default 640x360)")
+    r.add_argument("--camera", default="chase", choices=CAMERAS)
     r.set_defaults(func=cmd_run)
 
-    d = sub.add_parser("ride", parents=[common], help="ride (now: headless, hands free)",
-                       description="Ride hands-free: push the bicycle sideways "
-                       "and watch it recover, or not, below the weave speed. "
-                       "Headless for now, printed as a table.")
+    d = sub.add_parser("ride", parents=[common], help="ride in a 3D window "
+                       "(keyboard), or --headless",
+                       description="Ride in a 3D window with the keyboard "
+                       "(H shows the keys). With --headless: hands free, no "
+                       "screen, printed as a table: push the bicycle sideways "
+                       "and watch it recover, or not, below the weave speed.")
+    d.add_argument("--headless", action="store_true", help="no window: a "
+                   "hands-free ride printed as a table")
+    d.add_argument("--size", default="1280x720", help="window size")
+    d.add_argument("--msaa", type=int, help="MSAA samples (default: 4 on a GPU, "
+                   "none on a software renderer)")
+    d.add_argument("--camera", default="chase", choices=CAMERAS)
+    d.add_argument("--fullscreen", action="store_true")
     d.add_argument("--speed", type=float, help="m/s (default: initial.speed, 5)")
     d.add_argument("--imposed-speed", action="store_true", help="hold the speed")
     d.add_argument("--push", type=float, default=50.0, help="lateral push, N")
@@ -271,9 +358,17 @@ def build_parser():
     d.add_argument("--push-duration", type=float, default=0.2, help="s")
     d.add_argument("--seconds", type=float, default=8.0)
     d.add_argument("--print-every", type=float, default=0.5, help="s")
-    d.add_argument("--fast", action="store_true", help="as fast as possible, "
-                   "not in real time")
+    d.add_argument("--fast", action="store_true", help="headless: as fast as "
+                   "possible, not in real time")
     d.set_defaults(func=cmd_ride)
+
+    sn = sub.add_parser("snapshot", parents=[common], help="one PNG of a state",
+                        description="Render the configured initial state "
+                        "(--set initial.lean=0.3 ...) to a PNG, offscreen.")
+    sn.add_argument("--out", required=True, help="PNG file")
+    sn.add_argument("--size", default="1280x720")
+    sn.add_argument("--camera", default="chase", choices=CAMERAS)
+    sn.set_defaults(func=cmd_snapshot)
 
     i = sub.add_parser("info", parents=[common], help="versions, configuration, "
                        "bicycle, numba cache")
@@ -284,11 +379,15 @@ def build_parser():
     b.add_argument("--repeats", type=int, default=5)
     b.add_argument("--ride", action="store_true", help="also a 60 s headless "
                    "ride through the engine with logging")
+    b.add_argument("--render", action="store_true", help="also the 3D scene's "
+                   "frame time at 1280x720")
     b.set_defaults(func=cmd_bench)
     return ap
 
 
 def main(argv=None) -> int:
+    import os
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")   # the app, not a library
     args = build_parser().parse_args(argv)
     for name in ("seconds", "duration", "print_every"):
         v = getattr(args, name, None)

@@ -192,7 +192,8 @@ class Engine:
             steer_rate=c["steer_rate"])
 
     def reset(self):
-        """Back to the initial condition; time goes on."""
+        """Back to the initial condition (also after a stop); time goes on."""
+        self.stopped = None
         self.state = self._initial_state()
         self._hold = None
         self._held_speed = None

@@ -18,7 +18,8 @@ increasing) and one column per input channel (README: "Input traces"):
   switch modes during the trace (held until the next row). Without them, a
   ``steer_angle`` column means steer-angle mode and a ``speed`` column means
   imposed speed throughout; otherwise the configuration's modes apply.
-* Lines starting with ``#`` and blank lines are ignored.
+* Lines starting with ``#`` and blank lines are ignored, except
+  ``# cones: x,y x,y ...``: course markers (m, ground frame) for the scene.
 """
 
 from __future__ import annotations
@@ -67,8 +68,9 @@ class TraceError(ValueError):
 class Trace:
     """A loaded trace: knot times and, per channel, values and interpolation."""
 
-    def __init__(self, path, times, channels, modes):
+    def __init__(self, path, times, channels, modes, markers=()):
         self.path = path
+        self.markers = list(markers)        # course cones (x, y), m
         self.times = times                  # (k,)
         self.channels = channels            # name -> (values (k,), interpolation)
         self.modes = modes                  # name -> values (k,) as floats
@@ -86,6 +88,16 @@ class Trace:
             raise TraceError(f"{path}: no such trace file") from None
         except UnicodeDecodeError:
             raise TraceError(f"{path}: not a text (CSV) file") from None
+        markers = []
+        for i, line in enumerate(text.splitlines(), start=1):
+            if line.lstrip().startswith("#") and "cones:" in line:
+                for item in line.split("cones:", 1)[1].split():
+                    try:
+                        x, y = (float(v) for v in item.split(","))
+                    except ValueError:
+                        raise TraceError(f"{path}:{i}: cone {item!r}: expected "
+                                         "x,y in metres") from None
+                    markers.append((x, y))
         rows = [(i + 1, r) for i, r in enumerate(csv.reader(text.splitlines()))
                 if r and not r[0].lstrip().startswith("#")
                 and any(c.strip() for c in r)]
@@ -149,7 +161,7 @@ class Trace:
         channels = {n: (np.array(v), interp[n]) for n, v in values.items()
                     if n in CHANNELS}
         modes = {n: np.array(v) for n, v in values.items() if n in MODE_COLUMNS}
-        return cls(path, times, channels, modes)
+        return cls(path, times, channels, modes, markers)
 
     def inputs(self, t0: float, dt: float, n: int, steer_mode: float = 0.0,
                speed_mode: float = 0.0) -> np.ndarray:

@@ -43,13 +43,13 @@ def test_unphysical_value_in_file_names_file_and_parameter(tmp_path):
 
 
 def test_headless_ride_recovers_at_5_m_s(capsys):
-    assert main(["ride", "--fast", "--seconds", "6"]) == 0
+    assert main(["ride", "--headless", "--fast", "--seconds", "6"]) == 0
     out = capsys.readouterr().out
     assert "recovered hands-free" in out
 
 
 def test_headless_ride_below_weave_speed_falls(capsys):
-    assert main(["ride", "--fast", "--speed", "3", "--seconds", "6"]) == 1
+    assert main(["ride", "--headless", "--fast", "--speed", "3", "--seconds", "6"]) == 1
     out = capsys.readouterr().out
     assert "lift_off" in out and "stopped" in out
 
@@ -71,7 +71,7 @@ def test_help_on_every_subcommand():
 
 
 def test_bad_bicycle_name_is_a_clear_error_and_exit_2():
-    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--fast",
+    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--headless", "--fast",
                         "--set", "model.bicycle=nosuchbike"],
                        capture_output=True, text=True)
     assert r.returncode == 2

@@ -49,7 +49,7 @@ def test_bad_set_names_the_key():
 
 
 def test_bad_config_on_the_command_line_is_exit_2(capsys, tmp_path):
-    assert main(["ride", "--fast", "--set", "physics.rate=-5"]) == 2
+    assert main(["ride", "--headless", "--fast", "--set", "physics.rate=-5"]) == 2
     err = capsys.readouterr().err
     assert "physics.rate = -5" in err and "Traceback" not in err
     assert main(["info", "--set", "model.bicycle=nosuch"]) == 2

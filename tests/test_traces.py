@@ -144,3 +144,11 @@ def test_mode_columns_switch_modes_inside_a_trace(tmp_path):
     p = write(tmp_path, "time,steer_mode,steer_angle\n0,torque,0\n1,angle,0.05\n2,angle,0.05\n")
     u = Trace.load(p).inputs(0.0, 0.5, 5)
     np.testing.assert_array_equal(u[:, core.IN_STEER_MODE], [0, 0, 1, 1, 1])
+
+
+def test_trace_cones_are_read_and_bad_ones_named(tmp_path):
+    tr = Trace.load(TRACES / "slalom.csv")
+    assert len(tr.markers) == 4 and tr.markers[0] == (8.64, -0.66)
+    p = write(tmp_path, "# cones: 1,2 3\ntime,steer_torque\n0,0\n")
+    with pytest.raises(TraceError, match="t.csv:1: cone '3': expected x,y"):
+        Trace.load(p)

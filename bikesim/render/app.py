@@ -1,0 +1,360 @@
+"""The interactive ride: a pygame OpenGL window, keyboard riding, the
+engine paced to the clock, the scene drawn with interpolation between
+physics steps.
+
+Per frame: events -> keyboard state -> Pacer says how many fixed physics
+steps are due -> engine.advance (physics) -> draw the state interpolated
+between the last two steps -> HUD -> flip. Physics cost per frame is tens of
+microseconds, so it never slows the frame; a slow frame makes the physics
+catch up (bounded), so drawing never slows the physics.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from bikesim import _core as core
+from bikesim.engine import Engine, Listener, Pacer
+
+TIME_SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
+
+
+class NoDisplayError(RuntimeError):
+    pass
+
+
+class KeyboardSource:
+    """Keyboard riding as an input source for the engine.
+
+    Held keys (tracked from KEYDOWN/KEYUP events) set targets; the commands
+    follow them smoothly at the physics rate: steer torque ramps, the
+    upper-body lean and an imposed steer angle follow critically damped
+    second-order filters (so their rates and accelerations are continuous),
+    an imposed speed ramps."""
+
+    MAX_STEER_TORQUE = 4.0      # N m
+    TORQUE_RAMP = 12.0          # N m/s
+    MAX_UPPER_LEAN = 0.3        # rad
+    STEER_ANGLE_RATE = 0.6      # rad/s of target change while a key is held
+    MAX_STEER_ANGLE = 0.6
+    FILTER_OMEGA = 10.0         # rad/s, lean and steer-angle followers
+    DRIVE_TORQUE = 25.0         # N m, Up in free-speed mode
+    BRAKE_TORQUE = 35.0         # N m rear (and 2/3 of it front), Down
+    SPEED_RAMP = 1.5            # m/s^2, Up/Down in imposed-speed mode
+
+    def __init__(self, steer_mode="torque", speed_mode="free", speed=5.0):
+        self.duration = None
+        self.held = set()
+        self.steer_mode = steer_mode
+        self.speed_mode = speed_mode
+        self.reset(speed)
+
+    def reset(self, speed=5.0, steer=0.0):
+        self.torque = 0.0
+        self.lean = np.zeros(3)         # angle, rate, accel
+        self.lean_target = 0.0
+        self.steer = np.array([steer, 0.0, 0.0])
+        self.steer_target = steer
+        self.speed = speed
+        self.speed_rate = 0.0
+
+    def catch_steer(self, state):
+        """Switch to angle mode holding the steer where it is (no jump)."""
+        self.steer_mode = "angle"
+        self.steer = np.array([state.steer, state.steer_rate, 0.0])
+        self.steer_target = state.steer + state.steer_rate / self.FILTER_OMEGA
+
+    def catch_speed(self, state, rR):
+        self.speed_mode = "imposed"
+        self.speed = state.rear_wheel_rate * rR
+
+    def _follow(self, x, target, dt):
+        """Critically damped second-order follower, one step."""
+        w = self.FILTER_OMEGA
+        acc = w * w * (target - x[0]) - 2 * w * x[1]
+        x[2] = acc
+        x[1] += acc * dt
+        x[0] += x[1] * dt
+
+    def inputs(self, t0, dt, n, steer_mode=0.0, speed_mode=0.0):
+        u = np.zeros((n, core.N_INPUT))
+        left, right = "left" in self.held, "right" in self.held
+        up, down = "up" in self.held, "down" in self.held
+        self.lean_target = self.MAX_UPPER_LEAN * (("d" in self.held) - ("a" in self.held))
+        for k in range(n):
+            if self.steer_mode == "torque":
+                goal = self.MAX_STEER_TORQUE * (right - left)
+                step = self.TORQUE_RAMP * dt
+                self.torque += max(-step, min(step, goal - self.torque))
+            else:
+                self.steer_target = max(-self.MAX_STEER_ANGLE, min(
+                    self.MAX_STEER_ANGLE,
+                    self.steer_target + self.STEER_ANGLE_RATE * dt * (right - left)))
+                self._follow(self.steer, self.steer_target, dt)
+            self._follow(self.lean, self.lean_target, dt)
+            row = u[k]
+            row[core.IN_UPPER_LEAN:core.IN_UPPER_LEAN_ACCEL + 1] = self.lean
+            if self.steer_mode == "torque":
+                row[core.IN_STEER_TORQUE] = self.torque
+            else:
+                row[core.IN_STEER_MODE] = 1.0
+                row[core.IN_STEER_ANGLE:core.IN_STEER_ACCEL + 1] = self.steer
+            if self.speed_mode == "free":
+                row[core.IN_DRIVE_TORQUE] = self.DRIVE_TORQUE * up
+                row[core.IN_BRAKE_REAR] = self.BRAKE_TORQUE * down
+                row[core.IN_BRAKE_FRONT] = 0.66 * self.BRAKE_TORQUE * down
+            else:
+                self.speed_rate = self.SPEED_RAMP * (up - down)
+                if self.speed + self.speed_rate * dt < 0:
+                    self.speed_rate = 0.0
+                self.speed = max(0.0, self.speed + self.speed_rate * dt)
+                row[core.IN_SPEED_MODE] = 1.0
+                row[core.IN_SPEED] = self.speed
+                row[core.IN_SPEED_RATE] = self.speed_rate
+        return u
+
+
+class _Latest(Listener):
+    """Keeps the last two published states (for interpolation), the last
+    outputs and the events."""
+
+    def __init__(self, y0):
+        self.prev = y0.copy()
+        self.cur = y0.copy()
+        self.out = np.zeros(core.N_OUT)
+        self.fallen = False
+        self.events = []
+
+    def on_batch(self, batch):
+        if len(batch.times) >= 2:
+            self.prev = batch.states[-2].copy()
+        else:
+            self.prev = self.cur
+        self.cur = batch.states[-1].copy()
+        self.out = batch.outputs[-1].copy()
+
+    def on_event(self, event):
+        self.events.append(event)
+        if event.kind == "fall":
+            self.fallen = True
+        elif event.kind == "reset":
+            self.fallen = False
+
+
+def held_key_name(pg, key):
+    """The keys whose holding matters (KeyboardSource.held names)."""
+    return {pg.K_LEFT: "left", pg.K_RIGHT: "right", pg.K_UP: "up",
+            pg.K_DOWN: "down", pg.K_a: "a", pg.K_d: "d"}.get(key)
+
+
+def open_window(size, fullscreen=False):
+    """A pygame OpenGL window (vsync where available) and its moderngl
+    context; NoDisplayError with the reason when there is none."""
+    import os
+
+    import moderngl
+    import pygame
+    requested = os.environ.get("SDL_VIDEODRIVER")
+    if (not requested and sys.platform.startswith("linux")
+            and not os.environ.get("DISPLAY")
+            and not os.environ.get("WAYLAND_DISPLAY")):
+        raise NoDisplayError("neither DISPLAY nor WAYLAND_DISPLAY is set")
+    try:
+        pygame.display.init()
+    except pygame.error as e:
+        raise NoDisplayError(str(e)) from None
+    driver = pygame.display.get_driver()
+    if driver in ("offscreen", "dummy") and requested != driver:
+        pygame.display.quit()
+        raise NoDisplayError(f"SDL found no screen (video driver {driver!r})")
+    pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 3)
+    pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
+    pygame.display.gl_set_attribute(pygame.GL_CONTEXT_PROFILE_MASK,
+                                    pygame.GL_CONTEXT_PROFILE_CORE)
+    flags = pygame.OPENGL | pygame.DOUBLEBUF | pygame.RESIZABLE
+    if fullscreen:
+        flags |= pygame.FULLSCREEN
+    vsync = True
+    try:
+        pygame.display.set_mode(size, flags, vsync=1)
+    except pygame.error:
+        vsync = False           # refused (Xvfb, some drivers): pace ourselves
+        try:
+            pygame.display.set_mode(size, flags)
+        except pygame.error as e:
+            raise NoDisplayError(f"no OpenGL window: {e}") from None
+    pygame.display.set_caption("bikesim")
+    try:
+        ctx = moderngl.create_context()
+    except Exception as e:
+        raise NoDisplayError(f"no OpenGL 3.3 context for the window: {e}") from None
+    return ctx, vsync
+
+
+class App:
+    """The ride. ``script`` (for tests) is a list of (frame, pygame event)
+    posted at those frames; ``max_frames`` ends the ride."""
+
+    def __init__(self, model, cfg, size=(1280, 720), samples=None,
+                 camera="chase", fullscreen=False, markers=()):
+        import pygame
+
+        from bikesim.render.camera import Camera
+        from bikesim.render.hud import Hud
+        from bikesim.render.scene import Renderer
+        self.pg = pygame
+        self.model, self.cfg = model, cfg
+        self.ctx, self.vsync = open_window(size, fullscreen)
+        self.size = pygame.display.get_window_size()
+        self.renderer = Renderer(self.ctx, model.params, self.size, samples, markers)
+        self.camera = Camera(model.params, camera)
+        self.hud = Hud()
+        init = cfg["initial"]
+        self.source = KeyboardSource(cfg["modes"]["steer"], cfg["modes"]["speed"],
+                                     init["speed"])
+        self.engine = Engine(model, cfg, self.source)
+        self.latest = _Latest(self.engine.state.vector)
+        self.engine.listeners.append(self.latest)
+        self.pacer = Pacer(self.engine.dt, time.monotonic,
+                           cfg["run"]["time_scale"], cfg["run"]["max_catch_up"])
+        self.clock = pygame.time.Clock()
+        self.fps = 0.0
+        self.frames = 0
+        self.running = True
+        self.timing = {"physics": 0.0, "render": 0.0, "frame": 0.0}
+        self._drag = None
+
+    # --- controls
+    def handle(self, ev):
+        pg = self.pg
+        if ev.type == pg.QUIT:
+            self.running = False
+        elif ev.type in (pg.WINDOWSIZECHANGED, pg.VIDEORESIZE):
+            self.size = pg.display.get_window_size()
+            self.renderer.resize(self.size)
+        elif ev.type == pg.KEYDOWN:
+            held = held_key_name(pg, ev.key)
+            if held:
+                self.source.held.add(held)
+            elif ev.key == pg.K_ESCAPE:
+                self.running = False
+            elif ev.key == pg.K_SPACE:
+                self.pacer.paused = not self.pacer.paused
+                (self.engine.pause if self.pacer.paused else self.engine.resume)()
+            elif ev.key == pg.K_n and self.pacer.paused:
+                self.engine.single_step()
+            elif ev.key == pg.K_r:
+                self.reset()
+            elif ev.key == pg.K_m:
+                if self.source.steer_mode == "torque":
+                    self.source.catch_steer(self.engine.state)
+                else:
+                    self.source.steer_mode = "torque"
+                    self.source.torque = 0.0
+            elif ev.key == pg.K_v:
+                if self.source.speed_mode == "free":
+                    self.source.catch_speed(self.engine.state, self.model.rR)
+                else:
+                    self.source.speed_mode = "free"
+            elif ev.key == pg.K_c:
+                self.camera.cycle()
+            elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
+                i = min(range(len(TIME_SCALES)),
+                        key=lambda k: abs(TIME_SCALES[k] - self.pacer.time_scale))
+                i = max(0, i - 1) if ev.key == pg.K_LEFTBRACKET else \
+                    min(len(TIME_SCALES) - 1, i + 1)
+                self.pacer.set_time_scale(TIME_SCALES[i])
+                self.engine.cfg["run"]["time_scale"] = TIME_SCALES[i]
+            elif ev.key in (pg.K_h, pg.K_F1):
+                self.hud.show_help = not self.hud.show_help
+            elif ev.key == pg.K_F11:
+                try:
+                    pg.display.toggle_fullscreen()
+                except pg.error:
+                    pass
+        elif ev.type == pg.KEYUP:
+            held = held_key_name(pg, ev.key)
+            if held:
+                self.source.held.discard(held)
+        elif ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
+            self._drag = ev.pos
+        elif ev.type == pg.MOUSEBUTTONUP and ev.button == 1:
+            self._drag = None
+        elif ev.type == pg.MOUSEMOTION and self._drag is not None:
+            dx, dy = ev.pos[0] - self._drag[0], ev.pos[1] - self._drag[1]
+            self._drag = ev.pos
+            self.camera.orbit(0.01 * dx, 0.01 * dy)
+        elif ev.type == pg.MOUSEWHEEL:
+            self.camera.orbit(zoom=0.9 ** ev.y)
+
+    def reset(self):
+        self.engine.reset()
+        self.source.reset(self.cfg["initial"]["speed"])
+        self.latest.prev = self.latest.cur = self.engine.state.vector.copy()
+        self.renderer.clear_tracks()
+
+    # --- the frame
+    def frame(self, real_dt):
+        t0 = time.perf_counter()
+        self.engine.advance(self.pacer.frame())
+        t1 = time.perf_counter()
+        self.draw(real_dt)
+        self.pg.display.flip()
+        t2 = time.perf_counter()
+        self.timing = {"physics": t1 - t0, "render": t2 - t1, "frame": t2 - t0}
+
+    def draw(self, real_dt):
+        """Draw the current state (interpolated) with the HUD, no flip."""
+        from bikesim.render import kinematics
+        from bikesim.render.hud import warnings_for
+        y = kinematics.interpolate(self.latest.prev, self.latest.cur, self.pacer.alpha)
+        poses = kinematics.poses(y, self.model.params)
+        self.camera.update(poses, real_dt)
+        self.hud.record(self.engine.t, y[core.LEAN], y[core.STEER])
+        ev = self.cfg["events"]
+        info = dict(steer_mode=self.source.steer_mode, speed_mode=self.source.speed_mode,
+                    t=self.engine.t, time_scale=self.pacer.time_scale, fps=self.fps,
+                    paused=self.pacer.paused, camera=self.camera.mode.replace("_", " "),
+                    warnings=warnings_for(self.latest.out, ev["friction"], ev["fall_lean"],
+                                          y, self.latest.fallen))
+        overlays = self.hud.overlays(y, self.latest.out, info, self.size)
+        self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
+
+    def run(self, script=(), max_frames=None, seconds=None):
+        pg = self.pg
+        script = sorted(script, key=lambda s: s[0])
+        last = time.perf_counter()
+        start = last
+        self.pacer.frame()
+        while self.running:
+            while script and script[0][0] <= self.frames:
+                pg.event.post(script.pop(0)[1])
+            for ev in pg.event.get():
+                self.handle(ev)
+            now = time.perf_counter()
+            dt, last = now - last, now
+            if dt > 0:
+                self.fps = 0.9 * self.fps + 0.1 / dt if self.fps else 1.0 / dt
+            self.frame(dt)
+            self.frames += 1
+            if not self.vsync:
+                self.clock.tick(120)
+            if max_frames is not None and self.frames >= max_frames:
+                break
+            if seconds is not None and now - start >= seconds:
+                break
+        return self
+
+    def screenshot(self):
+        """The window's picture: the current state drawn again and read
+        from the back buffer before any flip."""
+        from bikesim.render.scene import read_pixels
+        self.draw(0.0)
+        self.ctx.finish()
+        return read_pixels(self.ctx.screen, self.size)
+
+    def close(self):
+        self.pg.display.quit()

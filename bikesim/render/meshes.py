@@ -1,0 +1,231 @@
+"""Meshes of the bicycle and rider, built from the parameters.
+
+Each body gets one triangle list in its local coordinates (see
+kinematics.py: benchmark axes x forward, y right, z down; rear frame, front
+frame and upper body relative to the nominal rear axle, wheels relative to
+their centre), with per-vertex normal and colour: float32 rows of
+(x, y, z, nx, ny, nz, r, g, b). The benchmark parameters say where the
+axles, the steer axis and the mass centres are; tube layout, rider limbs and
+sizes are plausible shapes placed from those.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FRAME = (0.78, 0.10, 0.09)
+FORK = (0.55, 0.06, 0.06)
+TYRE = (0.08, 0.08, 0.09)
+RIM = (0.75, 0.76, 0.78)
+SPOKE = (0.55, 0.56, 0.58)
+MARK = (1.0, 0.80, 0.05)
+BAR = (0.15, 0.15, 0.16)
+TORSO = (0.13, 0.36, 0.75)
+LEGS = (0.10, 0.17, 0.35)
+SKIN = (0.93, 0.75, 0.62)
+SADDLE = (0.1, 0.1, 0.1)
+
+# the colours a bicycle or rider pixel can have (before lighting), for tests
+BODY_COLOURS = (FRAME, FORK, TYRE, RIM, SPOKE, MARK, BAR, TORSO, LEGS, SKIN, SADDLE)
+
+
+def _frame_for(axis):
+    """Two unit vectors perpendicular to axis."""
+    axis = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)
+
+
+def _tris(quads_pos, quads_nrm, colour):
+    """Triangles from quads (k, 4, 3) -> rows."""
+    idx = [0, 1, 2, 0, 2, 3]
+    p = quads_pos[:, idx].reshape(-1, 3)
+    n = quads_nrm[:, idx].reshape(-1, 3)
+    c = np.broadcast_to(np.asarray(colour, float), p.shape)
+    return np.hstack([p, n, c])
+
+
+def tube(p0, p1, radius, colour, segments=10):
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    u, v = _frame_for(p1 - p0)
+    a = np.linspace(0, 2 * np.pi, segments + 1)
+    ring = np.cos(a)[:, None] * u + np.sin(a)[:, None] * v      # (s+1, 3)
+    quads_p, quads_n = [], []
+    for i in range(segments):
+        n0, n1 = ring[i], ring[i + 1]
+        quads_p.append([p0 + radius * n0, p1 + radius * n0, p1 + radius * n1,
+                        p0 + radius * n1])
+        quads_n.append([n0, n0, n1, n1])
+    return _tris(np.array(quads_p), np.array(quads_n), colour)
+
+
+def sphere(centre, radius, colour, rings=8, segments=12):
+    c = np.asarray(centre, float)
+    th = np.linspace(0, np.pi, rings + 1)
+    ph = np.linspace(0, 2 * np.pi, segments + 1)
+
+    def n(t, p):
+        return np.array([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)])
+    qp, qn = [], []
+    for i in range(rings):
+        for j in range(segments):
+            ns = [n(th[i], ph[j]), n(th[i + 1], ph[j]), n(th[i + 1], ph[j + 1]),
+                  n(th[i], ph[j + 1])]
+            qp.append([c + radius * x for x in ns])
+            qn.append(ns)
+    return _tris(np.array(qp), np.array(qn), colour)
+
+
+def capsule(p0, p1, radius, colour):
+    return np.vstack([tube(p0, p1, radius, colour), sphere(p0, radius, colour),
+                      sphere(p1, radius, colour)])
+
+
+def box(centre, half, colour):
+    c, h = np.asarray(centre, float), np.asarray(half, float)
+    qp, qn = [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            nrm = np.zeros(3)
+            nrm[axis] = sign
+            a, b = [(axis + 1) % 3, (axis + 2) % 3]
+            corners = []
+            for da, db in ((-1, -1), (1, -1), (1, 1), (-1, 1)) if sign > 0 else \
+                    ((-1, -1), (-1, 1), (1, 1), (1, -1)):
+                p = c.copy()
+                p[axis] += sign * h[axis]
+                p[a] += da * h[a]
+                p[b] += db * h[b]
+                corners.append(p)
+            qp.append(corners)
+            qn.append([nrm] * 4)
+    return _tris(np.array(qp), np.array(qn), colour)
+
+
+def wheel(radius, tyre=0.022, spokes=16):
+    """A wheel in the x-z plane (axle along y), centre at the origin: tyre
+    (torus) with a coloured sector so rotation shows, rim, spokes, hub."""
+    major, minor = 48, 8
+    qp, qn, cols = [], [], []
+    for i in range(major):
+        a0, a1 = 2 * np.pi * i / major, 2 * np.pi * (i + 1) / major
+        colour = MARK if i in (0, 1, 2) else TYRE
+        for j in range(minor):
+            b0, b1 = 2 * np.pi * j / minor, 2 * np.pi * (j + 1) / minor
+            quad_p, quad_n = [], []
+            for a, bb in ((a0, b0), (a1, b0), (a1, b1), (a0, b1)):
+                radial = np.array([np.cos(a), 0.0, np.sin(a)])
+                nrm = np.cos(bb) * radial + np.sin(bb) * np.array([0.0, 1.0, 0.0])
+                quad_p.append((radius - tyre) * radial + tyre * nrm)
+                quad_n.append(nrm)
+            qp.append(quad_p)
+            qn.append(quad_n)
+            cols.append(colour)
+    rows = [_tris(np.array([p]), np.array([n]), c) for p, n, c in zip(qp, qn, cols)]
+    rim_r = radius - 2 * tyre
+    for k in range(spokes):
+        a = 2 * np.pi * k / spokes
+        side = 0.03 if k % 2 else -0.03
+        rows.append(tube([0, side, 0], [rim_r * np.cos(a), 0, rim_r * np.sin(a)],
+                         0.0025, SPOKE, segments=4))
+    for k in range(major):
+        a0, a1 = 2 * np.pi * k / major, 2 * np.pi * (k + 1) / major
+        rows.append(tube([rim_r * np.cos(a0), 0, rim_r * np.sin(a0)],
+                         [rim_r * np.cos(a1), 0, rim_r * np.sin(a1)], 0.008, RIM,
+                         segments=5))
+    rows.append(tube([0, -0.05, 0], [0, 0.05, 0], 0.02, RIM))
+    return np.vstack(rows)
+
+
+def bicycle_meshes(params) -> dict:
+    """Body name -> vertex rows (float32), for rear_frame, upper_body,
+    front_frame, rear_wheel, front_wheel."""
+    b, r = params.bicycle, params.rider
+    rR, rF, lam = b.rR, b.rF, b.lam
+
+    def P(x, z, y=0.0):          # benchmark point -> local (rel. rear axle)
+        return np.array([x, y, z + rR])
+
+    def on_axis(h):               # steer-axis point at height h above ground
+        return P(b.w + b.c - h * math.tan(lam), -h)
+
+    crown_h = 2 * rF + 0.04
+    head_bottom, head_top = on_axis(crown_h), on_axis(crown_h + 0.16)
+    bar_point = on_axis(crown_h + 0.26)
+    bb = P(0.4 * b.w, -0.9 * rR)
+    hip = P(r.hip_x, r.hip_z) if r.mass > 0 else P(0.3 * b.w, -0.9)
+    saddle = hip + np.array([0.0, 0.0, 0.04])
+    seat_join = bb + 0.8 * (saddle - bb)
+    axle = np.zeros(3)
+    frame = [
+        tube(bb, saddle, 0.017, FRAME), tube(seat_join, head_top, 0.016, FRAME),
+        tube(bb, head_bottom, 0.02, FRAME), tube(head_bottom, head_top, 0.022, FRAME),
+        box(saddle + np.array([-0.02, 0, -0.015]), [0.12, 0.07, 0.02], SADDLE),
+    ]
+    for side in (-0.06, 0.06):
+        frame.append(tube(bb + [0, side / 2, 0], axle + [0, side, 0], 0.011, FRAME))
+        frame.append(tube(seat_join + [0, side / 3, 0], axle + [0, side, 0], 0.010, FRAME))
+    # the rider's legs ride with the rear frame (they are in its mass)
+    if r.mass > 0:
+        for side in (-0.1, 0.1):
+            knee = P(bb[0] + 0.18, -(0.5 * (-hip[2] + rR) + 0.5 * (-bb[2] + rR)) - 0.08, side)
+            foot = bb + np.array([0.02, side, 0.1])
+            frame.append(capsule(hip + [0, side, 0], knee, 0.06, LEGS))
+            frame.append(capsule(knee, foot, 0.045, LEGS))
+    meshes = {"rear_frame": np.vstack(frame)}
+
+    front_axle = P(b.w, -rF)
+    fork = [tube(head_bottom, bar_point, 0.014, FORK)]
+    for side in (-0.055, 0.055):
+        fork.append(tube(head_bottom + [0, side, 0], front_axle + [0, side, 0], 0.012, FORK))
+    fork.append(tube(head_bottom + [0, -0.06, 0], head_bottom + [0, 0.06, 0], 0.015, FORK))
+    grips = [bar_point + np.array([-0.05, s, 0.0]) for s in (-0.28, 0.28)]
+    fork.append(tube(grips[0], grips[1], 0.012, BAR))
+    meshes["front_frame"] = np.vstack(fork)
+
+    if r.mass > 0:
+        com = P(r.x, r.z)
+        up = com - hip
+        shoulder = hip + 2.0 * up
+        head = shoulder + 0.28 * up / np.linalg.norm(up)
+        upper = [capsule(hip, shoulder, 0.13, TORSO), sphere(head, 0.11, SKIN)]
+        for s in (-0.19, 0.19):
+            upper.append(capsule(shoulder + [0, s, 0], grips[0 if s < 0 else 1],
+                                 0.04, TORSO))
+        meshes["upper_body"] = np.vstack(upper)
+    else:
+        meshes["upper_body"] = np.zeros((0, 9))
+    meshes["rear_wheel"] = wheel(rR)
+    meshes["front_wheel"] = wheel(rF)
+    return {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in meshes.items()}
+
+
+def head_position(params) -> np.ndarray:
+    """The rider's eyes in upper-body local coordinates (first person)."""
+    b, r = params.bicycle, params.rider
+    hip = np.array([r.hip_x, 0.0, r.hip_z + b.rR])
+    if r.mass <= 0:
+        return hip + np.array([0.1, 0.0, -0.75])
+    up = np.array([r.x, 0.0, r.z + b.rR]) - hip
+    return hip + 2.0 * up + 0.3 * up / np.linalg.norm(up) + np.array([0.09, 0, 0])
+
+
+def cone(height=0.45, radius=0.14, segments=16):
+    """A traffic cone standing on the ground, world axes (Y up), at origin."""
+    rows = []
+    for i in range(segments):
+        a0, a1 = 2 * np.pi * i / segments, 2 * np.pi * (i + 1) / segments
+        p0 = np.array([radius * np.cos(a0), 0.0, radius * np.sin(a0)])
+        p1 = np.array([radius * np.cos(a1), 0.0, radius * np.sin(a1)])
+        tip = np.array([0.0, height, 0.0])
+        n0 = np.array([np.cos(a0), radius / height, np.sin(a0)])
+        n1 = np.array([np.cos(a1), radius / height, np.sin(a1)])
+        n0 /= np.linalg.norm(n0)
+        n1 /= np.linalg.norm(n1)
+        for p, n in ((p0, n0), (tip, (n0 + n1) / 2), (p1, n1)):
+            rows.append(np.concatenate([p, n, (1.0, 0.45, 0.05)]))
+    return np.array(rows, dtype=np.float32)

@@ -1,0 +1,134 @@
+"""Offscreen output with a standalone EGL context (no display needed):
+PNG frames of a run, a video or animated GIF, and snapshots of one state."""
+
+from __future__ import annotations
+
+import pathlib
+import shutil
+import subprocess
+
+import numpy as np
+
+from bikesim.engine import Listener
+
+
+class VideoError(RuntimeError):
+    """No encoder for the requested video format: the message says which
+    is needed."""
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"size {text!r}: expected WIDTHxHEIGHT, e.g. 1280x720") from None
+    if not (16 <= w <= 7680 and 16 <= h <= 4320):
+        raise ValueError(f"size {text!r}: expected 16x16 to 7680x4320")
+    return w, h
+
+
+def check_video_encoder(path) -> str:
+    """'gif' (Pillow) or 'ffmpeg' for path's suffix; VideoError if missing."""
+    suffix = pathlib.Path(path).suffix.lower()
+    if suffix == ".gif":
+        try:
+            import PIL  # noqa: F401
+        except ImportError:
+            raise VideoError(f"--video {path}: an animated GIF needs Pillow "
+                             "(pip install 'bikesim[video]' or pip install "
+                             "pillow)") from None
+        return "gif"
+    if suffix in (".mp4", ".webm", ".mkv", ".mov"):
+        if shutil.which("ffmpeg") is None:
+            raise VideoError(f"--video {path}: {suffix} video needs ffmpeg on "
+                             "the PATH (Debian/Ubuntu: apt install ffmpeg); "
+                             "or write an animated .gif (needs Pillow)")
+        return "ffmpeg"
+    raise VideoError(f"--video {path}: unknown video type {suffix or '(none)'}: "
+                     "expected .gif, .mp4, .webm, .mkv or .mov")
+
+
+class Offscreen:
+    """A renderer on a standalone context with its own target."""
+
+    def __init__(self, params, size=(1280, 720), camera="chase", samples=None,
+                 markers=()):
+        from bikesim.render.camera import Camera
+        from bikesim.render.scene import Renderer, create_offscreen_context
+        self.ctx = create_offscreen_context()
+        self.size = size
+        self.renderer = Renderer(self.ctx, params, size, samples, markers)
+        self.target = self.ctx.framebuffer(
+            color_attachments=[self.ctx.texture(size, 3)])
+        self.camera = Camera(params, camera)
+
+    def image(self, y, hud=None, dt=0.0, **kw) -> np.ndarray:
+        from bikesim.render import kinematics
+        from bikesim.render.scene import read_pixels
+        self.camera.update(kinematics.poses(y, self.renderer.params), dt)
+        self.renderer.render(y, self.camera, self.target, hud=hud, **kw)
+        return read_pixels(self.target, self.size)
+
+
+def save_png(img: np.ndarray, path) -> None:
+    import pygame
+    h, w = img.shape[:2]
+    pygame.image.save(pygame.image.frombuffer(np.ascontiguousarray(img).tobytes(),
+                                              (w, h), "RGB"), str(path))
+
+
+class FrameWriter(Listener):
+    """Renders the run at `fps` frames per simulated second: PNG files in a
+    folder and/or a video (GIF through Pillow, others through ffmpeg)."""
+
+    def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
+                 camera="chase", markers=()):
+        self.folder = pathlib.Path(folder) if folder else None
+        self.video = pathlib.Path(video) if video else None
+        self.encoder = check_video_encoder(video) if video else None
+        if self.folder:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        self.fps = fps
+        self.off = Offscreen(params, size, camera, markers=markers)
+        self.count = 0
+        self.next_time = 0.0
+        self._last_time = None
+        self._gif = []
+        self._ffmpeg = None
+
+    def on_batch(self, batch):
+        for k, t in enumerate(batch.times):
+            if t + 1e-9 < self.next_time:
+                continue
+            dt = 0.0 if self._last_time is None else t - self._last_time
+            self._last_time = t
+            img = self.off.image(batch.states[k], dt=dt)
+            self._write(img)
+            self.count += 1
+            self.next_time = self.count / self.fps
+
+    def _write(self, img):
+        if self.folder:
+            save_png(img, self.folder / f"frame_{self.count:05d}.png")
+        if self.encoder == "gif":
+            from PIL import Image
+            self._gif.append(Image.fromarray(img))
+        elif self.encoder == "ffmpeg":
+            if self._ffmpeg is None:
+                h, w = img.shape[:2]
+                self._ffmpeg = subprocess.Popen(
+                    ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo",
+                     "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{self.fps:g}",
+                     "-i", "-", "-pix_fmt", "yuv420p", str(self.video)],
+                    stdin=subprocess.PIPE)
+            self._ffmpeg.stdin.write(np.ascontiguousarray(img).tobytes())
+
+    def close(self):
+        if self.encoder == "gif" and self._gif:
+            self._gif[0].save(self.video, save_all=True, append_images=self._gif[1:],
+                              duration=int(round(1000 / self.fps)), loop=0)
+            self._gif = []
+        elif self._ffmpeg is not None:
+            self._ffmpeg.stdin.close()
+            self._ffmpeg.wait()
+            self._ffmpeg = None

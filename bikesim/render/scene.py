@@ -1,0 +1,343 @@
+"""The 3D scene with moderngl: bicycle and rider, ground, sky, shadow,
+tyre tracks, course markers; one directional light plus ambient, depth test,
+back-face culling, MSAA where available, gamma-correct output.
+
+The renderer only reads states: ``render(y, camera, target)`` draws the state
+vector y. It works on a window's context or a standalone EGL one.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from bikesim.render import kinematics, meshes
+
+SHADERS = pathlib.Path(__file__).with_name("shaders")
+SKY_ZENITH = (0.33, 0.55, 0.85)
+HORIZON = (0.80, 0.86, 0.93)
+MASK_BACKGROUND = (0.0, 0.0, 0.0)
+
+
+class RenderError(RuntimeError):
+    """OpenGL is missing, or a shader did not compile: the message says
+    which and what to do."""
+
+
+def create_offscreen_context():
+    """A standalone EGL context (no display needed)."""
+    import moderngl
+    try:
+        return moderngl.create_standalone_context(backend="egl")
+    except Exception as e:      # moderngl raises plain Exceptions here
+        raise RenderError(
+            f"no OpenGL for offscreen rendering ({e}); bikesim needs OpenGL "
+            "3.3 through EGL: on Debian/Ubuntu install libegl1 libgl1 "
+            "libgl1-mesa-dri (Mesa's software renderer is enough)") from None
+
+
+def is_software(ctx) -> bool:
+    renderer = ctx.info.get("GL_RENDERER", "").lower()
+    return any(k in renderer for k in ("llvmpipe", "softpipe", "swrast"))
+
+
+def load_program(ctx, name, vertex=None, fragment=None):
+    """Compile shaders/NAME.vert and .frag (or the given sources); a
+    compile error names the file and gives the GLSL log."""
+    vs = vertex if vertex is not None else (SHADERS / f"{name}.vert").read_text()
+    fs = fragment if fragment is not None else (SHADERS / f"{name}.frag").read_text()
+    try:
+        return ctx.program(vertex_shader=vs, fragment_shader=fs)
+    except Exception as e:
+        raise RenderError(f"shader {SHADERS / name}.vert/.frag failed to "
+                          f"compile or link:\n{e}") from None
+
+
+def _mat(a) -> bytes:
+    """numpy 4x4 (row-major maths) -> OpenGL column-major float32 bytes."""
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float32).T).tobytes()
+
+
+def fix_winding(rows: np.ndarray) -> np.ndarray:
+    """Order each triangle counter-clockwise seen from where its normals
+    point, so that back-face culling keeps the outside."""
+    if len(rows) == 0:
+        return rows
+    t = rows.reshape(-1, 3, rows.shape[1]).copy()
+    p = t[:, :, :3]
+    geo = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    flip = np.einsum("ij,ij->i", geo, t[:, :, 3:6].sum(axis=1)) < 0
+    t[flip, 1], t[flip, 2] = t[flip, 2].copy(), t[flip, 1].copy()
+    return t.reshape(-1, rows.shape[1])
+
+
+def ground_texture(size=256, tiles=2):
+    """Checker of 5 m squares with 1 m grid lines (sRGB bytes)."""
+    i = np.arange(size)
+    cell = size // tiles
+    checker = ((i[:, None] // cell + i[None, :] // cell) % 2).astype(float)
+    base = np.where(checker[..., None] > 0, (0.47, 0.58, 0.38), (0.42, 0.53, 0.34))
+    line = size // (tiles * 5)
+    grid = ((i % line) < 1)[:, None] | ((i % line) < 1)[None, :]
+    img = np.where(grid[..., None], (0.58, 0.66, 0.50), base)
+    return (np.clip(img, 0, 1) * 255).astype(np.uint8)
+
+
+class Renderer:
+    """Draws states of one bicycle into a framebuffer of a given size."""
+
+    TRACK_POINTS = 4000
+
+    def __init__(self, ctx, params, size=(1280, 720), samples=None, markers=()):
+        """samples: MSAA samples; None chooses 4 on a GPU and none on a
+        software renderer (llvmpipe spends 11 ms a frame at 1280x720 just
+        clearing and resolving 4x MSAA)."""
+        import moderngl
+        self.mgl = moderngl
+        self.ctx = ctx
+        self.params = params
+        if ctx.version_code < 330:
+            raise RenderError(f"OpenGL {ctx.version_code / 100:.1f} found; "
+                              "bikesim needs 3.3")
+        if samples is None:
+            samples = 0 if is_software(ctx) else 4
+        self.samples = min(samples, ctx.max_samples) if samples > 1 else 0
+        self.prog = load_program(ctx, "body")
+        self.ground_prog = load_program(ctx, "ground")
+        self.sky_prog = load_program(ctx, "sky")
+        self.flat_prog = load_program(ctx, "flat")
+        self.hud_prog = load_program(ctx, "hud")
+        self.bodies = {}
+        for name, rows in meshes.bicycle_meshes(params).items():
+            rows = fix_winding(rows)
+            if len(rows) == 0:
+                continue
+            vbo = ctx.buffer(rows.astype("f4").tobytes())
+            vao = ctx.vertex_array(self.prog, [(vbo, "3f 3f 3f", "in_pos",
+                                                "in_normal", "in_colour")])
+            self.bodies[name] = (vao, len(rows))
+        cone_rows = fix_winding(meshes.cone())
+        self.cone_vao = ctx.vertex_array(self.prog, [(ctx.buffer(cone_rows.tobytes()),
+                                                      "3f 3f 3f", "in_pos",
+                                                      "in_normal", "in_colour")])
+        self.markers = [np.asarray(m, float) for m in markers]
+        # ground: a 600 m square that follows the bicycle in 10 m steps
+        half = 300.0
+        quad = np.array([[-half, 0, -half], [half, 0, -half], [half, 0, half],
+                         [-half, 0, -half], [half, 0, half], [-half, 0, half]], "f4")
+        quad = quad[[0, 2, 1, 3, 5, 4]]          # counter-clockwise from above
+        self.ground_vao = ctx.vertex_array(
+            self.ground_prog, [(ctx.buffer(quad.tobytes()), "3f", "in_pos")])
+        tex = ground_texture()
+        self.ground_tex = ctx.texture(tex.shape[:2], 3, tex.tobytes())
+        self.ground_tex.build_mipmaps()
+        # trilinear mipmaps; no anisotropic filtering: llvmpipe does it in
+        # software at a cost of seconds per frame
+        self.ground_tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.ground_tex.repeat_x = self.ground_tex.repeat_y = True
+        tri = np.array([[-1, -1], [3, -1], [-1, 3]], "f4")
+        self.sky_vao = ctx.vertex_array(self.sky_prog, [(ctx.buffer(tri.tobytes()),
+                                                         "2f", "in_pos")])
+        # shadow blob and tyre tracks (flat shader: position + rgba)
+        self.shadow_vbo = ctx.buffer(reserve=6 * 7 * 4)
+        self.shadow_vao = ctx.vertex_array(self.flat_prog, [(self.shadow_vbo, "3f 4f",
+                                                             "in_pos", "in_rgba")])
+        self.track_vbo = [ctx.buffer(reserve=self.TRACK_POINTS * 7 * 4) for _ in range(2)]
+        self.track_vao = [ctx.vertex_array(self.flat_prog, [(b, "3f 4f", "in_pos", "in_rgba")])
+                          for b in self.track_vbo]
+        self.tracks = [[], []]          # rear, front contact points (world)
+        self.hud_vbo = ctx.buffer(reserve=6 * 4 * 4)
+        self.hud_vao = ctx.vertex_array(self.hud_prog, [(self.hud_vbo, "2f 2f",
+                                                         "in_pos", "in_uv")])
+        self._hud_textures = {}
+        self.size = None
+        self.resize(size)
+
+    def resize(self, size):
+        size = (max(1, int(size[0])), max(1, int(size[1])))
+        if size == self.size:
+            return
+        self.size = size
+        ctx = self.ctx
+        self.msaa = ctx.framebuffer(
+            color_attachments=[ctx.renderbuffer(size, 4, samples=self.samples)],
+            depth_attachment=ctx.depth_renderbuffer(size, samples=self.samples))
+        # colour only: a window's default framebuffer refuses a blit from a
+        # framebuffer with depth (GL_INVALID_OPERATION), so resolve here first
+        self.resolve = ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)])
+
+    # --- tracks
+    def add_track_points(self, poses):
+        for i, p in enumerate((poses.rear_contact, poses.front_contact)):
+            pts = self.tracks[i]
+            if not pts or np.linalg.norm(pts[-1] - p) > 0.03:
+                pts.append(p.copy())
+                if len(pts) > self.TRACK_POINTS:
+                    del pts[: len(pts) - self.TRACK_POINTS]
+
+    def clear_tracks(self):
+        self.tracks = [[], []]
+
+    # --- drawing
+    def render(self, y, camera, target, hud=None, mask=False, only=None,
+               tracks=True):
+        """Draw state y with camera (see camera.py) into target (a moderngl
+        framebuffer of self.size). mask: flat colours on black, bicycle only
+        (for tests); only: names of the bodies to draw."""
+        ctx, mgl = self.ctx, self.mgl
+        poses = kinematics.poses(y, self.params)
+        if tracks and not mask:
+            self.add_track_points(poses)
+        aspect = self.size[0] / self.size[1]
+        view, proj, eye = camera.matrices(poses, aspect)
+        vp = proj @ view
+        fbo = self.msaa
+        fbo.use()
+        ctx.viewport = (0, 0) + self.size
+        bg = MASK_BACKGROUND if mask else HORIZON
+        fbo.clear(*bg, 1.0)
+        ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
+        ctx.disable(mgl.BLEND)
+        if not mask:
+            self._ground(vp, poses, eye)
+        light = np.array([-0.4, -1.0, -0.3])
+        light /= np.linalg.norm(light)
+        self.prog["light_dir"].value = tuple(light)
+        self.prog["flat_mode"].value = 1.0 if mask else 0.0
+        self.prog["eye"].value = tuple(eye)
+        self.prog["fog_colour"].value = HORIZON
+        for name, T in poses.items():
+            if name not in self.bodies or (only is not None and name not in only):
+                continue
+            vao, _ = self.bodies[name]
+            self.prog["model"].write(_mat(T))
+            self.prog["mvp"].write(_mat(vp @ T))
+            vao.render(mgl.TRIANGLES)
+        if not mask:
+            for m in self.markers:
+                T = np.eye(4)
+                T[0, 3], T[2, 3] = m[0], m[1]     # ground (x, y) -> world X, Z
+                self.prog["model"].write(_mat(T))
+                self.prog["mvp"].write(_mat(vp @ T))
+                self.cone_vao.render(mgl.TRIANGLES)
+        if not mask:
+            # the sky last, at the far plane: covered pixels fail the depth
+            # test and skip its shader; then what blends over the ground
+            ctx.depth_func = "<="
+            self.sky_prog["inv_vp"].write(_mat(np.linalg.inv(vp)))
+            self.sky_prog["zenith"].value = SKY_ZENITH
+            self.sky_prog["horizon"].value = HORIZON
+            ctx.disable(mgl.CULL_FACE)
+            self.sky_vao.render(mgl.TRIANGLES)
+            ctx.enable(mgl.CULL_FACE)
+            ctx.depth_func = "<"
+            self._shadow(vp, poses)
+            if tracks:
+                self._tracks(vp)
+        if hud is not None and not mask:
+            self._hud(hud)
+        if target.glo == 0:          # the window
+            ctx.copy_framebuffer(self.resolve, fbo)
+            ctx.copy_framebuffer(target, self.resolve)
+        else:
+            ctx.copy_framebuffer(target, fbo)
+        return poses
+
+    def _ground(self, vp, poses, eye):
+        mgl = self.mgl
+        T = np.eye(4)
+        T[0, 3] = 10.0 * round(poses.rear_contact[0] / 10.0)
+        T[2, 3] = 10.0 * round(poses.rear_contact[2] / 10.0)
+        self.ground_prog["mvp"].write(_mat(vp @ T))
+        self.ground_prog["model"].write(_mat(T))
+        self.ground_prog["eye"].value = tuple(eye)
+        self.ground_prog["fog_colour"].value = HORIZON
+        self.ground_tex.use(0)
+        self.ground_prog["tex"].value = 0
+        self.ground_vao.render(mgl.TRIANGLES)
+
+    def _shadow(self, vp, poses):
+        mgl, ctx = self.mgl, self.ctx
+        c = 0.5 * (poses.rear_contact + poses.front_contact)
+        fwd = poses.front_contact - poses.rear_contact
+        length = np.linalg.norm(fwd)
+        fwd = fwd / length if length > 0 else np.array([1.0, 0, 0])
+        side = np.cross(fwd, [0.0, 1.0, 0.0])
+        a, b = 0.5 * length + 0.35, 0.35
+        lift = np.array([0.0, 0.003, 0.0])
+        corners = [c - a * fwd - b * side, c + a * fwd - b * side,
+                   c + a * fwd + b * side, c - a * fwd + b * side]
+        # counter-clockwise seen from above; the blob shader takes the
+        # corner's (u, v) from rgba.xy and fades the shadow out from the centre
+        uv = {0: (-1, -1), 1: (1, -1), 2: (1, 1), 3: (-1, 1)}
+        data = np.array([np.concatenate([corners[i] + lift, uv[i], (0.0, 0.0)])
+                         for i in (0, 2, 1, 0, 3, 2)], "f4")
+        self.shadow_vbo.write(data.tobytes())
+        self.flat_prog["mvp"].write(_mat(vp))
+        self.flat_prog["blob"].value = 1.0
+        ctx.enable(mgl.BLEND)
+        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
+        ctx.depth_mask = False
+        self.shadow_vao.render(mgl.TRIANGLES)
+        ctx.depth_mask = True
+        ctx.disable(mgl.BLEND)
+
+    def _tracks(self, vp):
+        mgl, ctx = self.mgl, self.ctx
+        self.flat_prog["mvp"].write(_mat(vp))
+        self.flat_prog["blob"].value = 0.0
+        ctx.enable(mgl.BLEND)
+        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
+        for i, pts in enumerate(self.tracks):
+            if len(pts) < 2:
+                continue
+            p = np.array(pts, "f4") + np.array([0.0, 0.004, 0.0], "f4")
+            n = len(p)
+            alpha = np.linspace(0.0, 0.75, n, dtype="f4")[:, None]
+            colour = (0.15, 0.12, 0.1) if i == 0 else (0.25, 0.18, 0.12)
+            rows = np.hstack([p, np.tile(np.array(colour, "f4"), (n, 1)), alpha])
+            self.track_vbo[i].write(np.ascontiguousarray(rows, "f4").tobytes())
+            self.track_vao[i].render(mgl.LINE_STRIP, vertices=n)
+        ctx.disable(mgl.BLEND)
+
+    def _hud(self, overlays):
+        """Blend RGBA overlays [(bytes, (w, h), (x, y) from the top-left)]."""
+        mgl, ctx = self.mgl, self.ctx
+        ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE)
+        ctx.enable(mgl.BLEND)
+        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
+        W, H = self.size
+        for data, (w, h), (x, y) in overlays:
+            tex = self._hud_textures.get((w, h))
+            if tex is None:
+                tex = self._hud_textures[(w, h)] = ctx.texture((w, h), 4)
+                tex.filter = (mgl.NEAREST, mgl.NEAREST)
+            tex.write(data)
+            x0, x1 = 2 * x / W - 1, 2 * (x + w) / W - 1
+            y0, y1 = 1 - 2 * (y + h) / H, 1 - 2 * y / H
+            quad = np.array([[x0, y0, 0, 1], [x1, y0, 1, 1], [x1, y1, 1, 0],
+                             [x0, y0, 0, 1], [x1, y1, 1, 0], [x0, y1, 0, 0]], "f4")
+            self.hud_vbo.write(quad.tobytes())
+            tex.use(0)
+            self.hud_prog["tex"].value = 0
+            self.hud_vao.render(mgl.TRIANGLES)
+        ctx.disable(mgl.BLEND)
+        ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
+
+
+def project(point, camera, poses, size):
+    """Pixel (column, row from the top) of a world point, as the renderer
+    would draw it; None if behind the camera."""
+    view, proj, _ = camera.matrices(poses, size[0] / size[1])
+    p = proj @ view @ np.append(np.asarray(point, float), 1.0)
+    if p[3] <= 0:
+        return None
+    ndc = p[:3] / p[3]
+    return ((ndc[0] + 1) / 2 * size[0], (1 - ndc[1]) / 2 * size[1])
+
+
+def read_pixels(fbo, size):
+    """RGB image (rows from the top) of a framebuffer."""
+    data = fbo.read(components=3, alignment=1)
+    return np.frombuffer(data, np.uint8).reshape(size[1], size[0], 3)[::-1]

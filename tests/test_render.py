@@ -1,0 +1,285 @@
+"""The 3D scene on Mesa llvmpipe: what it must show, offscreen and in a
+window, and its errors."""
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bikesim import _core as core
+from bikesim.cli import main
+from bikesim.model import Model
+from bikesim.parameters import ModelParameters
+from bikesim.render import kinematics
+from bikesim.render.camera import Camera, side_camera
+from bikesim.render.scene import (RenderError, Renderer, create_offscreen_context,
+                                  load_program, project, read_pixels)
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SIZE = (640, 360)
+
+
+@pytest.fixture(scope="module")
+def gl():
+    ctx = create_offscreen_context()
+    target = ctx.framebuffer(color_attachments=[ctx.texture(SIZE, 3)])
+    return ctx, target
+
+
+@pytest.fixture(scope="module")
+def bike():
+    return Model()
+
+
+def render_mask(gl, model, y, camera, only=None, renderer=None):
+    ctx, target = gl
+    r = renderer or Renderer(ctx, model.params, SIZE)
+    r.render(y, camera, target, mask=True, only=only)
+    img = read_pixels(target, SIZE)
+    return img.max(axis=2) > 0, r
+
+
+def near(mask, px, radius=2):
+    c, r = int(round(px[0])), int(round(px[1]))
+    return mask[max(r - radius, 0):r + radius + 1, max(c - radius, 0):c + radius + 1].any()
+
+
+def test_upright_bicycle_is_drawn_where_its_parts_project(gl, bike):
+    st = bike.state(speed=5.0)
+    cam = side_camera(bike.params)
+    mask, _ = render_mask(gl, bike, st.vector, cam)
+    p = kinematics.poses(st.vector, bike.params)
+    b = bike.params.bicycle
+    T = lambda M, v: (M @ np.append(v, 1.0))[:3]      # noqa: E731
+    must = [T(p.rear_wheel, [b.rR - 0.02, 0, 0]), T(p.rear_wheel, [-b.rR + 0.02, 0, 0]),
+            T(p.rear_wheel, [0, 0, -b.rR + 0.02]),              # rear tyre top
+            T(p.front_wheel, [b.rF - 0.02, 0, 0]), T(p.front_wheel, [0, 0, b.rF - 0.02]),
+            T(p.rear_frame, [0.4 * b.w, 0, -0.9 * b.rR + b.rR]),  # bottom bracket
+            T(p.upper_body, [bike.params.rider.x, 0, bike.params.rider.z + b.rR])]
+    for point in must:
+        assert near(mask, project(point, cam, p, SIZE)), point
+    never = [T(p.rear_frame, [0.3, 0, -2.3]),        # well above the head
+             T(p.rear_frame, [b.w + 1.0, 0, -0.3]),  # a metre ahead of the bike
+             T(p.rear_frame, [-1.0, 0, -0.3]),       # a metre behind it
+             T(p.rear_frame, [0.5, 0, 0.5])]         # below the ground
+    for point in never:
+        assert not near(mask, project(point, cam, p, SIZE), radius=3), point
+    # and the bicycle is a sizeable object, not a speck or the whole frame
+    assert 0.02 < mask.mean() < 0.5
+
+
+def centroid_x(mask):
+    return np.nonzero(mask)[1].mean()
+
+
+def test_leaning_moves_the_image_the_right_way_in_the_chase_camera(gl, bike):
+    xs = {}
+    for lean in (-0.3, 0.0, 0.3):
+        cam = Camera(bike.params, "chase")
+        mask, _ = render_mask(gl, bike, bike.state(speed=5.0, lean=lean).vector, cam)
+        xs[lean] = centroid_x(mask)
+    assert xs[-0.3] < xs[0.0] - 5 < xs[0.3] - 10     # left lean left, right right
+
+
+def test_chase_camera_follows_heading_not_lean(bike):
+    views = []
+    for lean in (-0.3, 0.3):
+        y = bike.state(speed=5.0, lean=lean).vector
+        views.append(Camera(bike.params, "chase").matrices(
+            kinematics.poses(y, bike.params), 16 / 9)[0])
+    np.testing.assert_allclose(views[0], views[1], atol=0.02)  # no roll with lean
+    fp = [Camera(bike.params, "first_person").matrices(
+        kinematics.poses(bike.state(lean=lean).vector, bike.params), 16 / 9)[0]
+        for lean in (-0.3, 0.3)]
+    assert np.abs(fp[0] - fp[1]).max() > 0.1           # the rider's eyes lean
+
+
+def wheel_angle(mask):
+    """Orientation of a blob's long axis in the image, from its second
+    moments (radians, 0 = vertical on screen, positive clockwise)."""
+    r, c = np.nonzero(mask)
+    r, c = r - r.mean(), c - c.mean()
+    cov = np.cov(np.vstack([c, r]))
+    w, v = np.linalg.eigh(cov)
+    major = v[:, np.argmax(w)]
+    angle = math.atan2(major[0], -major[1])
+    return (angle + math.pi / 2) % math.pi - math.pi / 2
+
+
+def test_a_steered_front_wheel_appears_turned(gl, bike):
+    lam = bike.params.bicycle.lam
+    angles = {}
+    for steer in (0.0, 0.5):
+        y = bike.state(speed=5.0, steer=steer).vector
+        mask, _ = render_mask(gl, bike, y, Camera(bike.params, "top_down"),
+                              only=("front_wheel",))
+        angles[steer] = wheel_angle(mask)
+    assert abs(angles[0.0]) < 0.03
+    # seen from above the wheel turns by about atan(tan(steer) cos(lambda)),
+    # to the right (clockwise on the screen, heading up)
+    expected = math.atan(math.tan(0.5) * math.cos(lam))
+    assert angles[0.5] == pytest.approx(expected, abs=0.08)
+
+
+def test_larger_wheels_render_larger(gl, bike):
+    big = dataclasses.replace(bike.params.bicycle, rR=0.45, rF=0.45)
+    heights = {}
+    for name, params in (("benchmark", bike.params),
+                         ("big", ModelParameters(bicycle=big, rider=bike.params.rider))):
+        m = Model(params)
+        mask, _ = render_mask(gl, m, m.state().vector, side_camera(params, 5.0),
+                              only=("rear_wheel",))
+        rows = np.nonzero(mask.any(axis=1))[0]
+        heights[name] = rows.max() - rows.min()
+    assert heights["big"] / heights["benchmark"] == pytest.approx(0.45 / 0.3, rel=0.08)
+
+
+def test_hud_text_area_is_not_empty(gl, bike):
+    from bikesim.render.hud import Hud
+    ctx, target = gl
+    r = Renderer(ctx, bike.params, SIZE)
+    st = bike.state(speed=5.0)
+    _, out, _, _ = bike.evaluate(st)
+    cam = Camera(bike.params, "chase")
+    r.render(st.vector, cam, target, tracks=False)
+    plain = read_pixels(target, SIZE).astype(int)
+    hud = Hud()
+    info = dict(steer_mode="torque", speed_mode="free", t=1.0, time_scale=1.0,
+                fps=60.0, warnings=["rear wheel lifting off!"], camera="chase")
+    r.render(st.vector, cam, target, hud=hud.overlays(st.vector, out, info, SIZE),
+             tracks=False)
+    with_hud = read_pixels(target, SIZE).astype(int)
+    panel = (slice(10, 10 + 180), slice(10, 10 + 400))
+    bright = (with_hud[panel].min(axis=2) > 220).sum()     # white text
+    red = ((with_hud[panel][..., 0] > 200) & (with_hud[panel][..., 1] < 120)).sum()
+    assert bright > 300 and red > 30                      # text and a warning
+    assert np.abs(with_hud - plain)[panel].mean() > 5
+    outside = (slice(250, 350), slice(450, 630))
+    assert np.array_equal(with_hud[outside], plain[outside])
+
+
+def test_frames_are_pngs_of_the_requested_size_and_count(tmp_path, capsys):
+    trace = tmp_path / "short.csv"
+    trace.write_text("time,lateral_force:hold\n0,0\n0.5,50\n0.7,0\n2.0,0\n")
+    frames = tmp_path / "frames"
+    gif = tmp_path / "ride.gif"
+    rc = main(["run", str(trace), "--out", str(tmp_path / "log.csv"), "--frames",
+               str(frames), "--fps", "10", "--size", "320x180", "--video", str(gif),
+               "--no-progress"])
+    assert rc == 0
+    files = sorted(frames.glob("*.png"))
+    assert len(files) == 20                       # 2 s at 10 frames per second
+    for f in files:
+        head = f.read_bytes()[:24]
+        assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR"
+        assert int.from_bytes(head[16:20], "big") == 320
+        assert int.from_bytes(head[20:24], "big") == 180
+    from PIL import Image
+    with Image.open(gif) as im:
+        assert im.n_frames == 20 and im.size == (320, 180)
+
+
+def test_snapshot_writes_one_png(tmp_path):
+    out = tmp_path / "snap.png"
+    assert main(["snapshot", "--out", str(out), "--size", "200x120",
+                 "--set", "initial.lean=0.2"]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+WINDOW_SCRIPT = r"""
+import json, os, sys
+import numpy as np
+import pygame
+from bikesim import config, _core as core
+from bikesim.model import Model
+from bikesim.render.app import App
+app = App(Model(), config.load(), size=(480, 270))
+key = lambda t, k: pygame.event.Event(t, key=k, mod=0, unicode="", scancode=0)
+script = [(20, key(pygame.KEYDOWN, pygame.K_RIGHT)), (60, key(pygame.KEYUP, pygame.K_RIGHT)),
+          (80, key(pygame.KEYDOWN, pygame.K_c)), (90, key(pygame.KEYDOWN, pygame.K_h))]
+torques = []
+orig = app.engine.advance
+def advance(n, force=False):
+    ev = orig(n, force)
+    torques.append(float(app.latest.out[core.OUT_STEER_TORQUE]))
+    return ev
+app.engine.advance = advance
+app.run(script, seconds=3.0)
+img = app.screenshot()
+print(json.dumps(dict(driver=pygame.display.get_driver(), frames=app.frames,
+                      t=app.engine.t, max_torque=max(torques), camera=app.camera.mode,
+                      help=app.hud.show_help, yaw=app.engine.state.yaw,
+                      std=float(img.std()), colours=int(len(np.unique(img.reshape(-1, 3), axis=0))))))
+app.close()
+"""
+
+
+def test_window_ride_with_scripted_keys():
+    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
+               PYGAME_HIDE_SUPPORT_PROMPT="1", PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", WINDOW_SCRIPT], capture_output=True,
+                       text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout.strip().splitlines()[-1])
+    assert res["driver"] == "offscreen"
+    assert res["frames"] > 30 and res["t"] > 1.0         # it rode in real time
+    assert res["max_torque"] > 1.0                        # Right steered
+    assert res["camera"] == "first_person" and res["help"]
+    assert res["yaw"] < -0.05                             # countersteer: turned left
+    assert res["std"] > 20 and res["colours"] > 50        # the scene, not a blank
+
+
+def test_ride_without_a_display_says_so(tmp_path):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    env.update(PYTHONPATH=str(ROOT), PYGAME_HIDE_SUPPORT_PROMPT="1")
+    r = subprocess.run([sys.executable, "-m", "bikesim", "ride"], capture_output=True,
+                       text=True, env=env, timeout=60)
+    assert r.returncode == 2
+    assert "no display" in r.stderr and "bikesim ride --headless" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_missing_gl_is_a_clear_error(monkeypatch):
+    import moderngl
+
+    def fail(**kw):
+        raise Exception("libEGL.so.1: cannot open shared object file")
+    monkeypatch.setattr(moderngl, "create_standalone_context", fail)
+    with pytest.raises(RenderError, match="libegl1 libgl1 libgl1-mesa-dri"):
+        create_offscreen_context()
+
+
+def test_failing_shader_compile_is_a_clear_error(gl):
+    ctx, _ = gl
+    with pytest.raises(RenderError, match="shader .*broken.vert/.frag failed") as e:
+        load_program(ctx, "broken", vertex="#version 330\nvoid main() { oops; }",
+                     fragment="#version 330\nout vec4 c; void main() { c = vec4(1); }")
+    assert "oops" in str(e.value) or "error" in str(e.value).lower()
+
+
+def test_video_without_an_encoder_says_which_is_needed(monkeypatch, tmp_path):
+    from bikesim.render import offscreen
+    monkeypatch.setattr(offscreen.shutil, "which", lambda name: None)
+    with pytest.raises(offscreen.VideoError, match="needs ffmpeg"):
+        offscreen.check_video_encoder(tmp_path / "ride.mp4")
+    with pytest.raises(offscreen.VideoError, match="unknown video type"):
+        offscreen.check_video_encoder(tmp_path / "ride.avi")
+
+
+def test_course_cones_are_drawn(gl, bike):
+    ctx, target = gl
+    r = Renderer(ctx, bike.params, SIZE, markers=[(6.0, 0.0)])
+    cam = Camera(bike.params, "chase")
+    y = bike.state(speed=5.0).vector
+    r.render(y, cam, target, tracks=False)
+    img = read_pixels(target, SIZE).astype(int)
+    orange = (img[..., 0] > 180) & (img[..., 1] > 60) & (img[..., 1] < 160) & (img[..., 2] < 80)
+    p = kinematics.poses(y, bike.params)
+    col, row = project([6.0, 0.2, 0.0], cam, p, SIZE)
+    assert orange[int(row) - 4:int(row) + 5, int(col) - 4:int(col) + 5].any()
