@@ -195,11 +195,12 @@ def cmd_ride(args) -> int:
     try:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen)
     except (NoDisplayError, RenderError) as e:
-        raise UserError(
-            f"ride: no display to open the 3D window on ({e}).\n"
-            "Ride headless instead:  bikesim ride --headless\n"
-            "or run a trace:         bikesim run config/traces/coast_push.csv "
-            "--out ride.csv --frames frames/") from None
+        print(f"bikesim ride: no display to open the 3D window on ({e}).\n"
+              "Riding headless instead (bikesim ride --headless does this "
+              "directly; bikesim run config/traces/coast_push.csv --out "
+              "ride.csv --frames frames/ renders a ride to pictures).\n",
+              file=sys.stderr, flush=True)
+        return _ride_headless(args)
     print("riding: arrow keys steer and pedal, A/D lean, H for all keys, Esc quits")
     try:
         app.run()

@@ -238,11 +238,12 @@ def test_ride_without_a_display_says_so(tmp_path):
     env = {k: v for k, v in os.environ.items()
            if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
     env.update(PYTHONPATH=str(ROOT), PYGAME_HIDE_SUPPORT_PROMPT="1")
-    r = subprocess.run([sys.executable, "-m", "bikesim", "ride"], capture_output=True,
-                       text=True, env=env, timeout=60)
-    assert r.returncode == 2
+    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--fast",
+                        "--seconds", "3"], capture_output=True, text=True, env=env,
+                       timeout=120)
     assert "no display" in r.stderr and "bikesim ride --headless" in r.stderr
     assert "Traceback" not in r.stderr
+    assert r.returncode == 0 and "recovered hands-free" in r.stdout  # rode headless
 
 
 def test_missing_gl_is_a_clear_error(monkeypatch):
@@ -274,12 +275,12 @@ def test_video_without_an_encoder_says_which_is_needed(monkeypatch, tmp_path):
 
 def test_course_cones_are_drawn(gl, bike):
     ctx, target = gl
-    r = Renderer(ctx, bike.params, SIZE, markers=[(6.0, 0.0)])
+    r = Renderer(ctx, bike.params, SIZE, markers=[(6.0, 1.5)])   # beside the rider
     cam = Camera(bike.params, "chase")
     y = bike.state(speed=5.0).vector
     r.render(y, cam, target, tracks=False)
     img = read_pixels(target, SIZE).astype(int)
     orange = (img[..., 0] > 180) & (img[..., 1] > 60) & (img[..., 1] < 160) & (img[..., 2] < 80)
     p = kinematics.poses(y, bike.params)
-    col, row = project([6.0, 0.2, 0.0], cam, p, SIZE)
+    col, row = project([6.0, 0.2, 1.5], cam, p, SIZE)       # world X, Y up, Z
     assert orange[int(row) - 4:int(row) + 5, int(col) - 4:int(col) + 5].any()
