@@ -280,7 +280,9 @@ def test_course_cones_are_drawn(gl, bike):
     y = bike.state(speed=5.0).vector
     r.render(y, cam, target, tracks=False)
     img = read_pixels(target, SIZE).astype(int)
-    orange = (img[..., 0] > 180) & (img[..., 1] > 60) & (img[..., 1] < 160) & (img[..., 2] < 80)
+    r_, g_, b_ = img[..., 0], img[..., 1], img[..., 2]
+    orange = (r_ > 100) & (r_ > 1.6 * g_) & (b_ < 0.3 * r_)   # lit or shaded
+    assert not orange[:, :200].any()          # none where no cone stands
     p = kinematics.poses(y, bike.params)
     col, row = project([6.0, 0.2, 1.5], cam, p, SIZE)       # world X, Y up, Z
     assert orange[int(row) - 4:int(row) + 5, int(col) - 4:int(col) + 5].any()
