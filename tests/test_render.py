@@ -249,6 +249,8 @@ def test_ride_without_a_display_says_so(tmp_path):
 def test_missing_gl_is_a_clear_error(monkeypatch):
     import moderngl
 
+    from bikesim.render import scene
+    monkeypatch.setattr(scene, "_SHARED_CONTEXT", None)
     def fail(**kw):
         raise Exception("libEGL.so.1: cannot open shared object file")
     monkeypatch.setattr(moderngl, "create_standalone_context", fail)

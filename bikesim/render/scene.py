@@ -25,11 +25,21 @@ class RenderError(RuntimeError):
     which and what to do."""
 
 
+_SHARED_CONTEXT = None
+
+
 def create_offscreen_context():
-    """A standalone EGL context (no display needed)."""
+    """The process's standalone EGL context (no display needed). One is
+    shared: creating a second would make it current and leave calls on the
+    first acting on the wrong context."""
+    global _SHARED_CONTEXT
     import moderngl
+    if _SHARED_CONTEXT is not None:
+        _SHARED_CONTEXT.__enter__()     # make it current again
+        return _SHARED_CONTEXT
     try:
-        return moderngl.create_standalone_context(backend="egl")
+        _SHARED_CONTEXT = moderngl.create_standalone_context(backend="egl")
+        return _SHARED_CONTEXT
     except Exception as e:      # moderngl raises plain Exceptions here
         raise RenderError(
             f"no OpenGL for offscreen rendering ({e}); bikesim needs OpenGL "
