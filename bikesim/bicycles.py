@@ -52,7 +52,18 @@ def _numbers(path, table_name, table, allowed):
 
 
 def load(name_or_path: str = "benchmark") -> ModelParameters:
-    """Model parameters from a bicycle file (by name or path)."""
+    """Model parameters from a bicycle file (by name or path): bikesim's
+    .toml, or a BicycleParameters benchmark-format .txt (no separate upper
+    body then)."""
+    if str(name_or_path).endswith(".txt"):
+        from bikesim import bp_format
+        try:
+            bike, _ = bp_format.read(name_or_path)
+            return ModelParameters(bicycle=bike, rider=Rider(mass=0.0, Ixx=0,
+                                                             Iyy=0, Izz=0, Ixz=0))
+        except (bp_format.FormatError, ParameterError) as e:
+            raise BicycleFileError(f"{name_or_path}: {e}" if isinstance(
+                e, ParameterError) else str(e)) from None
     path = resolve(name_or_path)
     try:
         data = tomllib.loads(path.read_text())

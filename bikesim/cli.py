@@ -299,6 +299,34 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _bike_option(args):
+    if getattr(args, "bike", None):
+        args.set.append(f'model.bicycle="{args.bike}"')
+
+
+def cmd_eig(args) -> int:
+    from bikesim import analysis
+    _bike_option(args)
+    try:
+        speeds = analysis.parse_speeds(args.speeds)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    _, model, _ = _setup(args)
+    try:
+        print(analysis.eig_report(model, speeds, args.csv, args.plot))
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    return 0
+
+
+def cmd_linear(args) -> int:
+    from bikesim import analysis
+    _bike_option(args)
+    _, model, _ = _setup(args)
+    print(analysis.linear_report(model, args.json))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from bikesim import bench as b
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
@@ -374,6 +402,26 @@ def build_parser():
     i = sub.add_parser("info", parents=[common], help="versions, configuration, "
                        "bicycle, numba cache")
     i.set_defaults(func=cmd_info)
+
+    e = sub.add_parser("eig", parents=[common], help="eigenvalues against speed",
+                       description="Eigenvalues of the nonlinear model "
+                       "linearised about upright straight running, against speed, "
+                       "labelled weave, capsize, castor; the weave bifurcation, "
+                       "weave and capsize speeds.")
+    e.add_argument("--bike", help="bicycle name in config/bicycles, a .toml file "
+                   "or a BicycleParameters .txt file")
+    e.add_argument("--speeds", default="0:10:0.5", help="START:STOP:STEP, m/s")
+    e.add_argument("--csv", help="write the table as CSV")
+    e.add_argument("--plot", help="write a plot (PNG; needs matplotlib)")
+    e.set_defaults(func=cmd_eig)
+
+    li = sub.add_parser("linear", parents=[common], help="the linear matrices "
+                        "M, C1, K0, K2", description="M, C1, K0, K2 of the "
+                        "linearised model, numerically from the nonlinear model "
+                        "and in closed form (Meijaard et al. 2007).")
+    li.add_argument("--bike")
+    li.add_argument("--json", help="export both as JSON")
+    li.set_defaults(func=cmd_linear)
 
     b = sub.add_parser("bench", help="the model's speed")
     b.add_argument("--seconds", type=float, default=20.0)

@@ -141,6 +141,32 @@ class LinearBicycle:
         return dict(weave_real=(real[2], real[3]), capsize=capsize,
                     castor=castor)
 
+    def weave_bifurcation_speed(self, lo=0.0, hi=2.0) -> float:
+        """Speed where the two positive real roots merge into the weave
+        pair: the root of (l1 - l2)^2 of the two largest eigenvalues, which
+        is positive while they are real and negative once they are a complex
+        pair."""
+        def gap(v):
+            ev = sorted(np.linalg.eigvals(self.A(v)), key=lambda z: z.real)
+            d = ev[-1] - ev[-2]
+            return (d * d).real
+        return _bisect_root(gap, lo, hi)
+
+    def sweep(self, speeds):
+        """Rows (v, weave_re, weave_im, capsize, castor, weave_real_1,
+        weave_real_2); weave_re/im are NaN below the weave bifurcation speed,
+        where weave_real_1/2 hold its two real roots (NaN above)."""
+        rows = []
+        for v in speeds:
+            m = self.modes(v)
+            if "weave" in m:
+                rows.append((v, m["weave"].real, m["weave"].imag, m["capsize"],
+                             m["castor"], np.nan, np.nan))
+            else:
+                rows.append((v, np.nan, np.nan, m["capsize"], m["castor"],
+                             *m["weave_real"]))
+        return np.array(rows)
+
     def weave_speed(self, lo=2.0, hi=6.0) -> float:
         """Speed where the weave pair's real part crosses zero."""
         return _bisect_root(lambda v: self.modes(v)["weave"].real, lo, hi)
