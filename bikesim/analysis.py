@@ -11,7 +11,8 @@ from bikesim.closed_form import canonical_matrices as closed_form
 from bikesim.linear import LinearBicycle, canonical_matrices
 
 NAMES = ("M", "C1", "K0", "K2")
-CSV_HEADER = ("v,weave_re,weave_im,capsize,castor,weave_real_1,weave_real_2")
+CSV_HEADER = ("v,weave_re,weave_im,capsize,castor,weave_real_1,weave_real_2,"
+              "capsize_castor_im")
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -52,20 +53,27 @@ def eig_report(model, speeds, csv_path=None, plot_path=None) -> str:
     lines = ["eigenvalues of the linearised model (1/s), modes labelled:",
              f"{'v m/s':>8} {'weave re':>12} {'weave im':>12} {'capsize':>12} "
              f"{'castor':>12}"]
-    for v, wr, wi, cap, cas, r1, r2 in table:
+    merged = False
+    for v, wr, wi, cap, cas, r1, r2, pim in table:
         if np.isnan(wr):
             weave = f"{r1:12.6f} {r2:12.6f}"
         else:
             weave = f"{wr:12.6f} {wi:12.6f}"
-        lines.append(f"{v:8.3f} {weave} {cap:12.6f} {cas:12.6f}")
+        if np.isnan(pim):
+            lines.append(f"{v:8.3f} {weave} {cap:12.6f} {cas:12.6f}")
+        else:
+            merged = True
+            lines.append(f"{v:8.3f} {weave} {cap:12.6f} +-{pim:10.6f}i  (capsize-castor pair)")
+    if merged:
+        lines.append("(capsize and castor merge into a slow oscillation at some speeds)")
+    lines.append("(below the weave bifurcation the weave columns hold its two real roots)")
     fmt = lambda x: "none in range" if x is None else f"{x:.10f} m/s"  # noqa: E731
     lines += ["", f"weave bifurcation speed (real roots merge): {fmt(crit['weave_bifurcation'])}",
               f"weave speed (weave becomes stable):         {fmt(crit['weave'])}",
               f"capsize speed (capsize becomes unstable):   {fmt(crit['capsize'])}"]
-    if crit["weave"] is not None and crit["capsize"] is not None:
-        if crit["weave"] < crit["capsize"]:
-            lines.append(f"self-stable from {crit['weave']:.4f} to "
-                         f"{crit['capsize']:.4f} m/s")
+    stable = stable_band(lin, speeds)
+    lines.append("self-stable (every eigenvalue decays) on the speeds swept: " +
+                 (", ".join(f"{a:g} to {b:g} m/s" for a, b in stable) or "none"))
     if csv_path:
         with open(csv_path, "w") as f:
             f.write(CSV_HEADER + "\n")
@@ -76,6 +84,21 @@ def eig_report(model, speeds, csv_path=None, plot_path=None) -> str:
         _plot(table, crit, plot_path)
         lines.append(f"plot: {plot_path}")
     return "\n".join(lines)
+
+
+def stable_band(lin, speeds):
+    """[(first, last)] runs of swept speeds where all eigenvalues decay."""
+    ok = [max(np.linalg.eigvals(lin.A(v)).real) < 0 for v in speeds]
+    runs, start = [], None
+    for v, good in zip(list(speeds) + [None], ok + [False]):
+        if good and start is None:
+            start, last = v, v
+        elif good:
+            last = v
+        elif start is not None:
+            runs.append((float(start), float(last)))
+            start = None
+    return runs
 
 
 class PlotUnavailable(RuntimeError):

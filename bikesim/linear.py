@@ -125,23 +125,26 @@ class LinearBicycle:
         return np.array(sorted(ev, key=lambda z: (round(z.real, 12), z.imag)))
 
     def modes(self, v: float) -> dict:
-        """Label the eigenvalues: weave (complex pair, or the two positive
-        real roots below the weave bifurcation), capsize, castor."""
+        """Label the eigenvalues: weave (the complex pair oscillating
+        fastest, or the two positive real roots it comes from below the
+        weave bifurcation), capsize, castor (the remaining roots, castor the
+        more negative; on some bicycles, the two-mass skate for one, these
+        two merge into a slow oscillation: then both take its real part and
+        pair_im is its frequency)."""
         ev = np.linalg.eigvals(self.A(v))
-        cplx = [z for z in ev if abs(z.imag) > 1e-9]
-        real = sorted(z.real for z in ev if abs(z.imag) <= 1e-9)
-        if len(cplx) == 2:
-            weave = complex(cplx[0].real, abs(cplx[0].imag))
-            castor, capsize = real[0], real[1]
-            return dict(weave=weave, capsize=capsize, castor=castor)
-        # four real roots: castor most negative; capsize the other negative
-        # continuation; the remaining two merge into the weave pair.
-        castor = real[0]
-        capsize = real[1]
-        return dict(weave_real=(real[2], real[3]), capsize=capsize,
-                    castor=castor)
+        tol = 1e-9 * max(1.0, float(np.abs(ev).max()))
+        pairs = sorted({(round(z.real, 12), abs(z.imag)) for z in ev if abs(z.imag) > tol},
+                       key=lambda p: -p[1])
+        real = sorted(z.real for z in ev if abs(z.imag) <= tol)
+        if len(pairs) == 2:
+            (wr, wi), (pr, pi) = pairs
+            return dict(weave=complex(wr, wi), capsize=pr, castor=pr, pair_im=pi)
+        if len(pairs) == 1:
+            wr, wi = pairs[0]
+            return dict(weave=complex(wr, wi), castor=real[0], capsize=real[1])
+        return dict(weave_real=(real[2], real[3]), capsize=real[1], castor=real[0])
 
-    def weave_bifurcation_speed(self, lo=0.0, hi=2.0) -> float:
+    def weave_bifurcation_speed(self, lo=0.0, hi=3.0) -> float:
         """Speed where the two positive real roots merge into the weave
         pair: the root of (l1 - l2)^2 of the two largest eigenvalues, which
         is positive while they are real and negative once they are a complex
@@ -150,30 +153,47 @@ class LinearBicycle:
             ev = sorted(np.linalg.eigvals(self.A(v)), key=lambda z: z.real)
             d = ev[-1] - ev[-2]
             return (d * d).real
-        return _bisect_root(gap, lo, hi)
+        return _scan_root(gap, lo, hi)
 
     def sweep(self, speeds):
         """Rows (v, weave_re, weave_im, capsize, castor, weave_real_1,
-        weave_real_2); weave_re/im are NaN below the weave bifurcation speed,
-        where weave_real_1/2 hold its two real roots (NaN above)."""
+        weave_real_2, pair_im): weave_re/im NaN below the weave bifurcation,
+        where weave_real_1/2 hold its real roots; pair_im the frequency of a
+        merged capsize-castor oscillation (NaN when they are real)."""
+        nan = np.nan
         rows = []
         for v in speeds:
             m = self.modes(v)
-            if "weave" in m:
-                rows.append((v, m["weave"].real, m["weave"].imag, m["capsize"],
-                             m["castor"], np.nan, np.nan))
-            else:
-                rows.append((v, np.nan, np.nan, m["capsize"], m["castor"],
-                             *m["weave_real"]))
+            w = m.get("weave")
+            r1, r2 = m.get("weave_real", (nan, nan))
+            rows.append((v, nan if w is None else w.real, nan if w is None else w.imag,
+                         m["capsize"], m["castor"], r1, r2, m.get("pair_im", nan)))
         return np.array(rows)
 
-    def weave_speed(self, lo=2.0, hi=6.0) -> float:
-        """Speed where the weave pair's real part crosses zero."""
-        return _bisect_root(lambda v: self.modes(v)["weave"].real, lo, hi)
+    def weave_speed(self, lo=0.0, hi=15.0) -> float:
+        """Speed where the weave pair's real part turns negative."""
+        return _scan_root(lambda v: self.modes(v).get("weave", complex(np.nan)).real,
+                          lo, hi)
 
-    def capsize_speed(self, lo=4.5, hi=10.0) -> float:
-        """Speed where the capsize root crosses zero."""
-        return _bisect_root(lambda v: self.modes(v)["capsize"], lo, hi)
+    def capsize_speed(self, lo=0.0, hi=15.0) -> float:
+        """Speed where the (real) capsize root turns positive."""
+        def cap(v):
+            m = self.modes(v)
+            return m["capsize"] if "pair_im" not in m else np.nan
+        return _scan_root(cap, lo, hi)
+
+
+def _scan_root(f, lo, hi, step=0.01):
+    """The first sign change of f on [lo, hi] (NaN where f is undefined),
+    found on a grid, then refined by bisection."""
+    grid = np.arange(lo, hi + step / 2, step)
+    vals = [f(v) for v in grid]
+    for a, b, fa, fb in zip(grid, grid[1:], vals, vals[1:]):
+        if np.isfinite(fa) and np.isfinite(fb) and fa != 0 and np.sign(fa) != np.sign(fb):
+            return _bisect_root(f, a, b)
+        if fa == 0:
+            return float(a)
+    raise ValueError(f"no sign change between {lo} and {hi} m/s")
 
 
 def _bisect_root(f, lo, hi, tol=1e-13):

@@ -55,6 +55,7 @@ def test_labels_survive_the_merge_into_the_weave_pair():
     # capsize and castor are continuous through it
     for col in (3, 4):
         assert np.abs(np.diff(table[:, col])).max() < 0.1
+    assert np.all(np.isnan(table[:, 7]))      # the benchmark's stay real
 
 
 def bicycles_to_check():
@@ -142,3 +143,21 @@ def test_eig_plot_is_written(tmp_path):
     out = tmp_path / "eig.png"
     assert main(["eig", "--speeds", "0:10:0.1", "--plot", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10000
+
+
+def test_shipped_bicycles_behave_as_their_files_say(capsys):
+    from bikesim.analysis import linear_of, stable_band
+    assert {"benchmark", "city", "two_mass_skate"} <= set(available())
+    tms = load("two_mass_skate")
+    b = tms.bicycle
+    assert b.c < 0                                   # negative trail
+    assert b.IRyy / b.rR < 1e-4 and b.IFyy / b.rF < 1e-4   # no gyroscopic effect
+    lin = linear_of(Model(tms))
+    assert stable_band(lin, np.arange(0, 10.01, 0.5)) == [(2.5, 10.0)]
+    city = linear_of(Model(load("city")))
+    assert city.weave_speed() == pytest.approx(5.2165, abs=1e-3)
+    assert city.capsize_speed() == pytest.approx(7.5743, abs=1e-3)
+    assert main(["eig", "--bike", "two_mass_skate", "--speeds", "0:8:1"]) == 0
+    out = capsys.readouterr().out
+    assert "capsize-castor pair" in out and "2 to 8 m/s" not in out
+    assert "3 to 8 m/s" in out
