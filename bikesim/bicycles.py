@@ -51,6 +51,20 @@ def _numbers(path, table_name, table, allowed):
     return out
 
 
+def load_with_overrides(name_or_path: str, overrides: dict) -> ModelParameters:
+    """A bicycle file with some benchmark parameters replaced (config
+    section [bicycle]); an unphysical result names the parameter."""
+    params = load(name_or_path)
+    if not overrides:
+        return params
+    changes = {("lam" if k == "lambda" else k): float(v) for k, v in overrides.items()}
+    try:
+        return dataclasses.replace(params, bicycle=params.bicycle.replace(**changes))
+    except ParameterError as e:
+        raise BicycleFileError(f"{name_or_path} with "
+                               f"{', '.join(f'bicycle.{k}={v:g}' for k, v in overrides.items())}: {e}") from None
+
+
 def load(name_or_path: str = "benchmark") -> ModelParameters:
     """Model parameters from a bicycle file (by name or path): bikesim's
     .toml, or a BicycleParameters benchmark-format .txt (no separate upper

@@ -58,7 +58,7 @@ def _setup(args):
     from bikesim.parameters import ParameterError
     try:
         cfg = config.load(args.config, args.set)
-        params = bicycles.load(cfg["model"]["bicycle"])
+        params = bicycles.load_with_overrides(cfg["model"]["bicycle"], cfg["bicycle"])
     except (config.ConfigError, bicycles.BicycleFileError, ParameterError) as e:
         raise UserError(str(e)) from None
     if not _cache_is_warm():
@@ -327,6 +327,56 @@ def cmd_linear(args) -> int:
     return 0
 
 
+def cmd_demo(args) -> int:
+    from bikesim import demos
+    from bikesim.engine import Engine
+    if args.list or not args.name:
+        for d in demos.DEMOS.values():
+            print(f"{d.name:16s} {d.title}")
+        return 0
+    if args.name not in demos.DEMOS:
+        raise UserError(f"unknown demo {args.name!r}: expected one of "
+                        f"{', '.join(demos.DEMOS)} (bikesim demo --list)")
+    demo = demos.DEMOS[args.name]
+    args.set[:0] = list(demo.sets)
+    cfg, model, _ = _setup(args)
+    trace = demos.trace_of(demo)
+    print(f"{demo.title} ({demo.duration:g} s)")
+    recorder = demos.Recorder()
+    listeners = [recorder, demos.CaptionPrinter(demo)]
+    if args.window:
+        from bikesim.render.app import App, NoDisplayError
+        from bikesim.render.scene import RenderError
+        try:
+            app = App(model, cfg, source=trace, captions=demo)
+        except (NoDisplayError, RenderError) as e:
+            raise UserError(f"demo --window: no display ({e}); run it headless: "
+                            f"bikesim demo {demo.name}") from None
+        app.engine.listeners += listeners
+        try:
+            app.run(seconds=None, sim_seconds=demo.duration)
+        finally:
+            app.close()
+    else:
+        if args.frames or args.video:
+            from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+            from bikesim.render.scene import RenderError
+            try:
+                listeners.append(FrameWriter(model.params, args.frames, args.video,
+                                             args.fps, parse_size(args.size),
+                                             args.camera, captions=demo))
+            except (VideoError, RenderError, ValueError) as e:
+                raise UserError(str(e)) from None
+        engine = Engine(model, cfg, trace, listeners)
+        try:
+            engine.run(demo.duration)
+        finally:
+            engine.close()
+    ok, text = demo.check(*recorder.arrays())
+    print(("shown: " if ok else "NOT shown: ") + text)
+    return 0 if ok else 1
+
+
 def cmd_bench(args) -> int:
     from bikesim import bench as b
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
@@ -422,6 +472,19 @@ def build_parser():
     li.add_argument("--bike")
     li.add_argument("--json", help="export both as JSON")
     li.set_defaults(func=cmd_linear)
+
+    dm = sub.add_parser("demo", parents=[common], help="classroom demonstrations",
+                        description="A short scripted scene with captions whose "
+                        "claim is checked on its log. bikesim demo --list.")
+    dm.add_argument("name", nargs="?", help="the demo (see --list)")
+    dm.add_argument("--list", action="store_true")
+    dm.add_argument("--window", action="store_true", help="in the 3D window")
+    dm.add_argument("--frames", metavar="DIR")
+    dm.add_argument("--video", metavar="FILE")
+    dm.add_argument("--fps", type=float, default=30.0)
+    dm.add_argument("--size", default="640x360")
+    dm.add_argument("--camera", default="chase", choices=CAMERAS)
+    dm.set_defaults(func=cmd_demo)
 
     b = sub.add_parser("bench", help="the model's speed")
     b.add_argument("--seconds", type=float, default=20.0)

@@ -47,6 +47,12 @@ def _str(v):
 SCHEMA = {
     "physics": {"rate": _num(10.0, 100000.0), "integrator": _choice("rk4", "ab4")},
     "model": {"bicycle": _str},
+    # overrides of the chosen bicycle's benchmark parameters (SI units;
+    # validated with the bicycle): --set bicycle.c=0.02
+    "bicycle": {name: _num() for name in (
+        "w", "c", "lambda", "g", "rR", "mR", "IRxx", "IRyy", "xB", "zB", "mB",
+        "IBxx", "IByy", "IBzz", "IBxz", "xH", "zH", "mH", "IHxx", "IHyy", "IHzz",
+        "IHxz", "rF", "mF", "IFxx", "IFyy")},
     "initial": {"speed": _num(-50.0, 50.0), "lean": _num(-1.5, 1.5),
                 "steer": _num(-1.5, 1.5), "heading": _num(),
                 "x": _num(), "y": _num(), "lean_rate": _num(-20.0, 20.0),
@@ -112,7 +118,8 @@ def load(config_files=(), sets=()) -> dict:
     --set (later ones win)."""
     cfg = {s: {} for s in SCHEMA}
     _merge(cfg, _read(DEFAULT_FILE), str(DEFAULT_FILE))
-    missing = [f"{s}.{k}" for s in SCHEMA for k in SCHEMA[s] if k not in cfg[s]]
+    missing = [f"{s}.{k}" for s in SCHEMA for k in SCHEMA[s]
+               if k not in cfg[s] and s != "bicycle"]
     if missing:
         raise ConfigError(f"{DEFAULT_FILE}: missing {', '.join(missing)}")
     for f in config_files:

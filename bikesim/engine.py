@@ -73,6 +73,7 @@ class ZeroSource:
         self.push, self.push_at = push, push_at
         self.push_end = push_at + push_duration
         self.duration = None
+        self.provides = {"lateral_force"}
 
     def inputs(self, t0, dt, n, steer_mode=0.0, speed_mode=0.0):
         u = np.zeros((n, core.N_INPUT))
@@ -261,6 +262,13 @@ class Engine:
                 u[hold, core.IN_STEER_ANGLE] = (d0 + r0 * tau * (1 - e))[hold]
                 u[hold, core.IN_STEER_RATE] = (r0 * e)[hold]
                 u[hold, core.IN_STEER_ACCEL] = (-r0 / tau * e)[hold]
+        # imposed speed with nothing commanding it: hold the initial speed
+        # (a trace without a speed column, hands-free riding)
+        if "speed" not in getattr(self.source, "provides", set()) and \
+                self._speed_override is None:
+            u[:, core.IN_SPEED] = np.where(u[:, core.IN_SPEED_MODE] > 0.5,
+                                           self.cfg["initial"]["speed"],
+                                           u[:, core.IN_SPEED])
         if self._speed_override == "free":
             u[:, core.IN_SPEED_MODE] = 0.0
         elif self._speed_override == "imposed":

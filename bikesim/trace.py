@@ -76,6 +76,11 @@ class Trace:
         self.modes = modes                  # name -> values (k,) as floats
 
     @property
+    def provides(self) -> set:
+        """The channels this trace commands."""
+        return set(self.channels)
+
+    @property
     def duration(self) -> float:
         return float(self.times[-1])
 

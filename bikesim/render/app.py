@@ -47,6 +47,8 @@ class KeyboardSource:
 
     def __init__(self, steer_mode="torque", speed_mode="free", speed=5.0):
         self.duration = None
+        self.provides = {"steer_torque", "steer_angle", "speed", "lean_angle",
+                         "drive_torque", "brake_front", "brake_rear"}
         self.held = set()
         self.steer_mode = steer_mode
         self.speed_mode = speed_mode
@@ -125,6 +127,7 @@ class _Latest(Listener):
         self.prev = y0.copy()
         self.cur = y0.copy()
         self.out = np.zeros(core.N_OUT)
+        self.inputs = np.zeros(core.N_INPUT)
         self.fallen = False
         self.events = []
 
@@ -135,6 +138,7 @@ class _Latest(Listener):
             self.prev = self.cur
         self.cur = batch.states[-1].copy()
         self.out = batch.outputs[-1].copy()
+        self.inputs = batch.inputs[-1].copy()
 
     def on_event(self, event):
         self.events.append(event)
@@ -199,7 +203,10 @@ class App:
     posted at those frames; ``max_frames`` ends the ride."""
 
     def __init__(self, model, cfg, size=(1280, 720), samples=None,
-                 camera="chase", fullscreen=False, markers=()):
+                 camera="chase", fullscreen=False, markers=(), source=None,
+                 captions=None):
+        """source: an input source to ride from instead of the keyboard (a
+        demo's trace); captions: a bikesim.demos.Demo whose captions show."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -213,8 +220,12 @@ class App:
         self.camera = Camera(model.params, camera)
         self.hud = Hud()
         init = cfg["initial"]
-        self.source = KeyboardSource(cfg["modes"]["steer"], cfg["modes"]["speed"],
-                                     init["speed"])
+        self.keyboard = source is None
+        self.source = source if source is not None else KeyboardSource(
+            cfg["modes"]["steer"], cfg["modes"]["speed"], init["speed"])
+        self.captions = captions
+        if getattr(source, "markers", None):
+            self.renderer.markers = [np.asarray(m, float) for m in source.markers]
         self.engine = Engine(model, cfg, self.source)
         self.latest = _Latest(self.engine.state.vector)
         self.engine.listeners.append(self.latest)
@@ -236,7 +247,7 @@ class App:
             self.size = pg.display.get_window_size()
             self.renderer.resize(self.size)
         elif ev.type == pg.KEYDOWN:
-            held = held_key_name(pg, ev.key)
+            held = held_key_name(pg, ev.key) if self.keyboard else None
             if held:
                 self.source.held.add(held)
             elif ev.key == pg.K_ESCAPE:
@@ -248,13 +259,13 @@ class App:
                 self.engine.single_step()
             elif ev.key == pg.K_r:
                 self.reset()
-            elif ev.key == pg.K_m:
+            elif ev.key == pg.K_m and self.keyboard:
                 if self.source.steer_mode == "torque":
                     self.source.catch_steer(self.engine.state)
                 else:
                     self.source.steer_mode = "torque"
                     self.source.torque = 0.0
-            elif ev.key == pg.K_v:
+            elif ev.key == pg.K_v and self.keyboard:
                 if self.source.speed_mode == "free":
                     self.source.catch_speed(self.engine.state, self.model.rR)
                 else:
@@ -276,7 +287,7 @@ class App:
                 except pg.error:
                     pass
         elif ev.type == pg.KEYUP:
-            held = held_key_name(pg, ev.key)
+            held = held_key_name(pg, ev.key) if self.keyboard else None
             if held:
                 self.source.held.discard(held)
         elif ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
@@ -292,7 +303,8 @@ class App:
 
     def reset(self):
         self.engine.reset()
-        self.source.reset(self.cfg["initial"]["speed"])
+        if self.keyboard:
+            self.source.reset(self.cfg["initial"]["speed"])
         self.latest.prev = self.latest.cur = self.engine.state.vector.copy()
         self.renderer.clear_tracks()
 
@@ -315,15 +327,22 @@ class App:
         self.camera.update(poses, real_dt)
         self.hud.record(self.engine.t, y[core.LEAN], y[core.STEER])
         ev = self.cfg["events"]
-        info = dict(steer_mode=self.source.steer_mode, speed_mode=self.source.speed_mode,
+        u_mode = self.latest.inputs
+        info = dict(steer_mode="angle" if u_mode[core.IN_STEER_MODE] > 0.5 else "torque",
+                    speed_mode="imposed" if u_mode[core.IN_SPEED_MODE] > 0.5 else "free",
                     t=self.engine.t, time_scale=self.pacer.time_scale, fps=self.fps,
                     paused=self.pacer.paused, camera=self.camera.mode.replace("_", " "),
                     warnings=warnings_for(self.latest.out, ev["friction"], ev["fall_lean"],
                                           y, self.latest.fallen))
         overlays = self.hud.overlays(y, self.latest.out, info, self.size)
+        if self.captions is not None:
+            from bikesim.demos import caption_at
+            text = caption_at(self.captions, self.engine.t)
+            if text:
+                overlays.append(self.hud.caption(text, self.size))
         self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
 
-    def run(self, script=(), max_frames=None, seconds=None):
+    def run(self, script=(), max_frames=None, seconds=None, sim_seconds=None):
         pg = self.pg
         script = sorted(script, key=lambda s: s[0])
         last = time.perf_counter()
@@ -345,6 +364,8 @@ class App:
             if max_frames is not None and self.frames >= max_frames:
                 break
             if seconds is not None and now - start >= seconds:
+                break
+            if sim_seconds is not None and self.engine.t >= sim_seconds - 1e-9:
                 break
         return self
 

@@ -99,6 +99,20 @@ class Hud:
                            (window_size[0] - s.get_width() - 10, 10)))
         return result
 
+    def caption(self, text, window_size):
+        """A demo's caption: large text on a band near the bottom."""
+        pg = self.pygame
+        for points in (34, 28, 23, 19, 16):         # the largest that fits
+            img = pg.font.Font(None, points).render(text, True, WHITE)
+            if img.get_width() + 40 <= window_size[0]:
+                break
+        w, h = img.get_width() + 36, img.get_height() + 18
+        s = pg.Surface((w, h), pg.SRCALPHA)
+        s.fill((10, 14, 20, 170))
+        s.blit(img, (18, 9))
+        pos = (max(0, (window_size[0] - w) // 2), max(0, window_size[1] - h - 24))
+        return (pg.image.tobytes(s, "RGBA"), (w, h), pos)
+
     def _chart(self, surface, rect):
         pg = self.pygame
         pg.draw.rect(surface, (255, 255, 255, 40), rect, 1)

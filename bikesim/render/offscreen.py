@@ -82,7 +82,7 @@ class FrameWriter(Listener):
     folder and/or a video (GIF through Pillow, others through ffmpeg)."""
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
-                 camera="chase", markers=()):
+                 camera="chase", markers=(), captions=None):
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
@@ -90,6 +90,8 @@ class FrameWriter(Listener):
             self.folder.mkdir(parents=True, exist_ok=True)
         self.fps = fps
         self.off = Offscreen(params, size, camera, markers=markers)
+        self.captions = captions        # a bikesim.demos.Demo, or None
+        self._hud = None
         self.count = 0
         self.next_time = 0.0
         self._last_time = None
@@ -102,7 +104,15 @@ class FrameWriter(Listener):
                 continue
             dt = 0.0 if self._last_time is None else t - self._last_time
             self._last_time = t
-            img = self.off.image(batch.states[k], dt=dt)
+            hud = None
+            if self.captions is not None:
+                from bikesim.demos import caption_at
+                from bikesim.render.hud import Hud
+                text = caption_at(self.captions, t)
+                if text:
+                    self._hud = self._hud or Hud()
+                    hud = [self._hud.caption(text, self.off.size)]
+            img = self.off.image(batch.states[k], hud=hud, dt=dt)
             self._write(img)
             self.count += 1
             self.next_time = self.count / self.fps

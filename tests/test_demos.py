@@ -1,0 +1,63 @@
+"""Every demo runs headless and its claim holds; captions reach the frames."""
+import numpy as np
+import pytest
+
+from bikesim import demos
+from bikesim.cli import main
+
+
+def test_demo_list(capsys):
+    assert main(["demo", "--list"]) == 0
+    out = capsys.readouterr().out
+    for name in ("self_stability", "weave", "capsize", "countersteer",
+                 "rider_lean", "two_mass_skate"):
+        assert name in out
+
+
+@pytest.mark.parametrize("name", sorted(demos.DEMOS))
+def test_every_demo_runs_headless_and_its_claim_holds(name, capsys):
+    assert main(["demo", name]) == 0
+    out = capsys.readouterr().out
+    assert "shown: " in out and "NOT shown" not in out
+    assert demos.DEMOS[name].captions[0][2] in out      # captions printed
+
+
+def test_a_demo_whose_claim_fails_says_so(capsys, monkeypatch):
+    # the same push below the weave speed is not self-stable
+    demo = demos.DEMOS["self_stability"]
+    monkeypatch.setitem(demos.DEMOS, "self_stability",
+                        demos.Demo(**{**demo.__dict__, "sets": ("initial.speed=2.5",)}))
+    assert main(["demo", "self_stability"]) == 1
+    assert "NOT shown" in capsys.readouterr().out
+
+
+def test_unknown_demo_is_a_clear_error(capsys):
+    assert main(["demo", "wobble"]) == 2
+    assert "unknown demo 'wobble'" in capsys.readouterr().err
+
+
+def test_demo_frames_carry_the_captions(tmp_path):
+    import pygame
+    frames = tmp_path / "f"
+    assert main(["demo", "countersteer", "--frames", str(frames), "--fps", "2",
+                 "--size", "480x270"]) == 0
+    files = sorted(frames.glob("*.png"))
+    assert len(files) == 8                                # 4 s at 2 fps
+    img = pygame.surfarray.array3d(pygame.image.load(str(files[1])))  # t = 0.5 s
+    band = img[:, 200:260]                                # the caption band
+    assert (band.min(axis=2) > 220).sum() > 200          # white caption text
+
+
+def test_demo_in_the_window():
+    import os
+    import pathlib
+    import subprocess
+    import sys
+    root = pathlib.Path(__file__).resolve().parents[1]
+    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
+               PYTHONPATH=str(root))
+    r = subprocess.run([sys.executable, "-m", "bikesim", "demo", "rider_lean",
+                        "--window"], capture_output=True, text=True, env=env,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "shown: " in r.stdout and "Traceback" not in r.stderr
