@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 
@@ -155,3 +156,118 @@ def linear_report(model, json_path=None) -> str:
                                    "q = [roll, steer], Meijaard's signs"}, f, indent=1)
         lines.append(f"written: {json_path}")
     return "\n".join(lines)
+
+
+def mode_shapes(lin: LinearBicycle, v: float, bike):
+    """For each mode at speed v: (label, eigenvalue, components) with the
+    lean, steer and yaw components of its eigenvector, scaled so the lean is
+    1 at phase 0 (or the steer, for a mode without lean). The yaw follows
+    from the linearised kinematics: yaw' = (v steer + c steer') cos(lambda)
+    / w, so yaw = (v + c s) cos(lambda) / (w s) * steer for eigenvalue s."""
+    ev, vec = np.linalg.eig(lin.A(v))
+    modes = lin.modes(v)
+    out = []
+    used = set()
+
+    def take(target, label):
+        i = min((k for k in range(4) if k not in used),
+                key=lambda k: abs(ev[k] - target))
+        used.add(i)
+        if abs(ev[i].imag) > 1e-9:          # the conjugate goes with it
+            j = min((k for k in range(4) if k not in used),
+                    key=lambda k: abs(ev[k] - ev[i].conjugate()))
+            used.add(j)
+            if ev[i].imag < 0:
+                i = j
+        s = ev[i]
+        lean, steer = vec[0, i], vec[1, i]
+        ref = lean if abs(lean) > 1e-9 * abs(steer) else steer
+        lean, steer = lean / ref, steer / ref
+        yaw = ((v + bike.c * s) * math.cos(bike.lam) / (bike.w * s) * steer
+               if abs(s) > 1e-12 else complex(np.nan))
+        out.append((label, complex(s), {"lean": complex(lean), "steer": complex(steer),
+                                        "yaw": complex(yaw)}))
+    if "weave" in modes:
+        take(modes["weave"], "weave")
+    else:
+        for k, r in enumerate(modes["weave_real"]):
+            take(complex(r), f"weave (real root {k + 1})")
+    if "pair_im" in modes:
+        take(complex(modes["capsize"], modes["pair_im"]), "capsize-castor pair")
+    else:
+        take(complex(modes["capsize"]), "capsize")
+        take(complex(modes["castor"]), "castor")
+    return out
+
+
+def modes_report(model, v, plot_path=None) -> str:
+    lin = linear_of(model)
+    shapes = mode_shapes(lin, v, model.params.bicycle)
+    lines = [f"mode shapes at {v:g} m/s (eigenvector components, lean = 1 at 0 deg):",
+             f"{'mode':24s} {'eigenvalue 1/s':>22s}   {'lean':>15s} {'steer':>15s} "
+             f"{'yaw':>15s}"]
+    for label, s, comp in shapes:
+        cells = [f"{abs(z):6.3f} {math.degrees(np.angle(z)):7.1f}d" if np.isfinite(z)
+                 else f"{'-':>15s}" for z in (comp["lean"], comp["steer"], comp["yaw"])]
+        lines.append(f"{label:24s} {s.real:10.5f} {s.imag:+10.5f}i   " + " ".join(cells))
+    lines.append("(magnitude, phase in degrees relative to the lean; a steer "
+                 "phase ahead of the lean means the front wheel leads)")
+    if plot_path:
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise PlotUnavailable("--plot needs matplotlib (pip install "
+                                  "'bikesim[plot]')") from None
+        fig, axes = plt.subplots(1, len(shapes), figsize=(3.2 * len(shapes), 3.4),
+                                 subplot_kw=dict(projection="polar"))
+        for ax, (label, s, comp) in zip(np.atleast_1d(axes), shapes):
+            for name, colour in (("lean", "C0"), ("steer", "C1"), ("yaw", "C2")):
+                z = comp[name]
+                if np.isfinite(z):
+                    ax.annotate("", xy=(np.angle(z), abs(z)), xytext=(0, 0),
+                                arrowprops=dict(color=colour, width=1.5, headwidth=7))
+                    ax.plot([], [], colour, label=name)
+            ax.set_title(f"{label}\n{s.real:.2f}{s.imag:+.2f}i 1/s", fontsize=9)
+            top = max(abs(z) for z in comp.values() if np.isfinite(z))
+            ax.set_rmax(top * 1.15)
+        np.atleast_1d(axes)[0].legend(loc="lower left", fontsize=8)
+        fig.suptitle(f"mode shapes at {v:g} m/s")
+        fig.tight_layout()
+        fig.savefig(plot_path, dpi=100)
+        plt.close(fig)
+        lines.append(f"plot: {plot_path}")
+    return "\n".join(lines)
+
+
+def mode_animation_states(model, v, label="weave", seconds=6.0, fps=30.0,
+                          slow=4.0, amplitude=math.radians(10.0)):
+    """States (one per frame) of the bicycle moving in one mode at speed v,
+    its growth or decay removed and slowed `slow` times, lean amplitude
+    `amplitude`: for drawing the mode in the 3D scene."""
+    from bikesim import _core as core
+    lin = linear_of(model)
+    shape = {m[0]: m for m in mode_shapes(lin, v, model.params.bicycle)}
+    if label not in shape:
+        raise ValueError(f"mode {label!r} at {v:g} m/s: expected one of "
+                         f"{', '.join(shape)}")
+    _, s, comp = shape[label]
+    omega = s.imag
+    scale = amplitude / max(abs(comp["lean"]), 1e-12)
+    states = []
+    base = model.state(speed=v)
+    for k in range(int(round(seconds * fps))):
+        t = k / fps / slow                       # physical time of this frame
+        phase = np.exp(1j * omega * t) if omega else 1.0
+        y = base.vector.copy()
+        y[core.LEAN] = scale * (comp["lean"] * phase).real
+        y[core.STEER] = scale * (comp["steer"] * phase).real
+        yaw = comp["yaw"]
+        y[core.YAW] = scale * (yaw * phase).real if np.isfinite(yaw) else 0.0
+        y[core.X] = v * t
+        y[core.REAR_WHEEL] = v * t / model.rR
+        y[core.FRONT_WHEEL] = v * t / model.params.bicycle.rF
+        core.project(y, model.par, core.make_work())
+        states.append(y)
+    return states, omega

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import pathlib
 import platform
 import sys
@@ -377,6 +378,78 @@ def cmd_demo(args) -> int:
     return 0 if ok else 1
 
 
+def cmd_modes(args) -> int:
+    from bikesim import analysis
+    _bike_option(args)
+    cfg, model, _ = _setup(args)
+    try:
+        print(analysis.modes_report(model, args.speed, args.plot))
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    if not args.animate:
+        return 0
+    try:
+        states, omega = analysis.mode_animation_states(
+            model, args.speed, args.animate, args.seconds, args.fps, args.slow)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    caption = (f"{args.animate} at {args.speed:g} m/s, slowed {args.slow:g}x"
+               + (f" ({omega / (2 * math.pi):.2f} Hz)" if omega else "")
+               + ", growth removed")
+    from bikesim.render.hud import Hud
+    from bikesim.render.scene import RenderError
+    if args.window:
+        return _animate_window(model, states, caption, args)
+    from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+    try:
+        writer = FrameWriter(model.params, args.frames, args.video, args.fps,
+                             parse_size(args.size), args.camera)
+    except (VideoError, RenderError, ValueError) as e:
+        raise UserError(str(e)) from None
+    if not (args.frames or args.video):
+        raise UserError("--animate needs --frames DIR, --video FILE or --window")
+    hud = Hud()
+    for k, y in enumerate(states):
+        img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size)],
+                               dt=1.0 / args.fps, tracks=False)
+        writer._write(img)
+        writer.count += 1
+    writer.close()
+    print(f"{writer.count} frames of the {args.animate} mode")
+    return 0
+
+
+def _animate_window(model, states, caption, args):
+    import time as _time
+
+    from bikesim.render.app import NoDisplayError, open_window
+    from bikesim.render.camera import Camera
+    from bikesim.render.hud import Hud
+    from bikesim.render.scene import RenderError, Renderer
+    try:
+        ctx, _ = open_window((1280, 720))
+    except (NoDisplayError, RenderError) as e:
+        raise UserError(f"modes --window: no display ({e}); use --frames DIR") from None
+    import pygame
+    size = pygame.display.get_window_size()
+    renderer, camera, hud = Renderer(ctx, model.params, size), Camera(model.params, args.camera), Hud()
+    k, running = 0, True
+    while running:
+        for ev in pygame.event.get():
+            if ev.type == pygame.QUIT or (ev.type == pygame.KEYDOWN and ev.key == pygame.K_ESCAPE):
+                running = False
+            elif ev.type == pygame.KEYDOWN and ev.key == pygame.K_c:
+                camera.cycle()
+        renderer.render(states[k % len(states)], camera, ctx.screen,
+                        hud=[hud.caption(caption + "  (C camera, Esc quit)", size)],
+                        tracks=False)
+        pygame.display.flip()
+        _time.sleep(1.0 / args.fps)
+        k += 1
+    pygame.display.quit()
+    return 0
+
+
 def cmd_bench(args) -> int:
     from bikesim import bench as b
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
@@ -485,6 +558,24 @@ def build_parser():
     dm.add_argument("--size", default="640x360")
     dm.add_argument("--camera", default="chase", choices=CAMERAS)
     dm.set_defaults(func=cmd_demo)
+
+    mo = sub.add_parser("modes", parents=[common], help="mode shapes at a speed",
+                        description="Each mode's eigenvector at one speed: lean, "
+                        "steer and yaw as magnitude and phase; a polar plot; and "
+                        "the bicycle moving in one mode, slowed, in the 3D scene.")
+    mo.add_argument("--bike")
+    mo.add_argument("--speed", type=float, default=5.0, help="m/s")
+    mo.add_argument("--plot", help="write a polar plot (PNG; needs matplotlib)")
+    mo.add_argument("--animate", metavar="MODE", help="weave, capsize, castor, ...")
+    mo.add_argument("--slow", type=float, default=4.0, help="slow motion factor")
+    mo.add_argument("--seconds", type=float, default=6.0, help="animation length")
+    mo.add_argument("--fps", type=float, default=30.0)
+    mo.add_argument("--size", default="640x360")
+    mo.add_argument("--camera", default="chase", choices=CAMERAS)
+    mo.add_argument("--frames", metavar="DIR")
+    mo.add_argument("--video", metavar="FILE")
+    mo.add_argument("--window", action="store_true")
+    mo.set_defaults(func=cmd_modes)
 
     b = sub.add_parser("bench", help="the model's speed")
     b.add_argument("--seconds", type=float, default=20.0)

@@ -161,3 +161,44 @@ def test_shipped_bicycles_behave_as_their_files_say(capsys):
     out = capsys.readouterr().out
     assert "capsize-castor pair" in out and "2 to 8 m/s" not in out
     assert "3 to 8 m/s" in out
+
+
+def test_mode_shapes_match_the_nonlinear_motion():
+    """Started along the weave eigenvector (tiny amplitude), the nonlinear
+    model moves as the mode shape says: lean, steer and yaw with their
+    magnitudes and phases."""
+    from bikesim import _core as core
+    from bikesim.analysis import linear_of, mode_shapes
+    from bikesim.model import Inputs
+    m = Model()
+    v = 5.0
+    lin = linear_of(m)
+    (label, s, comp), = [x for x in mode_shapes(lin, v, m.params.bicycle)
+                         if x[0] == "weave"]
+    eps = 1e-3
+    lean0, steer0 = eps * comp["lean"], eps * comp["steer"]
+    st = m.state(speed=v, lean=lean0.real, steer=steer0.real,
+                 lean_rate=(s * lean0).real, steer_rate=(s * steer0).real,
+                 yaw=(eps * comp["yaw"]).real)
+    n = 2000
+    states, _, done = m.simulate(st, np.tile(Inputs(speed=v, speed_mode="imposed")
+                                             .as_array(), (n, 1)), 1e-3)
+    t = np.arange(n + 1) * 1e-3
+    for name, idx in (("lean", core.LEAN), ("steer", core.STEER), ("yaw", core.YAW)):
+        predicted = (eps * comp[name] * np.exp(s * t)).real
+        err = np.abs(states[:, idx] - predicted).max()
+        assert err < 0.01 * np.abs(predicted).max(), name
+
+
+def test_modes_command_and_plot(tmp_path, capsys):
+    out = tmp_path / "modes.png"
+    assert main(["modes", "--speed", "5", "--plot", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "weave" in text and "capsize" in text and "castor" in text
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    frames = tmp_path / "anim"
+    assert main(["modes", "--speed", "5", "--animate", "weave", "--frames",
+                 str(frames), "--seconds", "1", "--fps", "10", "--size", "160x90"]) == 0
+    assert len(list(frames.glob("*.png"))) == 10
+    assert main(["modes", "--speed", "5", "--animate", "wobble", "--frames",
+                 str(frames)]) == 2
