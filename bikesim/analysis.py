@@ -271,3 +271,78 @@ def mode_animation_states(model, v, label="weave", seconds=6.0, fps=30.0,
         core.project(y, model.par, core.make_work())
         states.append(y)
     return states, omega
+
+
+def compare(model, v=4.0, lean_rate=0.5, seconds=5.0, dt=1e-3):
+    """The same perturbation (a lean rate at upright, speed v imposed)
+    through the linear model (exact: eigen-decomposition) and the nonlinear
+    model. Returns (t, linear lean, linear steer, nonlinear lean, nonlinear
+    steer, parting time or None): they part where the lean differs by more
+    than 10 % of the motion so far (and at least 0.5 degrees)."""
+    from bikesim import _core as core
+    from bikesim.model import Inputs
+    lin = linear_of(model)
+    n = int(round(seconds / dt))
+    t = np.arange(n + 1) * dt
+    ev, vec = np.linalg.eig(lin.A(v))
+    x0 = np.array([0.0, 0.0, lean_rate, 0.0])
+    coef = np.linalg.solve(vec, x0)
+    x = (vec[:, None, :] * (coef * np.exp(np.outer(t, ev)))[None, :, :]).sum(axis=2).real
+    st = model.state(speed=v, lean_rate=lean_rate)
+    states, _, done = model.simulate(
+        st, np.tile(Inputs(speed=v, speed_mode="imposed").as_array(), (n, 1)), dt)
+    states = states[:done + 1]
+    t = t[:done + 1]
+    lean_nl, steer_nl = states[:, core.LEAN], states[:, core.STEER]
+    lean_l, steer_l = x[0, :done + 1], x[1, :done + 1]
+    so_far = np.maximum.accumulate(np.abs(lean_l))
+    apart = np.abs(lean_nl - lean_l) > np.maximum(0.1 * so_far, math.radians(0.5))
+    parting = float(t[np.argmax(apart)]) if apart.any() else None
+    return t, lean_l, steer_l, lean_nl, steer_nl, parting
+
+
+def compare_report(model, v, lean_rate, seconds, csv_path=None, plot_path=None):
+    t, ll, sl, ln, sn, parting = compare(model, v, lean_rate, seconds)
+    lines = [f"lean rate {lean_rate:g} rad/s at upright, {v:g} m/s imposed:",
+             f"{'t s':>6} {'lean lin':>10} {'lean nonlin':>12} {'steer lin':>10} "
+             f"{'steer nonlin':>12}   (degrees)"]
+    for k in range(0, len(t), max(1, len(t) // 20)):
+        lines.append(f"{t[k]:6.2f} {math.degrees(ll[k]):10.3f} {math.degrees(ln[k]):12.3f} "
+                     f"{math.degrees(sl[k]):10.3f} {math.degrees(sn[k]):12.3f}")
+    if parting is None:
+        lines.append(f"the two agree throughout (lean within 10 % and 0.5 deg); "
+                     f"largest lean {math.degrees(np.abs(ln).max()):.1f} degrees")
+    else:
+        k = int(round(parting / (t[1] - t[0])))
+        lines.append(f"they part at t = {parting:.2f} s, at a lean of "
+                     f"{math.degrees(ln[k]):.1f} degrees: beyond it the linear "
+                     "model no longer describes the bicycle")
+    if csv_path:
+        with open(csv_path, "w") as f:
+            f.write("t,lean_linear,lean_nonlinear,steer_linear,steer_nonlinear\n")
+            for row in zip(t, ll, ln, sl, sn):
+                f.write(",".join(repr(float(x)) for x in row) + "\n")
+        lines.append(f"table: {csv_path}")
+    if plot_path:
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise PlotUnavailable("--plot needs matplotlib (pip install "
+                                  "'bikesim[plot]')") from None
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        ax.plot(t, np.degrees(ll), "C0--", label="lean, linear")
+        ax.plot(t, np.degrees(ln), "C0", label="lean, nonlinear")
+        ax.plot(t, np.degrees(sl), "C1--", label="steer, linear")
+        ax.plot(t, np.degrees(sn), "C1", label="steer, nonlinear")
+        if parting is not None:
+            ax.axvline(parting, color="k", lw=0.8, ls=":", label="they part")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("angle (degrees)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(plot_path, dpi=100)
+        plt.close(fig)
+        lines.append(f"plot: {plot_path}")
+    return "\n".join(lines)

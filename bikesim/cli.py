@@ -450,6 +450,18 @@ def _animate_window(model, states, caption, args):
     return 0
 
 
+def cmd_compare(args) -> int:
+    from bikesim import analysis
+    _bike_option(args)
+    _, model, _ = _setup(args)
+    try:
+        print(analysis.compare_report(model, args.speed, args.lean_rate,
+                                      args.seconds, args.csv, args.plot))
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    return 0
+
+
 def cmd_bench(args) -> int:
     from bikesim import bench as b
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
@@ -576,6 +588,17 @@ def build_parser():
     mo.add_argument("--video", metavar="FILE")
     mo.add_argument("--window", action="store_true")
     mo.set_defaults(func=cmd_modes)
+
+    co = sub.add_parser("compare", parents=[common], help="linear vs nonlinear",
+                        description="The same perturbation through the linear and "
+                        "the nonlinear model, and where they part.")
+    co.add_argument("--bike")
+    co.add_argument("--speed", type=float, default=4.0, help="m/s")
+    co.add_argument("--lean-rate", type=float, default=0.5, help="rad/s, initial")
+    co.add_argument("--seconds", type=float, default=5.0)
+    co.add_argument("--csv")
+    co.add_argument("--plot")
+    co.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("bench", help="the model's speed")
     b.add_argument("--seconds", type=float, default=20.0)

@@ -202,3 +202,21 @@ def test_modes_command_and_plot(tmp_path, capsys):
     assert len(list(frames.glob("*.png"))) == 10
     assert main(["modes", "--speed", "5", "--animate", "wobble", "--frames",
                  str(frames)]) == 2
+
+
+def test_compare_linear_and_nonlinear(tmp_path, capsys):
+    from bikesim.analysis import compare
+    m = Model()
+    # small: the linear model describes the bicycle
+    t, ll, sl, ln, sn, parting = compare(m, 5.0, 0.05, 4.0)
+    assert parting is None
+    assert np.abs(ln - ll).max() < 0.02 * np.abs(ll).max()
+    # large, below the weave speed: the linear weave grows without bound,
+    # the nonlinear one saturates
+    t, ll, sl, ln, sn, parting = compare(m, 4.0, 0.5, 5.0)
+    assert parting is not None and 0.2 < parting < 3.0
+    assert np.abs(ll[t > 4]).max() > 3 * np.abs(ln[t > 4]).max()
+    assert main(["compare", "--speed", "4", "--plot", str(tmp_path / "c.png"),
+                 "--csv", str(tmp_path / "c.csv")]) == 0
+    assert "they part at" in capsys.readouterr().out
+    assert (tmp_path / "c.png").stat().st_size > 10000
