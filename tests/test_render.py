@@ -288,3 +288,38 @@ def test_course_cones_are_drawn(gl, bike):
     p = kinematics.poses(y, bike.params)
     col, row = project([6.0, 0.2, 1.5], cam, p, SIZE)       # world X, Y up, Z
     assert orange[int(row) - 4:int(row) + 5, int(col) - 4:int(col) + 5].any()
+
+
+PANEL_SCRIPT = r"""
+import json
+import numpy as np
+import pygame
+from bikesim import config
+from bikesim.model import Model
+from bikesim.render.app import App
+app = App(Model(), config.load(), size=(640, 360))
+key = lambda k: pygame.event.Event(pygame.KEYDOWN, key=k, mod=0, unicode="", scancode=0)
+before = app.panel.table.copy()
+script = [(3, key(pygame.K_p)), (5, key(pygame.K_DOWN)), (7, key(pygame.K_RIGHT)),
+          (9, key(pygame.K_RIGHT)), (11, key(pygame.K_DOWN)),
+          (13, key(pygame.K_LEFT))] + [(15 + i, key(pygame.K_LEFT)) for i in range(120)]
+app.run(script, max_frames=150)
+print(json.dumps(dict(c=app.model.params.bicycle.c, lam=app.model.params.bicycle.lam,
+                      same=app.engine.model is app.model,
+                      change=float(np.abs(app.panel.table - before).max()),
+                      message=app.panel.message, open=app.panel.open)))
+"""
+
+
+def test_parameter_panel_changes_the_bicycle_and_its_eigenvalues():
+    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
+               PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", PANEL_SCRIPT], capture_output=True,
+                       text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout.strip().splitlines()[-1])
+    assert res["c"] == pytest.approx(0.09)            # two steps of 5 mm up
+    assert res["same"] and res["change"] > 0.05       # model and eigenvalues changed
+    # stepping the steer tilt down and down ends refused, not in a crash
+    assert res["message"].startswith("refused: lambda") and res["open"]
+    assert res["lam"] > -math.pi / 2

@@ -237,6 +237,9 @@ class App:
         self.running = True
         self.timing = {"physics": 0.0, "render": 0.0, "frame": 0.0}
         self._drag = None
+        from bikesim.render.panel import ParamPanel
+        self.panel = ParamPanel(model.params)
+        self._samples, self._markers = samples, markers
 
     # --- controls
     def handle(self, ev):
@@ -246,10 +249,23 @@ class App:
         elif ev.type in (pg.WINDOWSIZECHANGED, pg.VIDEORESIZE):
             self.size = pg.display.get_window_size()
             self.renderer.resize(self.size)
+        elif ev.type == pg.KEYDOWN and self.panel.open and ev.key in (
+                pg.K_UP, pg.K_DOWN, pg.K_LEFT, pg.K_RIGHT, pg.K_p):
+            if ev.key == pg.K_p:
+                self.panel.open = False
+            elif ev.key in (pg.K_UP, pg.K_DOWN):
+                self.panel.move(-1 if ev.key == pg.K_UP else 1)
+            else:
+                params = self.panel.change(-1 if ev.key == pg.K_LEFT else 1)
+                if params is not None:
+                    self.set_params(params)
         elif ev.type == pg.KEYDOWN:
             held = held_key_name(pg, ev.key) if self.keyboard else None
             if held:
                 self.source.held.add(held)
+            elif ev.key == pg.K_p:
+                self.panel.open = True
+                self.source.held.clear() if self.keyboard else None
             elif ev.key == pg.K_ESCAPE:
                 self.running = False
             elif ev.key == pg.K_SPACE:
@@ -301,6 +317,18 @@ class App:
         elif ev.type == pg.MOUSEWHEEL:
             self.camera.orbit(zoom=0.9 ** ev.y)
 
+    def set_params(self, params):
+        """A new bicycle: model, drawing and ride restart with it."""
+        from bikesim.model import Model
+        from bikesim.render.scene import Renderer
+        self.model = Model(params, integrator=self.model.integrator)
+        self.engine.model = self.model
+        self.renderer = Renderer(self.ctx, params, self.size, self._samples,
+                                 self._markers or self.renderer.markers)
+        from bikesim.render.camera import Camera
+        self.camera = Camera(params, self.camera.mode)
+        self.reset()
+
     def reset(self):
         self.engine.reset()
         if self.keyboard:
@@ -335,6 +363,9 @@ class App:
                     warnings=warnings_for(self.latest.out, ev["friction"], ev["fall_lean"],
                                           y, self.latest.fallen))
         overlays = self.hud.overlays(y, self.latest.out, info, self.size)
+        if self.panel.open:
+            overlays.append(self.panel.overlay(self.hud, self.size,
+                                               float(self.latest.out[core.OUT_SPEED])))
         if self.captions is not None:
             from bikesim.demos import caption_at
             text = caption_at(self.captions, self.engine.t)

@@ -25,6 +25,7 @@ KEYS = (
     ("M", "switch steer mode: torque / angle"),
     ("V", "switch speed mode: free / imposed"),
     ("C", "camera: chase, first person, orbit, top-down"),
+    ("P", "parameter panel: change the bicycle, see its eigenvalues"),
     ("[ / ]", "slower / faster time (0.1x to 10x)"),
     ("mouse drag, wheel", "orbit camera: turn, zoom"),
     ("F11", "fullscreen"),
