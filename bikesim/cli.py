@@ -194,7 +194,11 @@ def cmd_ride(args) -> int:
         raise UserError(str(e)) from None
     cfg, model, _ = _setup(args)
     try:
-        app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen)
+        app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
+                  device=args.device, profile=args.profile, imu=args.imu,
+                  force_feedback=args.force_feedback)
+    except ValueError as e:
+        raise UserError(f"ride: {e}") from None
     except (NoDisplayError, RenderError) as e:
         print(f"bikesim ride: no display to open the 3D window on ({e}).\n"
               "Riding headless instead (bikesim ride --headless does this "
@@ -462,6 +466,90 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _joysticks():
+    """pygame with its joystick layer up (and SDL events, without a window:
+    the dummy video driver unless one was chosen)."""
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy") if not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) else None
+    import pygame
+    pygame.display.init()
+    pygame.joystick.init()
+    pygame.event.pump()
+    return pygame
+
+
+def cmd_devices(args) -> int:
+    import time as _time
+
+    from bikesim import devices
+    from bikesim.devices import ProfileError
+    pygame = _joysticks()
+    try:
+        rows = devices.describe(pygame)
+    except ProfileError as e:
+        raise UserError(str(e)) from None
+    if not rows:
+        print("no joysticks, wheels, pads or IMUs connected (SDL sees none)")
+        return 0
+    for i, name, guid, na, nb, nh, prof in rows:
+        print(f"{i}: {name}  guid {guid}  {na} axes, {nb} buttons, {nh} hats  "
+              f"-> profile {prof}")
+    if args.watch:
+        try:
+            js, profile = devices.open_device(pygame, args.device)
+            src = devices.DeviceSource(js, profile)
+        except (ValueError, ProfileError) as e:
+            raise UserError(str(e)) from None
+        print(f"watching {js.get_name()} with profile {profile.name} "
+              f"(Ctrl-C stops): raw axes | mapped inputs")
+        end = _time.monotonic() + args.watch
+        try:
+            while _time.monotonic() < end:
+                pygame.event.pump()
+                src.poll(0.05)
+                raw = " ".join(f"{js.get_axis(a):+.2f}" for a in range(js.get_numaxes()))
+                mapped = " ".join(f"{k}={v:+.3f}" for k, v in src.values.items())
+                buttons = "".join(str(int(js.get_button(b))) for b in range(js.get_numbuttons()))
+                print(f"\r{raw} | {mapped} | buttons {buttons}   ", end="", flush=True)
+                _time.sleep(0.05)
+        except KeyboardInterrupt:
+            pass
+        print()
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    from bikesim import devices
+    from bikesim.devices import ProfileError
+    pygame = _joysticks()
+    try:
+        js, _ = devices.open_device(pygame, args.device)
+    except (ValueError, ProfileError) as e:
+        raise UserError(str(e)) from None
+    print(f"calibrating {js.get_name()} ({js.get_numaxes()} axes, "
+          f"{js.get_numbuttons()} buttons)")
+    cal = devices.Calibration(js, steer=args.steer)
+    while not cal.done:
+        try:
+            input(cal.prompt + " ")
+        except EOFError:
+            raise UserError("calibrate: input ended before the last step") from None
+        pygame.event.pump()
+        cal.capture()
+    try:
+        profile = cal.profile()
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    out = pathlib.Path(args.out) if args.out else devices.user_profile_dir() / (
+        "".join(c if c.isalnum() else "_" for c in js.get_name().lower()) + ".toml")
+    devices.write_profile(out, profile)
+    for target, m in profile.axes.items():
+        print(f"  {target}: axis {m.axis}{' inverted' if m.invert else ''}"
+              f"{f', rests at {m.rest:+.0f}' if m.rest is not None else ''}")
+    print(f"profile written: {out} (bikesim uses it for this device from now on)")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from bikesim import bench as b
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
@@ -515,6 +603,13 @@ def build_parser():
                    "none on a software renderer)")
     d.add_argument("--camera", default="chase", choices=CAMERAS)
     d.add_argument("--fullscreen", action="store_true")
+    d.add_argument("--device", help="ride with a wheel/joystick/pad (index or name; "
+                   "bikesim devices lists them)")
+    d.add_argument("--profile", help="device profile file (default: matched by name)")
+    d.add_argument("--imu", help="game controller (index or name) whose gyro and "
+                   "accelerometer lean the upper body")
+    d.add_argument("--force-feedback", action="store_true", help="send the steer "
+                   "torque to the device as rumble")
     d.add_argument("--speed", type=float, help="m/s (default: initial.speed, 5)")
     d.add_argument("--imposed-speed", action="store_true", help="hold the speed")
     d.add_argument("--push", type=float, default=50.0, help="lateral push, N")
@@ -600,6 +695,23 @@ def build_parser():
     co.add_argument("--plot")
     co.set_defaults(func=cmd_compare)
 
+    dv = sub.add_parser("devices", help="connected wheels, joysticks, pads",
+                        description="Lists connected devices (index, name, GUID, "
+                        "axes/buttons/hats, matching profile); --watch shows live "
+                        "raw and mapped values.")
+    dv.add_argument("--watch", type=float, metavar="SECONDS", help="watch live values")
+    dv.add_argument("--device", help="which device to watch (index or name)")
+    dv.set_defaults(func=cmd_devices)
+
+    ca = sub.add_parser("calibrate", help="calibrate a device, write a profile",
+                        description="Walks through centre, full left/right and the "
+                        "pedals, and writes a user profile (~/.config/bikesim/devices).")
+    ca.add_argument("--device", help="index or name (default: the first)")
+    ca.add_argument("--steer", choices=("angle", "torque"), default="angle",
+                    help="the wheel imposes the steer angle, or gives steer torque")
+    ca.add_argument("--out", help="profile file to write")
+    ca.set_defaults(func=cmd_calibrate)
+
     b = sub.add_parser("bench", help="the model's speed")
     b.add_argument("--seconds", type=float, default=20.0)
     b.add_argument("--repeats", type=int, default=5)
@@ -612,8 +724,10 @@ def build_parser():
 
 
 def main(argv=None) -> int:
-    import os
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")   # the app, not a library
+    # joystick events keep coming while the window is not focused (and
+    # always with no window): SDL reads this at pygame.init()
+    os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
     args = build_parser().parse_args(argv)
     for name in ("seconds", "duration", "print_every"):
         v = getattr(args, name, None)

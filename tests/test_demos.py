@@ -1,5 +1,4 @@
 """Every demo runs headless and its claim holds; captions reach the frames."""
-import numpy as np
 import pytest
 
 from bikesim import demos

@@ -11,7 +11,6 @@ import sys
 import numpy as np
 import pytest
 
-from bikesim import _core as core
 from bikesim.cli import main
 from bikesim.model import Model
 from bikesim.parameters import ModelParameters

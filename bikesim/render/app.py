@@ -204,9 +204,13 @@ class App:
 
     def __init__(self, model, cfg, size=(1280, 720), samples=None,
                  camera="chase", fullscreen=False, markers=(), source=None,
-                 captions=None):
+                 captions=None, device=None, profile=None, imu=None,
+                 force_feedback=False):
         """source: an input source to ride from instead of the keyboard (a
-        demo's trace); captions: a bikesim.demos.Demo whose captions show."""
+        demo's trace); captions: a bikesim.demos.Demo whose captions show;
+        device (index or name) and profile (file): a wheel/joystick/pad in
+        front of the keyboard; imu: a game controller whose motion sensors
+        lean the upper body; force_feedback: rumble the steer torque."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -221,8 +225,15 @@ class App:
         self.hud = Hud()
         init = cfg["initial"]
         self.keyboard = source is None
-        self.source = source if source is not None else KeyboardSource(
-            cfg["modes"]["steer"], cfg["modes"]["speed"], init["speed"])
+        self.kb = KeyboardSource(cfg["modes"]["steer"], cfg["modes"]["speed"],
+                                 init["speed"]) if source is None else None
+        self.device = None          # DeviceSource in use
+        self.ff = None
+        self.device_message = ""
+        self.source = source if source is not None else self.kb
+        if source is None:
+            pygame.joystick.init()
+            self._setup_devices(device, profile, imu, force_feedback)
         self.captions = captions
         if getattr(source, "markers", None):
             self.renderer.markers = [np.asarray(m, float) for m in source.markers]
@@ -241,10 +252,81 @@ class App:
         self.panel = ParamPanel(model.params)
         self._samples, self._markers = samples, markers
 
+    # --- devices
+    def _setup_devices(self, device, profile, imu, force_feedback):
+        from bikesim import devices
+        pg = self.pg
+        pg.event.pump()
+        self._profile_path = profile
+        self._force_feedback = force_feedback
+        sources = []
+        if imu is not None:
+            js, _ = devices.open_device(pg, imu)
+            sensors = devices.ControllerSensors(js.get_id())
+            est = devices.TiltEstimator()
+            samples = [sensors.read() for _ in range(50)]
+            est.calibrate_rest(*zip(*samples))
+            sources.append(devices.ImuSource(sensors, est))
+        if device is not None:
+            js, prof = devices.open_device(pg, device, profile)
+            self._use_device(js, prof)
+            sources.append(self.device)
+        sources.append(self.kb)
+        if len(sources) > 1:
+            self.source = devices.CombinedSource(sources)
+
+    def _use_device(self, js, prof):
+        from bikesim import devices
+        actions = {"pause": self._toggle_pause, "reset": self.reset,
+                   "camera": self.camera.cycle, "steer_mode": self._toggle_steer_mode}
+        self.device = devices.DeviceSource(js, prof, actions)
+        self.device_message = f"{js.get_name()}: profile {prof.name}"
+        if self._force_feedback:
+            self.ff = devices.ForceFeedback(js)
+
+    def _device_event(self, ev):
+        """Hot-plug: pause and fall back to the keyboard when the device goes,
+        go on when it returns; pick up a device connected while riding."""
+        from bikesim import devices
+        pg = self.pg
+        if self.device is not None:
+            what = self.device.handle_event(ev, pg)
+            if what == "removed":
+                self.pacer.paused = True
+                self.engine.pause()
+                self.device_message = self.device.message
+            elif what == "returned":
+                self.pacer.paused = False
+                self.engine.resume()
+                self.device_message = self.device.message
+            return
+        if ev.type == pg.JOYDEVICEADDED and self.kb is not None:
+            js = pg.joystick.Joystick(ev.device_index)
+            prof = devices.choose_profile(js.get_name(), js.get_numaxes(), guid=js.get_guid())
+            if prof is not None:
+                self._use_device(js, prof)
+                self.source = devices.CombinedSource([self.device, self.kb])
+                self.engine.source = self.source
+
+    def _toggle_pause(self):
+        self.pacer.paused = not self.pacer.paused
+        (self.engine.pause if self.pacer.paused else self.engine.resume)()
+
+    def _toggle_steer_mode(self):
+        if self.kb is None:
+            return
+        if self.kb.steer_mode == "torque":
+            self.kb.catch_steer(self.engine.state)
+        else:
+            self.kb.steer_mode = "torque"
+            self.kb.torque = 0.0
+
     # --- controls
     def handle(self, ev):
         pg = self.pg
-        if ev.type == pg.QUIT:
+        if ev.type in (pg.JOYDEVICEADDED, pg.JOYDEVICEREMOVED):
+            self._device_event(ev)
+        elif ev.type == pg.QUIT:
             self.running = False
         elif ev.type in (pg.WINDOWSIZECHANGED, pg.VIDEORESIZE):
             self.size = pg.display.get_window_size()
@@ -260,32 +342,27 @@ class App:
                 if params is not None:
                     self.set_params(params)
         elif ev.type == pg.KEYDOWN:
-            held = held_key_name(pg, ev.key) if self.keyboard else None
+            held = held_key_name(pg, ev.key) if self.kb else None
             if held:
-                self.source.held.add(held)
+                self.kb.held.add(held)
             elif ev.key == pg.K_p:
                 self.panel.open = True
-                self.source.held.clear() if self.keyboard else None
+                self.kb.held.clear() if self.kb else None
             elif ev.key == pg.K_ESCAPE:
                 self.running = False
             elif ev.key == pg.K_SPACE:
-                self.pacer.paused = not self.pacer.paused
-                (self.engine.pause if self.pacer.paused else self.engine.resume)()
+                self._toggle_pause()
             elif ev.key == pg.K_n and self.pacer.paused:
                 self.engine.single_step()
             elif ev.key == pg.K_r:
                 self.reset()
-            elif ev.key == pg.K_m and self.keyboard:
-                if self.source.steer_mode == "torque":
-                    self.source.catch_steer(self.engine.state)
+            elif ev.key == pg.K_m and self.kb:
+                self._toggle_steer_mode()
+            elif ev.key == pg.K_v and self.kb:
+                if self.kb.speed_mode == "free":
+                    self.kb.catch_speed(self.engine.state, self.model.rR)
                 else:
-                    self.source.steer_mode = "torque"
-                    self.source.torque = 0.0
-            elif ev.key == pg.K_v and self.keyboard:
-                if self.source.speed_mode == "free":
-                    self.source.catch_speed(self.engine.state, self.model.rR)
-                else:
-                    self.source.speed_mode = "free"
+                    self.kb.speed_mode = "free"
             elif ev.key == pg.K_c:
                 self.camera.cycle()
             elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
@@ -303,9 +380,9 @@ class App:
                 except pg.error:
                     pass
         elif ev.type == pg.KEYUP:
-            held = held_key_name(pg, ev.key) if self.keyboard else None
+            held = held_key_name(pg, ev.key) if self.kb else None
             if held:
-                self.source.held.discard(held)
+                self.kb.held.discard(held)
         elif ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
             self._drag = ev.pos
         elif ev.type == pg.MOUSEBUTTONUP and ev.button == 1:
@@ -331,15 +408,19 @@ class App:
 
     def reset(self):
         self.engine.reset()
-        if self.keyboard:
-            self.source.reset(self.cfg["initial"]["speed"])
+        if self.kb:
+            self.kb.reset(self.cfg["initial"]["speed"])
         self.latest.prev = self.latest.cur = self.engine.state.vector.copy()
         self.renderer.clear_tracks()
 
     # --- the frame
     def frame(self, real_dt):
         t0 = time.perf_counter()
+        if hasattr(self.source, "poll"):
+            self.source.poll(real_dt)          # devices: read once per frame
         self.engine.advance(self.pacer.frame())
+        if self.ff is not None:
+            self.ff.send(float(self.latest.out[core.OUT_STEER_TORQUE]))
         t1 = time.perf_counter()
         self.draw(real_dt)
         self.pg.display.flip()
@@ -362,7 +443,13 @@ class App:
                     paused=self.pacer.paused, camera=self.camera.mode.replace("_", " "),
                     warnings=warnings_for(self.latest.out, ev["friction"], ev["fall_lean"],
                                           y, self.latest.fallen))
+        if self.device is not None and self.device.paused:
+            info["warnings"] = info["warnings"] + [self.device.message]
         overlays = self.hud.overlays(y, self.latest.out, info, self.size)
+        if self.device_message and not (self.device and self.device.paused):
+            overlays.append(self.hud.caption(self.device_message, self.size)
+                            if self.frames < 180 else None)
+            overlays = [o for o in overlays if o is not None]
         if self.panel.open:
             overlays.append(self.panel.overlay(self.hud, self.size,
                                                float(self.latest.out[core.OUT_SPEED])))
