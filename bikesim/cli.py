@@ -528,7 +528,13 @@ def cmd_calibrate(args) -> int:
         raise UserError(str(e)) from None
     print(f"calibrating {js.get_name()} ({js.get_numaxes()} axes, "
           f"{js.get_numbuttons()} buttons)")
-    cal = devices.Calibration(js, steer=args.steer)
+    sensors = None
+    if args.imu:
+        try:
+            sensors = devices.ControllerSensors(js.get_id())
+        except (RuntimeError, OSError) as e:
+            raise UserError(f"calibrate --imu: {e}") from None
+    cal = devices.Calibration(js, steer=args.steer, sensors=sensors)
     while not cal.done:
         try:
             input(cal.prompt + " ")
@@ -546,6 +552,10 @@ def cmd_calibrate(args) -> int:
     for target, m in profile.axes.items():
         print(f"  {target}: axis {m.axis}{' inverted' if m.invert else ''}"
               f"{f', rests at {m.rest:+.0f}' if m.rest is not None else ''}")
+    if profile.imu:
+        print(f"  imu: gyro bias {profile.imu['bias']:+.4f} rad/s, upright zero "
+              f"{math.degrees(profile.imu['zero']):+.2f} deg, direction "
+              f"{'as mounted' if profile.imu['sign'] > 0 else 'reversed'}")
     print(f"profile written: {out} (bikesim uses it for this device from now on)")
     return 0
 
@@ -710,6 +720,8 @@ def build_parser():
     ca.add_argument("--steer", choices=("angle", "torque"), default="angle",
                     help="the wheel imposes the steer angle, or gives steer torque")
     ca.add_argument("--out", help="profile file to write")
+    ca.add_argument("--imu", action="store_true", help="also calibrate the "
+                    "controller's motion sensors (upright, then tilted right)")
     ca.set_defaults(func=cmd_calibrate)
 
     b = sub.add_parser("bench", help="the model's speed")

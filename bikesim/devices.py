@@ -81,6 +81,7 @@ class Profile:
     axes: dict = field(default_factory=dict)       # target -> AxisMap
     buttons: dict = field(default_factory=dict)    # action -> button index
     guid: tuple = ()                               # substrings of SDL GUIDs
+    imu: dict = field(default_factory=dict)        # bias, zero, sign (calibrated)
 
     def matches(self, device_name: str, guid: str = "") -> bool:
         n, g = device_name.lower(), guid.lower()
@@ -119,7 +120,7 @@ def load_profile(path) -> Profile:
     except tomllib.TOMLDecodeError as e:
         raise ProfileError(f"{path}: not valid TOML: {e}") from None
     for key in data:
-        if key not in ("name", "match", "guid", "axes", "buttons"):
+        if key not in ("name", "match", "guid", "axes", "buttons", "imu"):
             raise ProfileError(f"{path}: unknown key {key!r}: expected name, match, "
                                "[axes.TARGET], [buttons]")
     match = data.get("match", [])
@@ -166,8 +167,13 @@ def load_profile(path) -> Profile:
     guid = data.get("guid", [])
     if not isinstance(guid, list) or not all(isinstance(g, str) for g in guid):
         raise ProfileError(f"{path}: guid = {guid!r}: expected a list of hex strings")
+    imu = {}
+    for k, v in data.get("imu", {}).items():
+        if k not in ("bias", "zero", "sign"):
+            raise ProfileError(f"{path}: imu.{k}: unknown key: expected bias, zero, sign")
+        imu[k] = float(_number(path, f"imu.{k}", v))
     return Profile(str(data.get("name", path.stem)), path, tuple(match), axes, buttons,
-                   tuple(guid))
+                   tuple(guid), imu)
 
 
 def shipped_profiles() -> list:
@@ -206,6 +212,10 @@ def write_profile(path, profile: Profile) -> None:
     if profile.buttons:
         lines.append("[buttons]")
         lines += [f"{a} = {b}" for a, b in profile.buttons.items()]
+        lines.append("")
+    if profile.imu:
+        lines.append("[imu]")
+        lines += [f"{k} = {v!r}" for k, v in profile.imu.items()]
     pathlib.Path(path).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(path).write_text("\n".join(lines) + "\n")
 
@@ -337,12 +347,17 @@ class TiltEstimator:
     upright zero; ``sign`` (+1/-1) fixes the axis direction (from holding
     the sensor tilted to the rider's right)."""
 
-    def __init__(self, time_constant=0.5):
+    def __init__(self, time_constant=0.5, calibration=None):
         self.tau = time_constant
-        self.bias = 0.0
-        self.zero = 0.0
-        self.sign = 1.0
+        c = calibration or {}
+        self.bias = c.get("bias", 0.0)
+        self.zero = c.get("zero", 0.0)
+        self.sign = c.get("sign", 1.0)
         self.lean = None
+
+    @property
+    def calibration(self):
+        return {"bias": self.bias, "zero": self.zero, "sign": self.sign}
 
     def calibrate_rest(self, gyro, acc_y, acc_z):
         """Samples taken upright and still."""
@@ -568,9 +583,20 @@ class Calibration:
         ("brake", "Release it; press the BRAKE pedal (or trigger) fully and hold it, "
                   "then Enter (Enter alone if there is none)"),
     )
+    IMU_STEPS = (
+        ("imu_upright", "Hold the IMU upright and still (as when you sit upright), "
+                        "then press Enter"),
+        ("imu_tilted", "Tilt it to your RIGHT (about 20 degrees) and hold it, then "
+                       "press Enter"),
+    )
+    IMU_SAMPLES = 100
 
     def __init__(self, joystick, name=None, steer="angle", steer_range=0.6,
-                 torque_range=4.0):
+                 torque_range=4.0, sensors=None):
+        """sensors: a ControllerSensors (or SyntheticSensors) to calibrate too."""
+        self.sensors = sensors
+        self.steps = self.STEPS + (self.IMU_STEPS if sensors is not None else ())
+        self.estimator = TiltEstimator() if sensors is not None else None
         self.js = joystick
         self.name = name or f"{joystick.get_name()} (calibrated)"
         self.steer = steer
@@ -581,15 +607,24 @@ class Calibration:
 
     @property
     def done(self):
-        return self.step >= len(self.STEPS)
+        return self.step >= len(self.steps)
 
     @property
     def prompt(self):
-        return None if self.done else self.STEPS[self.step][1]
+        return None if self.done else self.steps[self.step][1]
 
     def capture(self):
-        key = self.STEPS[self.step][0]
-        self.samples[key] = np.array([self.js.get_axis(i) for i in range(self.js.get_numaxes())])
+        key = self.steps[self.step][0]
+        if key.startswith("imu_"):
+            g, ay, az = (np.array(x) for x in zip(*[self.sensors.read()
+                                                    for _ in range(self.IMU_SAMPLES)]))
+            if key == "imu_upright":
+                self.estimator.calibrate_rest(g, ay, az)
+            else:
+                self.estimator.calibrate_direction(ay, az)
+        else:
+            self.samples[key] = np.array([self.js.get_axis(i)
+                                          for i in range(self.js.get_numaxes())])
         self.step += 1
 
     def profile(self) -> Profile:
@@ -622,4 +657,5 @@ class Calibration:
                     axes[target] = AxisMap(axis=a, range=30.0 if key == "throttle" else 60.0,
                                            rest=rest, deadzone=0.02)
         return Profile(self.name, pathlib.Path(""), (self.js.get_name(),), axes, {},
-                       (self.js.get_guid(),))
+                       (self.js.get_guid(),),
+                       self.estimator.calibration if self.estimator is not None else {})

@@ -466,3 +466,117 @@ def test_force_feedback_sends_the_torque_as_rumble():
     ff = ForceFeedback(NoRumble())
     ff.send(1.0)
     assert not ff.ok and ff.send(1.0) == 0.2          # still reported for the HUD
+
+
+def test_calibration_with_an_imu_stores_bias_zero_and_direction(joy, tmp_path):
+    from bikesim.devices import Calibration, SyntheticSensors, write_profile
+    pygame, _ = joy
+    v, js = attach(joy, "Sony Interactive Entertainment Wireless Controller", axes=6)
+    try:
+        rng = np.random.default_rng(5)
+        g, n = 9.81, 100
+        # upright (mounted with a 3 degree offset and a gyro bias), then
+        # tilted right, which this sensor reports as negative y
+        up = SyntheticSensors(0.03 + 0.01 * rng.standard_normal(n),
+                              g * math.sin(0.05) + 0.3 * rng.standard_normal(n),
+                              g * math.cos(0.05) + 0.3 * rng.standard_normal(n))
+        cal = Calibration(js, steer="torque", sensors=up)
+        moves = [{0: 0.0}, {0: -1.0}, {0: 1.0}, {0: 0.0}, {}, None, None]
+        for k, step in enumerate(cal.steps):
+            if step[0] == "imu_tilted":
+                cal.sensors = SyntheticSensors(np.zeros(n), np.full(n, -g * math.sin(0.4)),
+                                               np.full(n, g * math.cos(0.4)))
+            for a, x in (moves[k] or {}).items():
+                v.axis(a, x)
+            pygame.event.pump()
+            cal.capture()
+        p = cal.profile()
+        assert p.imu["sign"] == -1.0 and p.imu["bias"] == pytest.approx(0.03, abs=0.005)
+        assert p.imu["zero"] == pytest.approx(0.05, abs=0.01)
+        assert "steer_torque" in p.axes and not p.axes["steer_torque"].invert
+        out = tmp_path / "pad.toml"
+        write_profile(out, p)
+        again = load_profile(out)
+        assert again.imu == p.imu and again.axes == p.axes
+        est = TiltEstimator(calibration=again.imu)
+        for _ in range(400):     # the rider leans 10 degrees right
+            lean = est.update(0.03, g * math.sin(0.05 - math.radians(10)),
+                              g * math.cos(0.05 - math.radians(10)), 0.01)
+        assert math.degrees(lean) == pytest.approx(10.0, abs=0.2)
+    finally:
+        v.unplug()
+
+
+def test_handlebar_torque_profile_reaches_the_model(joy, tmp_path):
+    pygame, _ = joy
+    prof = tmp_path / "bar.toml"
+    prof.write_text("name = 'bar'\nmatch = ['Bar Sensor']\n[axes.handlebar_torque]\n"
+                    "axis = 0\nrange = 8.0\n")
+    v, js = attach(joy, "Bar Sensor", axes=2)
+    try:
+        src = DeviceSource(js, load_profile(prof))
+        v.axis(0, 0.5)
+        pygame.event.pump()
+        rec = Steps()
+        eng = Engine(Model(), config.load(), src, [rec])
+        ride(pygame, src, eng, 10)
+        assert np.all(rec.get(3)[:, core.IN_HANDLEBAR_TORQUE] == pytest.approx(4.0, rel=1e-3))
+        assert rec.get(1)[-1, core.STEER] != 0.0          # it steers the bicycle
+    finally:
+        v.unplug()
+
+
+APP_CALIBRATION_SCRIPT = r"""
+import json, sys
+sys.path.insert(0, "tests")
+import pygame
+pygame.init()
+from sdl_virtual import Virtual, sdl
+from bikesim import config, devices
+from bikesim.model import Model
+from bikesim.render.app import App
+lib = sdl()
+w = Virtual(lib, "Unknown Racing Wheel 3000", axes=4, buttons=8)
+for a, x in ((1, 0.0), (2, 1.0), (3, 1.0)):
+    w.axis(a, x)
+pygame.event.pump()
+app = App(Model(), config.load(), size=(320, 180), device="Unknown Racing")
+key = lambda k: pygame.event.Event(pygame.KEYDOWN, key=k, mod=0, unicode="", scancode=0)
+plan = {5: ("k", None), 8: ("enter", None), 11: ("enter", {1: 1.0}),
+        14: ("enter", {1: -1.0}), 17: ("enter", {1: 0.0, 2: -1.0}),
+        20: ("enter", {2: 1.0, 3: -1.0})}
+orig = app.frame
+def frame(dt):
+    if app.frames in plan:
+        what, moves = plan[app.frames]
+        for a, x in (moves or {}).items():
+            w.axis(a, x)
+        pygame.event.pump()
+        pygame.event.post(key(pygame.K_k if what == "k" else pygame.K_RETURN))
+    orig(dt)
+app.frame = frame
+app.run(max_frames=30)
+p = app.device.profile
+steer = p.axes.get("steer_angle") or p.axes["steer_torque"]   # keeps the device's strategy
+print(json.dumps(dict(steer_axis=steer.axis, inverted=steer.invert,
+                      drive=p.axes["drive_torque"].axis, message=app.device_message,
+                      running=not app.pacer.paused)))
+"""
+
+
+def test_calibration_inside_the_app(tmp_path):
+    import json
+    import pathlib
+    import subprocess
+    import sys
+    root = pathlib.Path(__file__).resolve().parents[1]
+    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
+               SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS="1", PYTHONPATH=str(root),
+               PYGAME_HIDE_SUPPORT_PROMPT="1", XDG_CONFIG_HOME=str(tmp_path))
+    r = subprocess.run([sys.executable, "-c", APP_CALIBRATION_SCRIPT], capture_output=True,
+                       text=True, env=env, timeout=120, cwd=root)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout.strip().splitlines()[-1])
+    assert res["steer_axis"] == 1 and res["inverted"] and res["drive"] == 2
+    assert res["message"].startswith("calibrated: ") and res["running"]
+    assert list((tmp_path / "bikesim" / "devices").glob("*.toml"))

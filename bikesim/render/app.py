@@ -228,6 +228,7 @@ class App:
         self.kb = KeyboardSource(cfg["modes"]["steer"], cfg["modes"]["speed"],
                                  init["speed"]) if source is None else None
         self.device = None          # DeviceSource in use
+        self.calibration = None     # an in-app Calibration while it runs
         self.ff = None
         self.device_message = ""
         self.source = source if source is not None else self.kb
@@ -308,6 +309,36 @@ class App:
                 self.source = devices.CombinedSource([self.device, self.kb])
                 self.engine.source = self.source
 
+    def _calibration_key(self, cancel):
+        """Enter: capture this step of the in-app calibration; at the end
+        the calibrated profile is written and used. Esc cancels."""
+        from bikesim import devices
+        cal = self.calibration
+        if cancel:
+            self.calibration = None
+            self.device_message = "calibration cancelled"
+        else:
+            self.pg.event.pump()
+            cal.capture()
+            if cal.done:
+                self.calibration = None
+                try:
+                    prof = cal.profile()
+                except ValueError as e:
+                    self.device_message = f"calibration failed: {e}"
+                    return
+                name = "".join(c if c.isalnum() else "_"
+                               for c in self.device.js.get_name().lower())
+                path = devices.user_profile_dir() / f"{name}.toml"
+                devices.write_profile(path, prof)
+                self._use_device(self.device.js, devices.load_profile(path))
+                self.source = devices.CombinedSource([self.device, self.kb])
+                self.engine.source = self.source
+                self.device_message = f"calibrated: {path}"
+        if self.calibration is None:
+            self.pacer.paused = False
+            self.engine.resume()
+
     def _toggle_pause(self):
         self.pacer.paused = not self.pacer.paused
         (self.engine.pause if self.pacer.paused else self.engine.resume)()
@@ -331,6 +362,9 @@ class App:
         elif ev.type in (pg.WINDOWSIZECHANGED, pg.VIDEORESIZE):
             self.size = pg.display.get_window_size()
             self.renderer.resize(self.size)
+        elif ev.type == pg.KEYDOWN and self.calibration is not None and ev.key in (
+                pg.K_RETURN, pg.K_KP_ENTER, pg.K_ESCAPE):
+            self._calibration_key(ev.key == pg.K_ESCAPE)
         elif ev.type == pg.KEYDOWN and self.panel.open and ev.key in (
                 pg.K_UP, pg.K_DOWN, pg.K_LEFT, pg.K_RIGHT, pg.K_p):
             if ev.key == pg.K_p:
@@ -348,6 +382,11 @@ class App:
             elif ev.key == pg.K_p:
                 self.panel.open = True
                 self.kb.held.clear() if self.kb else None
+            elif ev.key == pg.K_k and self.device is not None:
+                from bikesim.devices import Calibration
+                self.calibration = Calibration(self.device.js, steer=self.device.profile.steer_mode)
+                self.pacer.paused = True
+                self.engine.pause()
             elif ev.key == pg.K_ESCAPE:
                 self.running = False
             elif ev.key == pg.K_SPACE:
@@ -450,6 +489,10 @@ class App:
             overlays.append(self.hud.caption(self.device_message, self.size)
                             if self.frames < 180 else None)
             overlays = [o for o in overlays if o is not None]
+        if self.calibration is not None:
+            overlays.append(self.hud.caption(
+                f"calibration {self.calibration.step + 1}/{len(self.calibration.steps)}: "
+                f"{self.calibration.prompt} (Esc cancels)", self.size))
         if self.panel.open:
             overlays.append(self.panel.overlay(self.hud, self.size,
                                                float(self.latest.out[core.OUT_SPEED])))

@@ -26,6 +26,7 @@ KEYS = (
     ("V", "switch speed mode: free / imposed"),
     ("C", "camera: chase, first person, orbit, top-down"),
     ("P", "parameter panel: change the bicycle, see its eigenvalues"),
+    ("K", "calibrate the device (wheel, pedals), Enter for each step"),
     ("[ / ]", "slower / faster time (0.1x to 10x)"),
     ("mouse drag, wheel", "orbit camera: turn, zoom"),
     ("F11", "fullscreen"),
