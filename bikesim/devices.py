@@ -32,6 +32,11 @@ TARGETS = {
     "brake_front": core.IN_BRAKE_FRONT, "brake_rear": core.IN_BRAKE_REAR,
 }
 ACTIONS = ("pause", "reset", "steer_mode", "camera", "recenter")
+HAT_DIRECTIONS = {"up": (0, 1), "down": (0, -1), "left": (-1, 0), "right": (1, 0)}
+# an IMU seen as a joystick with raw axes: which axis, and the physical value
+# at full deflection (rad/s for the gyro's roll rate, m/s^2 for the
+# accelerometer's lateral and vertical axes)
+IMU_AXIS_KEYS = ("gyro", "acc_y", "acc_z", "gyro_range", "acc_range")
 AXIS_KEYS = ("axis", "range", "invert", "centre", "deadzone", "curve", "expo",
              "cutoff", "rest")
 
@@ -82,6 +87,8 @@ class Profile:
     buttons: dict = field(default_factory=dict)    # action -> button index
     guid: tuple = ()                               # substrings of SDL GUIDs
     imu: dict = field(default_factory=dict)        # bias, zero, sign (calibrated)
+    hats: dict = field(default_factory=dict)       # action -> (hat, direction)
+    imu_axes: dict = field(default_factory=dict)   # raw IMU on joystick axes
 
     def matches(self, device_name: str, guid: str = "") -> bool:
         n, g = device_name.lower(), guid.lower()
@@ -97,6 +104,10 @@ class Profile:
             if b >= n_buttons:
                 raise ProfileError(f"{self.path}: buttons.{action} = {b}: the "
                                    f"device has {n_buttons} buttons")
+        for k in ("gyro", "acc_y", "acc_z"):
+            if k in self.imu_axes and self.imu_axes[k] >= n_axes:
+                raise ProfileError(f"{self.path}: imu_axes.{k} = {self.imu_axes[k]}: "
+                                   f"the device has {n_axes} axes")
 
     @property
     def steer_mode(self) -> str:
@@ -120,7 +131,8 @@ def load_profile(path) -> Profile:
     except tomllib.TOMLDecodeError as e:
         raise ProfileError(f"{path}: not valid TOML: {e}") from None
     for key in data:
-        if key not in ("name", "match", "guid", "axes", "buttons", "imu"):
+        if key not in ("name", "match", "guid", "axes", "buttons", "imu", "hats",
+                       "imu_axes"):
             raise ProfileError(f"{path}: unknown key {key!r}: expected name, match, "
                                "[axes.TARGET], [buttons]")
     match = data.get("match", [])
@@ -172,8 +184,28 @@ def load_profile(path) -> Profile:
         if k not in ("bias", "zero", "sign"):
             raise ProfileError(f"{path}: imu.{k}: unknown key: expected bias, zero, sign")
         imu[k] = float(_number(path, f"imu.{k}", v))
+    hats = {}
+    for action, spec in data.get("hats", {}).items():
+        if action not in ACTIONS:
+            raise ProfileError(f"{path}: hats.{action}: unknown action: expected one "
+                               f"of {', '.join(ACTIONS)}")
+        if (not isinstance(spec, list) or len(spec) != 2 or not isinstance(spec[0], int)
+                or spec[1] not in HAT_DIRECTIONS):
+            raise ProfileError(f"{path}: hats.{action} = {spec!r}: expected [hat, "
+                               f"direction] with direction one of {', '.join(HAT_DIRECTIONS)}")
+        hats[action] = (spec[0], spec[1])
+    imu_axes = {}
+    for k, v in data.get("imu_axes", {}).items():
+        if k not in IMU_AXIS_KEYS:
+            raise ProfileError(f"{path}: imu_axes.{k}: unknown key: expected "
+                               f"{', '.join(IMU_AXIS_KEYS)}")
+        integer = k in ("gyro", "acc_y", "acc_z")
+        imu_axes[k] = _number(path, f"imu_axes.{k}", v, 0 if integer else None,
+                              255 if integer else None, integer)
+    if imu_axes and not {"gyro", "acc_y", "acc_z"} <= set(imu_axes):
+        raise ProfileError(f"{path}: imu_axes: needs gyro, acc_y and acc_z axes")
     return Profile(str(data.get("name", path.stem)), path, tuple(match), axes, buttons,
-                   tuple(guid), imu)
+                   tuple(guid), imu, hats, imu_axes)
 
 
 def shipped_profiles() -> list:
@@ -265,6 +297,10 @@ class DeviceSource:
 
     def __init__(self, joystick, profile: Profile, actions=None):
         profile.check_device(joystick.get_numaxes(), joystick.get_numbuttons())
+        for action, (hat, _) in profile.hats.items():
+            if hat >= joystick.get_numhats():
+                raise ProfileError(f"{profile.path}: hats.{action}: hat {hat}: the "
+                                   f"device has {joystick.get_numhats()} hats")
         self.js = joystick
         self.profile = profile
         self.actions = actions or {}
@@ -288,8 +324,11 @@ class DeviceSource:
             if target == "steer_angle":
                 v -= self.recentre
             self.values[target] = self.filters[target](v, dt)
-        for action, b in self.profile.buttons.items():
-            down = bool(self.js.get_button(b))
+        pressed = {a: bool(self.js.get_button(b)) for a, b in self.profile.buttons.items()}
+        for action, (hat, direction) in self.profile.hats.items():
+            pressed[action] = pressed.get(action, False) or \
+                self.js.get_hat(hat) == HAT_DIRECTIONS[direction]
+        for action, down in pressed.items():
             if down and not self._buttons.get(action, False):
                 if action == "recenter" and "steer_angle" in self.values:
                     self.recentre += self.values["steer_angle"]
@@ -475,6 +514,26 @@ class ControllerSensors:
         roll_rate = float(buf[2])
         sdl.SDL_GameControllerGetSensorData(self.pad, self.SDL_SENSOR_ACCEL, buf, 3)
         return roll_rate, float(buf[0]), float(buf[1])
+
+
+class JoystickSensors:
+    """An IMU seen as a joystick with raw gyro and accelerometer axes (the
+    profile's [imu_axes]): samples for the tilt estimator."""
+
+    def __init__(self, joystick, profile: Profile):
+        a = profile.imu_axes
+        if not a:
+            raise ValueError(f"{profile.path}: no [imu_axes]: this profile does not "
+                             "describe an IMU")
+        self.js, self.axes = joystick, a
+        self.gyro_range = a.get("gyro_range", 8.0)
+        self.acc_range = a.get("acc_range", 2 * 9.81)
+
+    def read(self):
+        js, a = self.js, self.axes
+        return (js.get_axis(a["gyro"]) * self.gyro_range,
+                js.get_axis(a["acc_y"]) * self.acc_range,
+                js.get_axis(a["acc_z"]) * self.acc_range)
 
 
 class ImuSource:

@@ -25,6 +25,7 @@ def sdl():
     lib.SDL_JoystickSetVirtualAxis.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int16]
     lib.SDL_JoystickSetVirtualButton.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint8]
     lib.SDL_JoystickClose.argtypes = [ctypes.c_void_p]
+    lib.SDL_JoystickSetVirtualHat.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint8]
     return lib
 
 
@@ -49,6 +50,11 @@ class Virtual:
 
     def button(self, i, down):
         self.lib.SDL_JoystickSetVirtualButton(self.handle, i, 1 if down else 0)
+        self.lib.SDL_JoystickUpdate()
+
+    def hat(self, i, value):
+        """SDL hat bits: 1 up, 2 right, 4 down, 8 left, 0 centred."""
+        self.lib.SDL_JoystickSetVirtualHat(self.handle, i, value)
         self.lib.SDL_JoystickUpdate()
 
     def unplug(self):

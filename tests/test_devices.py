@@ -580,3 +580,44 @@ def test_calibration_inside_the_app(tmp_path):
     assert res["steer_axis"] == 1 and res["inverted"] and res["drive"] == 2
     assert res["message"].startswith("calibrated: ") and res["running"]
     assert list((tmp_path / "bikesim" / "devices").glob("*.toml"))
+
+
+def test_hats_trigger_actions_and_a_joystick_imu_leans_the_rider(joy, tmp_path):
+    from bikesim.devices import ImuSource, JoystickSensors
+    pygame, make = joy
+    prof = tmp_path / "imu.toml"
+    prof.write_text("name = 'stick imu'\nmatch = ['Stick IMU']\n[hats]\ncamera = [0, 'up']\n"
+                    "[imu_axes]\ngyro = 0\nacc_y = 1\nacc_z = 2\ngyro_range = 8.0\n"
+                    "acc_range = 19.62\n")
+    v = make("Stick IMU", axes=3, buttons=2, hats=1)
+    pygame.event.pump()
+    js = pygame.joystick.Joystick(v.index)
+    try:
+        p = load_profile(prof)
+        fired = []
+        src = DeviceSource(js, p, actions={"camera": lambda: fired.append("camera")})
+        v.hat(0, 1)
+        pygame.event.pump()
+        src.poll(0.01)
+        src.poll(0.01)
+        v.hat(0, 0)
+        pygame.event.pump()
+        src.poll(0.01)
+        assert fired == ["camera"]
+        lean = math.radians(10)
+        v.axis(0, 0.0)
+        v.axis(1, 9.81 * math.sin(lean) / 19.62)
+        v.axis(2, 9.81 * math.cos(lean) / 19.62)
+        pygame.event.pump()
+        est = TiltEstimator(time_constant=0.05)
+        imu = ImuSource(JoystickSensors(js, p), est)
+        for _ in range(100):
+            imu.poll(0.01)
+            u = imu.inputs(0.0, 0.001, 10)
+        assert u[-1, core.IN_UPPER_LEAN] == pytest.approx(lean, abs=math.radians(0.2))
+    finally:
+        v.unplug()
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[hats]\ncamera = [0, 'north']\n")
+    with pytest.raises(ProfileError, match="bad.toml: hats.camera"):
+        load_profile(bad)

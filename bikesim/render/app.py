@@ -262,11 +262,15 @@ class App:
         self._force_feedback = force_feedback
         sources = []
         if imu is not None:
-            js, _ = devices.open_device(pg, imu)
-            sensors = devices.ControllerSensors(js.get_id())
-            est = devices.TiltEstimator()
-            samples = [sensors.read() for _ in range(50)]
-            est.calibrate_rest(*zip(*samples))
+            js, prof = devices.open_device(pg, imu)
+            # raw gyro/accelerometer axes if the profile says so, else the
+            # game controller's own motion sensors
+            sensors = (devices.JoystickSensors(js, prof) if prof.imu_axes
+                       else devices.ControllerSensors(js.get_id()))
+            est = devices.TiltEstimator(calibration=prof.imu or None)
+            if not prof.imu:       # not calibrated: take the start as upright
+                samples = [sensors.read() for _ in range(50)]
+                est.calibrate_rest(*zip(*samples))
             sources.append(devices.ImuSource(sensors, est))
         if device is not None:
             js, prof = devices.open_device(pg, device, profile)
@@ -458,8 +462,9 @@ class App:
         if hasattr(self.source, "poll"):
             self.source.poll(real_dt)          # devices: read once per frame
         self.engine.advance(self.pacer.frame())
-        if self.ff is not None:
-            self.ff.send(float(self.latest.out[core.OUT_STEER_TORQUE]))
+        if self.ff is not None:      # the torque to feel: angle mode's required one
+            angle_mode = self.latest.inputs[core.IN_STEER_MODE] > 0.5
+            self.ff.send(float(self.latest.out[core.OUT_STEER_TORQUE]) if angle_mode else 0.0)
         t1 = time.perf_counter()
         self.draw(real_dt)
         self.pg.display.flip()
