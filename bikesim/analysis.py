@@ -106,7 +106,8 @@ class PlotUnavailable(RuntimeError):
     pass
 
 
-def _plot(table, crit, path):
+def _pyplot():
+    """matplotlib's pyplot for files (the plot extra), or PlotUnavailable."""
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -114,6 +115,11 @@ def _plot(table, crit, path):
     except ImportError:
         raise PlotUnavailable("--plot needs matplotlib (pip install "
                               "'bikesim[plot]'); --csv needs nothing") from None
+    return plt
+
+
+def _plot(table, crit, path):
+    plt = _pyplot()
     v = table[:, 0]
     fig, ax = plt.subplots(figsize=(8, 5))
     if crit["weave"] is not None and crit["capsize"] is not None:
@@ -213,13 +219,7 @@ def modes_report(model, v, plot_path=None) -> str:
     lines.append("(magnitude, phase in degrees relative to the lean; a steer "
                  "phase ahead of the lean means the front wheel leads)")
     if plot_path:
-        try:
-            import matplotlib
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-        except ImportError:
-            raise PlotUnavailable("--plot needs matplotlib (pip install "
-                                  "'bikesim[plot]')") from None
+        plt = _pyplot()
         fig, axes = plt.subplots(1, len(shapes), figsize=(3.2 * len(shapes), 3.4),
                                  subplot_kw=dict(projection="polar"))
         for ax, (label, s, comp) in zip(np.atleast_1d(axes), shapes):
@@ -324,13 +324,7 @@ def compare_report(model, v, lean_rate, seconds, csv_path=None, plot_path=None):
                 f.write(",".join(repr(float(x)) for x in row) + "\n")
         lines.append(f"table: {csv_path}")
     if plot_path:
-        try:
-            import matplotlib
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-        except ImportError:
-            raise PlotUnavailable("--plot needs matplotlib (pip install "
-                                  "'bikesim[plot]')") from None
+        plt = _pyplot()
         fig, ax = plt.subplots(figsize=(8, 4.5))
         ax.plot(t, np.degrees(ll), "C0--", label="lean, linear")
         ax.plot(t, np.degrees(ln), "C0", label="lean, nonlinear")

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bikesim import _core as core
+from bikesim.engine import Follower
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PROFILE_DIR = ROOT / "config" / "devices"
@@ -308,7 +309,7 @@ class DeviceSource:
         self.provides = set(profile.axes)
         self.filters = {t: LowPass(m.cutoff) for t, m in profile.axes.items()}
         self.values = {t: 0.0 for t in profile.axes}
-        self.steer = np.zeros(3)
+        self.steer = Follower(self.FOLLOW_OMEGA)
         self.recentre = 0.0
         self._buttons = {}
         self.paused = False
@@ -365,14 +366,9 @@ class DeviceSource:
         u[:, core.IN_SPEED_MODE] = 1.0 if "speed" in self.values else speed_mode
         if "steer_angle" in self.values:
             u[:, core.IN_STEER_MODE] = 1.0
-            w = self.FOLLOW_OMEGA
             target = self.values["steer_angle"]
             for k in range(n):
-                acc = w * w * (target - self.steer[0]) - 2 * w * self.steer[1]
-                self.steer[2] = acc
-                self.steer[1] += acc * dt
-                self.steer[0] += self.steer[1] * dt
-                u[k, core.IN_STEER_ANGLE:core.IN_STEER_ACCEL + 1] = self.steer
+                u[k, core.IN_STEER_ANGLE:core.IN_STEER_ACCEL + 1] = self.steer.step(target, dt)
         else:
             u[:, core.IN_STEER_MODE] = steer_mode
         return u
@@ -549,7 +545,7 @@ class ImuSource:
         self.limit = limit
         self.duration = None
         self.provides = {"lean_angle"}
-        self.lean = np.zeros(3)
+        self.lean = Follower(self.FOLLOW_OMEGA)
         self.target = 0.0
 
     def poll(self, dt):
@@ -560,13 +556,8 @@ class ImuSource:
         u = np.zeros((n, core.N_INPUT))
         u[:, core.IN_STEER_MODE] = steer_mode
         u[:, core.IN_SPEED_MODE] = speed_mode
-        w = self.FOLLOW_OMEGA
         for k in range(n):
-            acc = w * w * (self.target - self.lean[0]) - 2 * w * self.lean[1]
-            self.lean[2] = acc
-            self.lean[1] += acc * dt
-            self.lean[0] += self.lean[1] * dt
-            u[k, core.IN_UPPER_LEAN:core.IN_UPPER_LEAN_ACCEL + 1] = self.lean
+            u[k, core.IN_UPPER_LEAN:core.IN_UPPER_LEAN_ACCEL + 1] = self.lean.step(self.target, dt)
         return u
 
 

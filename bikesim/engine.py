@@ -66,6 +66,24 @@ class Listener:
         pass
 
 
+class Follower:
+    """A critically damped second-order follower: a commanded angle that
+    moves toward its target with continuous rate and acceleration, as an
+    imposed (rheonomic) coordinate needs. ``x`` = [angle, rate, accel]."""
+
+    def __init__(self, omega, x0=0.0, rate0=0.0):
+        self.omega = omega
+        self.x = np.array([x0, rate0, 0.0])
+
+    def step(self, target, dt):
+        w = self.omega
+        acc = w * w * (target - self.x[0]) - 2 * w * self.x[1]
+        self.x[2] = acc
+        self.x[1] += acc * dt
+        self.x[0] += self.x[1] * dt
+        return self.x
+
+
 class ZeroSource:
     """No rider input: hands free (optionally a push)."""
 

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from bikesim import _core as core
-from bikesim.engine import Engine, Listener, Pacer
+from bikesim.engine import Engine, Follower, Listener, Pacer
 
 TIME_SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 
@@ -56,9 +56,9 @@ class KeyboardSource:
 
     def reset(self, speed=5.0, steer=0.0):
         self.torque = 0.0
-        self.lean = np.zeros(3)         # angle, rate, accel
+        self.lean = Follower(self.FILTER_OMEGA)
         self.lean_target = 0.0
-        self.steer = np.array([steer, 0.0, 0.0])
+        self.steer = Follower(self.FILTER_OMEGA, steer)
         self.steer_target = steer
         self.speed = speed
         self.speed_rate = 0.0
@@ -66,20 +66,12 @@ class KeyboardSource:
     def catch_steer(self, state):
         """Switch to angle mode holding the steer where it is (no jump)."""
         self.steer_mode = "angle"
-        self.steer = np.array([state.steer, state.steer_rate, 0.0])
+        self.steer = Follower(self.FILTER_OMEGA, state.steer, state.steer_rate)
         self.steer_target = state.steer + state.steer_rate / self.FILTER_OMEGA
 
     def catch_speed(self, state, rR):
         self.speed_mode = "imposed"
         self.speed = state.rear_wheel_rate * rR
-
-    def _follow(self, x, target, dt):
-        """Critically damped second-order follower, one step."""
-        w = self.FILTER_OMEGA
-        acc = w * w * (target - x[0]) - 2 * w * x[1]
-        x[2] = acc
-        x[1] += acc * dt
-        x[0] += x[1] * dt
 
     def inputs(self, t0, dt, n, steer_mode=0.0, speed_mode=0.0):
         u = np.zeros((n, core.N_INPUT))
@@ -95,15 +87,15 @@ class KeyboardSource:
                 self.steer_target = max(-self.MAX_STEER_ANGLE, min(
                     self.MAX_STEER_ANGLE,
                     self.steer_target + self.STEER_ANGLE_RATE * dt * (right - left)))
-                self._follow(self.steer, self.steer_target, dt)
-            self._follow(self.lean, self.lean_target, dt)
+                self.steer.step(self.steer_target, dt)
+            self.lean.step(self.lean_target, dt)
             row = u[k]
-            row[core.IN_UPPER_LEAN:core.IN_UPPER_LEAN_ACCEL + 1] = self.lean
+            row[core.IN_UPPER_LEAN:core.IN_UPPER_LEAN_ACCEL + 1] = self.lean.x
             if self.steer_mode == "torque":
                 row[core.IN_STEER_TORQUE] = self.torque
             else:
                 row[core.IN_STEER_MODE] = 1.0
-                row[core.IN_STEER_ANGLE:core.IN_STEER_ACCEL + 1] = self.steer
+                row[core.IN_STEER_ANGLE:core.IN_STEER_ACCEL + 1] = self.steer.x
             if self.speed_mode == "free":
                 row[core.IN_DRIVE_TORQUE] = self.DRIVE_TORQUE * up
                 row[core.IN_BRAKE_REAR] = self.BRAKE_TORQUE * down
