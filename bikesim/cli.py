@@ -575,7 +575,14 @@ def build_parser():
     common.add_argument("--set", action="append", default=[],
                         metavar="KEY=VALUE", help="override one key, e.g. "
                         "--set initial.speed=4 (repeatable)")
-    ap = argparse.ArgumentParser(prog="bikesim", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="bikesim",
+        description="A real-time bicycle riding simulator: the nonlinear "
+        "Carvallo-Whipple bicycle with a leaning rider. Start with `bikesim "
+        "ride` (keys: H) or `bikesim demo --list`.",
+        epilog="Exit codes: 0 done, 1 a run stopped early (fall, failed solve) "
+        "or a demo's claim did not hold, 2 bad input, 130 interrupted. Each "
+        "subcommand has --help.")
     sub = ap.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", parents=[common], help="headless run of an input trace",
