@@ -1,7 +1,35 @@
 """bikesim: a real-time bicycle riding simulator (the Carvallo-Whipple
 bicycle with a leaning rider, Seville formulation).
 
-The model lives in ``bikesim.model`` (``Model``, ``State``, ``Inputs``);
-conventions are written down in ``bikesim/derive.py``."""
+Layers, each importing only those below it (tests/test_layout.py keeps it
+so)::
+
+    cli  >  render, teach, devices  >  world, rider  >  loop  >  physics  >  generated_eom
+
+``bikesim.resources`` (where assets/ and config/ are) imports nothing of the
+project. The most used names are importable from here: ``Model``, ``State``,
+``Inputs`` (``bikesim.physics.model``), ``ModelParameters``
+(``bikesim.physics.parameters``) and ``Engine`` (``bikesim.loop.engine``);
+they load on first use, so ``import bikesim`` stays cheap. Conventions are
+written down in ``bikesim/physics/derive.py``."""
+
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
+
+_API = {
+    "Model": "bikesim.physics.model",
+    "State": "bikesim.physics.model",
+    "Inputs": "bikesim.physics.model",
+    "ModelParameters": "bikesim.physics.parameters",
+    "Engine": "bikesim.loop.engine",
+}
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name):
+    if name in _API:
+        return getattr(importlib.import_module(_API[name]), name)
+    raise AttributeError(f"module 'bikesim' has no attribute {name!r}")

@@ -18,13 +18,13 @@ def load_reference(name):
 @pytest.fixture(scope="session", params=["rk4", "ab4"])
 def model(request):
     """The benchmark bicycle with the default rider, once per integrator."""
-    from bikesim.model import Model
+    from bikesim.physics.model import Model
     return Model(integrator=request.param)
 
 
 @pytest.fixture(scope="session")
 def bare_model():
     """The benchmark bicycle without a separate upper body."""
-    from bikesim.model import Model
-    from bikesim.parameters import NO_RIDER, ModelParameters
+    from bikesim.physics.model import Model
+    from bikesim.physics.parameters import NO_RIDER, ModelParameters
     return Model(ModelParameters(rider=NO_RIDER))

@@ -6,15 +6,15 @@ import re
 
 import numpy as np
 import pytest
-
-from bikesim import bp_format
-from bikesim.bicycles import BicycleFileError, available, load
-from bikesim.cli import main
-from bikesim.closed_form import canonical_matrices as closed_form
-from bikesim.linear import canonical_matrices
-from bikesim.model import Model
-from bikesim.parameters import Bicycle, ModelParameters, Rider
 from conftest import load_reference
+
+from bikesim.cli import main
+from bikesim.physics import bp_format
+from bikesim.physics.bicycles import BicycleFileError, available, load
+from bikesim.physics.closed_form import canonical_matrices as closed_form
+from bikesim.physics.linear import canonical_matrices
+from bikesim.physics.model import Model
+from bikesim.physics.parameters import Bicycle, ModelParameters, Rider
 
 REF = load_reference("benchmark_linear.json")
 
@@ -45,7 +45,7 @@ def test_eig_command_matches_table2_with_labels(tmp_path, capsys):
 
 
 def test_labels_survive_the_merge_into_the_weave_pair():
-    from bikesim.analysis import linear_of
+    from bikesim.teach.analysis import linear_of
     lin = linear_of(Model())
     vd = lin.weave_bifurcation_speed()
     table = lin.sweep(np.linspace(0.0, 2.0, 201))
@@ -146,7 +146,7 @@ def test_eig_plot_is_written(tmp_path):
 
 
 def test_shipped_bicycles_behave_as_their_files_say(capsys):
-    from bikesim.analysis import linear_of, stable_band
+    from bikesim.teach.analysis import linear_of, stable_band
     assert {"benchmark", "city", "two_mass_skate"} <= set(available())
     tms = load("two_mass_skate")
     b = tms.bicycle
@@ -167,9 +167,9 @@ def test_mode_shapes_match_the_nonlinear_motion():
     """Started along the weave eigenvector (tiny amplitude), the nonlinear
     model moves as the mode shape says: lean, steer and yaw with their
     magnitudes and phases."""
-    from bikesim import _core as core
-    from bikesim.analysis import linear_of, mode_shapes
-    from bikesim.model import Inputs
+    from bikesim.physics import core
+    from bikesim.physics.model import Inputs
+    from bikesim.teach.analysis import linear_of, mode_shapes
     m = Model()
     v = 5.0
     lin = linear_of(m)
@@ -205,7 +205,7 @@ def test_modes_command_and_plot(tmp_path, capsys):
 
 
 def test_compare_linear_and_nonlinear(tmp_path, capsys):
-    from bikesim.analysis import compare
+    from bikesim.teach.analysis import compare
     m = Model()
     # small: the linear model describes the bicycle
     t, ll, sl, ln, sn, parting = compare(m, 5.0, 0.05, 4.0)

@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
-
-from bikesim import _core as core
-from bikesim import conventions as cv
-from bikesim.model import State
 from conftest import load_reference
+
+from bikesim.physics import conventions as cv
+from bikesim.physics import core
+from bikesim.physics.model import State
 
 REF = load_reference("basu_mandal_nonlinear.json")
 COORDS = {k: v["value"] for k, v in REF["input_coordinates"].items()}

@@ -1,8 +1,8 @@
 """Check 4: the benchmark bicycle's hands-free behaviour at imposed speed."""
 import numpy as np
 
-from bikesim import _core as core
-from bikesim.model import Inputs
+from bikesim.physics import core
+from bikesim.physics.model import Inputs
 
 
 def perturbed_ride(model, v, seconds, lean_rate=0.5):

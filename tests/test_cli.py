@@ -4,9 +4,9 @@ import sys
 
 import pytest
 
-from bikesim import bicycles
 from bikesim.cli import main
-from bikesim.parameters import Bicycle, ModelParameters, Rider
+from bikesim.physics import bicycles
+from bikesim.physics.parameters import Bicycle, ModelParameters, Rider
 
 
 def test_shipped_benchmark_file_is_the_benchmark_with_default_rider():

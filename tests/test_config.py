@@ -1,8 +1,8 @@
 """Configuration: defaults, files and --set; every error names key and file."""
 import pytest
 
-from bikesim import config
 from bikesim.cli import main
+from bikesim.loop import config
 
 
 def test_defaults():

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from bikesim import _core as core
-from bikesim.model import Inputs
+from bikesim.physics import core
+from bikesim.physics.model import Inputs
 
 
 def total_mass(model):

@@ -1,8 +1,8 @@
 """Every demo runs headless and its claim holds; captions reach the frames."""
 import pytest
 
-from bikesim import demos
 from bikesim.cli import main
+from bikesim.teach import demos
 
 
 def test_demo_list(capsys):

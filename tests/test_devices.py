@@ -9,12 +9,19 @@ import pytest
 os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
-from bikesim import _core as core  # noqa: E402
-from bikesim import config  # noqa: E402
-from bikesim.devices import (AxisMap, DeviceSource, ProfileError, TiltEstimator,  # noqa: E402
-                             choose_profile, load_profile, shipped_profiles)
-from bikesim.engine import Engine, Listener  # noqa: E402
-from bikesim.model import Model  # noqa: E402
+from bikesim.devices import (  # noqa: E402
+    AxisMap,
+    DeviceSource,
+    ProfileError,
+    TiltEstimator,
+    choose_profile,
+    load_profile,
+    shipped_profiles,
+)
+from bikesim.loop import config  # noqa: E402
+from bikesim.loop.engine import Engine, Listener  # noqa: E402
+from bikesim.physics import core  # noqa: E402
+from bikesim.physics.model import Model  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +184,7 @@ def test_wheel_in_angle_mode_and_pad_in_torque_mode_reach_the_model(joy):
 
 
 def test_unplug_and_replug_mid_ride(joy, tmp_path):
-    from bikesim.log import CsvLog
+    from bikesim.loop.log import CsvLog
     pygame, make = joy
     v, js = attach(joy, "Xbox Wireless Controller")
     src = DeviceSource(js, choose_profile(js.get_name(), 6))
@@ -301,16 +308,19 @@ sys.path.insert(0, "tests")
 import pygame
 pygame.init()
 from sdl_virtual import Virtual, sdl
-from bikesim import config, _core as core
-from bikesim.model import Model
+from bikesim.loop import config
+from bikesim.physics import core
+from bikesim.physics.model import Model
 from bikesim.render.app import App
 lib = sdl()
 wheel = Virtual(lib, "Logitech G29 Driving Force Racing Wheel", axes=6, buttons=24)
 for a in (2, 3):
     wheel.axis(a, 1.0)
 pygame.event.pump()
-app = App(Model(), config.load(sets=['modes.speed="imposed"']), size=(320, 180),
-          device="G29", force_feedback=True)
+# the held steer tips the bicycle over after about 1.1 s: reset and go on,
+# so that a fall cannot stop the clock this test watches
+app = App(Model(), config.load(sets=['modes.speed="imposed"', 'events.on_fall="reset"']),
+          size=(320, 180), device="G29", force_feedback=True)
 log = {}
 state = {"wheel": wheel}
 def script(frame):
@@ -532,8 +542,9 @@ sys.path.insert(0, "tests")
 import pygame
 pygame.init()
 from sdl_virtual import Virtual, sdl
-from bikesim import config, devices
-from bikesim.model import Model
+from bikesim.loop import config
+from bikesim import devices
+from bikesim.physics.model import Model
 from bikesim.render.app import App
 lib = sdl()
 w = Virtual(lib, "Unknown Racing Wheel 3000", axes=4, buttons=8)

@@ -1,8 +1,8 @@
 """Check 3: coasting conserves energy; the holonomic constraints hold."""
 import numpy as np
 
-from bikesim import _core as core
-from bikesim.model import Inputs
+from bikesim.physics import core
+from bikesim.physics.model import Inputs
 
 
 def coast(model, seconds=10.0, dt=1e-3, **initial):
@@ -56,7 +56,7 @@ def test_ab4_restarts_on_mode_change_and_matches_rk4():
     through mode switches (each restarts its history). (With inputs that
     change every step they differ at O(dt): RK4 holds each sample over its
     stages, AB4 effectively interpolates between samples.)"""
-    from bikesim.model import Model
+    from bikesim.physics.model import Model
     dt = 1e-3
     results = []
     for name in ("rk4", "ab4"):
@@ -81,6 +81,6 @@ def test_ab4_restarts_on_mode_change_and_matches_rk4():
 def test_unknown_integrator_is_rejected():
     import pytest
 
-    from bikesim.model import Model
+    from bikesim.physics.model import Model
     with pytest.raises(ValueError, match="integrator"):
         Model(integrator="euler")

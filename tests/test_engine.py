@@ -10,12 +10,12 @@ import time
 import numpy as np
 import pytest
 
-from bikesim import _core as core
-from bikesim import config
 from bikesim.cli import main
-from bikesim.engine import Engine, Listener, ZeroSource
-from bikesim.model import Model
-from bikesim.trace import Trace
+from bikesim.loop import config
+from bikesim.loop.engine import Engine, Listener, ZeroSource
+from bikesim.loop.trace import Trace
+from bikesim.physics import core
+from bikesim.physics.model import Model
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TRACES = ROOT / "config" / "traces"

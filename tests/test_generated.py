@@ -5,13 +5,13 @@ import pathlib
 import pytest
 
 import generated_eom.whipple as gen
-from bikesim import _core
+from bikesim.physics import core as _core
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def test_core_was_stamped_with_the_generated_fingerprint():
-    # numba caches _core.py keyed on its own source: a stale stamp would
+    # numba caches core.py keyed on its own source: a stale stamp would
     # keep old compiled equations alive
     assert _core.GENERATED_FINGERPRINT == gen.FINGERPRINT
 
@@ -21,12 +21,12 @@ def test_core_was_stamped_with_the_generated_fingerprint():
 def test_derivation_regenerates_the_committed_file_byte_for_byte():
     import sympy
 
-    from bikesim import derive
+    from bikesim.physics import derive
     if sympy.__version__ != gen.SYMPY_VERSION:
         pytest.fail(f"generated with sympy {gen.SYMPY_VERSION}, installed "
                     f"{sympy.__version__}: install the pinned version")
     assert derive.fingerprint() == gen.FINGERPRINT, \
-        "bikesim/derive.py changed: run python -m bikesim.derive"
+        "bikesim/physics/derive.py changed: run python -m bikesim.physics.derive"
     text = derive.render(derive.generate(derive.Derivation()),
                          derive.fingerprint())
     assert text == (ROOT / "generated_eom" / "whipple.py").read_text()

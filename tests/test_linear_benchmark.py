@@ -1,10 +1,14 @@
 """Check 1: the numerically linearised nonlinear model against Meijaard 2007."""
 import numpy as np
 import pytest
-
-from bikesim.linear import (TO_MEIJAARD, LinearBicycle, canonical_matrices,
-                            forcing_matrix)
 from conftest import load_reference
+
+from bikesim.physics.linear import (
+    TO_MEIJAARD,
+    LinearBicycle,
+    canonical_matrices,
+    forcing_matrix,
+)
 
 REF = load_reference("benchmark_linear.json")
 

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from bikesim import _core as core
-from bikesim.model import Inputs
+from bikesim.physics import core
+from bikesim.physics.model import Inputs
 
 
 def accelerations(model, state, **inputs):

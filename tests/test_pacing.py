@@ -1,9 +1,9 @@
 """Real-time pacing with a fake clock: no sleeps."""
 import pytest
 
-from bikesim import config
-from bikesim.engine import Engine, Pacer, ZeroSource
-from bikesim.model import Model
+from bikesim.loop import config
+from bikesim.loop.engine import Engine, Pacer, ZeroSource
+from bikesim.physics.model import Model
 
 
 class FakeClock:
@@ -101,7 +101,7 @@ def test_engine_time_scale_control_reaches_the_pacer():
 def test_progress_bar_shows_time_speedup_and_eta():
     import io
 
-    from bikesim.progress import Progress
+    from bikesim.loop.progress import Progress
     buf = io.StringIO()
     p = Progress(buf, interval=0.0)
     p.update(15.0, 60.0, 0.1)

@@ -2,11 +2,10 @@
 import dataclasses
 
 import pytest
-
-from bikesim.model import Model
-from bikesim.parameters import (Bicycle, ModelParameters, ParameterError,
-                                Rider)
 from conftest import load_reference
+
+from bikesim.physics.model import Model
+from bikesim.physics.parameters import Bicycle, ModelParameters, ParameterError, Rider
 
 
 def test_benchmark_defaults_equal_the_reference_table():

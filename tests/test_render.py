@@ -12,12 +12,18 @@ import numpy as np
 import pytest
 
 from bikesim.cli import main
-from bikesim.model import Model
-from bikesim.parameters import ModelParameters
+from bikesim.physics.model import Model
+from bikesim.physics.parameters import ModelParameters
 from bikesim.render import kinematics
 from bikesim.render.camera import Camera, side_camera
-from bikesim.render.scene import (RenderError, Renderer, create_offscreen_context,
-                                  load_program, project, read_pixels)
+from bikesim.render.scene import (
+    Renderer,
+    RenderError,
+    create_offscreen_context,
+    load_program,
+    project,
+    read_pixels,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SIZE = (640, 360)
@@ -194,8 +200,9 @@ WINDOW_SCRIPT = r"""
 import json, os, sys
 import numpy as np
 import pygame
-from bikesim import config, _core as core
-from bikesim.model import Model
+from bikesim.loop import config
+from bikesim.physics import core
+from bikesim.physics.model import Model
 from bikesim.render.app import App
 app = App(Model(), config.load(), size=(480, 270))
 key = lambda t, k: pygame.event.Event(t, key=k, mod=0, unicode="", scancode=0)
@@ -293,8 +300,8 @@ PANEL_SCRIPT = r"""
 import json
 import numpy as np
 import pygame
-from bikesim import config
-from bikesim.model import Model
+from bikesim.loop import config
+from bikesim.physics.model import Model
 from bikesim.render.app import App
 app = App(Model(), config.load(), size=(640, 360))
 key = lambda k: pygame.event.Event(pygame.KEYDOWN, key=k, mod=0, unicode="", scancode=0)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from bikesim import _core as core
+from bikesim.physics import core
 from bikesim.render.kinematics import NED_TO_WORLD, poses
 from generated_eom.whipple import points
 

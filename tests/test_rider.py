@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from bikesim import _core as core
-from bikesim.model import Inputs
-from bikesim.parameters import _carve
+from bikesim.physics import core
+from bikesim.physics.model import Inputs
+from bikesim.physics.parameters import _carve
 
 
 def test_default_rider_is_carved_out_of_the_benchmark_rear_frame(model):

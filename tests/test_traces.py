@@ -6,9 +6,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from bikesim import _core as core
 from bikesim.cli import main
-from bikesim.trace import Trace, TraceError
+from bikesim.loop.trace import Trace, TraceError
+from bikesim.physics import core
 
 TRACES = pathlib.Path(__file__).resolve().parents[1] / "config" / "traces"
 

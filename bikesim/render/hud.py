@@ -13,7 +13,7 @@ from __future__ import annotations
 import collections
 import math
 
-from bikesim import _core as core
+from bikesim.physics import core
 
 KEYS = (
     ("Left / Right", "steer torque (angle mode: steer angle)"),

@@ -11,7 +11,7 @@ Body-local coordinates are the benchmark's axes (x forward, y right, z
 down): for the rear frame, upper body and front frame relative to the rear
 axle in the nominal configuration (a benchmark point (x, z) is (x, 0, z +
 rR)); for the wheels relative to their centre. The rotation sequence is the
-model's (bikesim/derive.py): yaw, lean, pitch; steer about the tilted axis;
+model's (bikesim/physics/derive.py): yaw, lean, pitch; steer about the tilted axis;
 wheel spin about the axle, positive rolling forward.
 """
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bikesim import _core as core
+from bikesim.physics import core
 
 NED_TO_WORLD = np.array([[1.0, 0.0, 0.0, 0.0],
                          [0.0, 0.0, -1.0, 0.0],
@@ -70,7 +70,7 @@ class Poses:
 
 
 def poses(y: np.ndarray, params) -> Poses:
-    """Body transforms for the state vector y (bikesim.model.STATE_NAMES)."""
+    """Body transforms for the state vector y (bikesim.physics.model.STATE_NAMES)."""
     b, r = params.bicycle, params.rider
     rR, rF, lam = b.rR, b.rF, b.lam
     R_A = _rz(y[core.YAW])

@@ -9,7 +9,7 @@ import subprocess
 
 import numpy as np
 
-from bikesim.engine import Listener
+from bikesim.loop.engine import Listener
 
 
 class VideoError(RuntimeError):
@@ -90,7 +90,7 @@ class FrameWriter(Listener):
             self.folder.mkdir(parents=True, exist_ok=True)
         self.fps = fps
         self.off = Offscreen(params, size, camera, markers=markers)
-        self.captions = captions        # a bikesim.demos.Demo, or None
+        self.captions = captions        # a bikesim.teach.demos.Demo, or None
         self._hud = None
         self.count = 0
         self.next_time = 0.0
@@ -106,8 +106,8 @@ class FrameWriter(Listener):
             self._last_time = t
             hud = None
             if self.captions is not None:
-                from bikesim.demos import caption_at
                 from bikesim.render.hud import Hud
+                from bikesim.teach.demos import caption_at
                 text = caption_at(self.captions, t)
                 if text:
                     self._hud = self._hud or Hud()

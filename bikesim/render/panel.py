@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from bikesim.closed_form import canonical_matrices
-from bikesim.linear import LinearBicycle
-from bikesim.parameters import ParameterError
+from bikesim.physics.closed_form import canonical_matrices
+from bikesim.physics.linear import LinearBicycle
+from bikesim.physics.parameters import ParameterError
 
 # (field, label, unit, step): additive steps, so every value can be reached back
 PARAMETERS = (

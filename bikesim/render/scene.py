@@ -8,13 +8,12 @@ vector y. It works on a window's context or a standalone EGL one.
 
 from __future__ import annotations
 
-import pathlib
-
 import numpy as np
 
 from bikesim.render import kinematics, meshes
+from bikesim.resources import asset
 
-SHADERS = pathlib.Path(__file__).with_name("shaders")
+SHADERS = asset("shaders")
 SKY_ZENITH = (0.33, 0.55, 0.85)
 HORIZON = (0.80, 0.86, 0.93)
 MASK_BACKGROUND = (0.0, 0.0, 0.0)

@@ -1,6 +1,6 @@
 """Conversions between bikesim's coordinates and those of the references.
 
-bikesim (see ``bikesim/derive.py``): ground x forward, y right, z down;
+bikesim (see ``bikesim/physics/derive.py``): ground x forward, y right, z down;
 p = [xC, yC, yaw, lean, pitch, rear_wheel, steer, front_wheel, xi].
 
 * Meijaard et al. 2007 (linear benchmark): roll phi = lean, steer delta =

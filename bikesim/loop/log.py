@@ -18,9 +18,9 @@ import zipfile
 
 import numpy as np
 
-from bikesim import _core as core
-from bikesim.engine import Listener
-from bikesim.model import STATE_NAMES
+from bikesim.loop.engine import Listener
+from bikesim.physics import core
+from bikesim.physics.model import STATE_NAMES
 
 # (column, source, index): source "s" state, "o" outputs, "u" inputs
 COLUMNS = (

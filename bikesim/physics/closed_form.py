@@ -1,7 +1,7 @@
 """The linear benchmark matrices in closed form (Meijaard et al. 2007,
 Appendix A) from the 25 benchmark parameters.
 
-These are independent of the nonlinear model: `bikesim.linear` gets the
+These are independent of the nonlinear model: `bikesim.physics.linear` gets the
 same matrices by linearising the model numerically, and the tests demand
 that the two agree for every shipped bicycle. With the rider's upper body at
 zero lean, the rear frame of the formulas is the whole benchmark rear frame
@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from bikesim.parameters import Bicycle
+from bikesim.physics.parameters import Bicycle
 
 
 def canonical_matrices(b: Bicycle):

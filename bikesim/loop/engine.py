@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from bikesim import _core as core
-from bikesim.model import STATUS_TEXT, Model, State
+from bikesim.physics import core
+from bikesim.physics.model import STATUS_TEXT, Model, State
 from generated_eom.whipple import points
 
 # the parts of the bicycle and rider checked against the ground (rows of

@@ -8,11 +8,16 @@ import dataclasses
 import pathlib
 import tomllib
 
-from bikesim.parameters import (BENCHMARK_NAMES, Bicycle, ModelParameters,
-                                ParameterError, Rider)
+from bikesim.physics.parameters import (
+    BENCHMARK_NAMES,
+    Bicycle,
+    ModelParameters,
+    ParameterError,
+    Rider,
+)
+from bikesim.resources import config_file
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-BICYCLE_DIR = ROOT / "config" / "bicycles"
+BICYCLE_DIR = config_file("bicycles")
 
 
 class BicycleFileError(ValueError):
@@ -70,7 +75,7 @@ def load(name_or_path: str = "benchmark") -> ModelParameters:
     .toml, or a BicycleParameters benchmark-format .txt (no separate upper
     body then)."""
     if str(name_or_path).endswith(".txt"):
-        from bikesim import bp_format
+        from bikesim.physics import bp_format
         try:
             bike, _ = bp_format.read(name_or_path)
             return ModelParameters(bicycle=bike, rider=Rider(mass=0.0, Ixx=0,

@@ -1,4 +1,4 @@
-"""Benchmark of the model: ``python -m bikesim.bench``.
+"""Benchmark of the model: ``bikesim bench`` (or ``python -m bikesim.cli.bench``).
 
 Prints microseconds per physics step and the real-time factor at the default
 1 kHz step for each integrator (full model: rider, constraint solve, Newton
@@ -15,8 +15,8 @@ import time
 import numpy as np
 from numba import njit
 
-from bikesim import _core as core
-from bikesim.model import Inputs, Model
+from bikesim.physics import core
+from bikesim.physics.model import Inputs, Model
 
 
 @njit(cache=True)
@@ -67,9 +67,9 @@ def ride_benchmark(integrator, seconds=60.0, repeats=3):
     import pathlib
     import tempfile
 
-    from bikesim import config
-    from bikesim.engine import Engine, ZeroSource
-    from bikesim.log import open_log
+    from bikesim.loop import config
+    from bikesim.loop.engine import Engine, ZeroSource
+    from bikesim.loop.log import open_log
     cfg = config.load(sets=[f'physics.integrator="{integrator}"'])
     model = Model(integrator=integrator)
     tmp = pathlib.Path(tempfile.mkdtemp())
@@ -94,8 +94,8 @@ def render_benchmark(size=(1280, 720), frames=60):
     frame (17 steps through the engine)."""
     import statistics
 
-    from bikesim import config
-    from bikesim.engine import Engine, ZeroSource
+    from bikesim.loop import config
+    from bikesim.loop.engine import Engine, ZeroSource
     from bikesim.render.camera import Camera
     from bikesim.render.hud import Hud
     from bikesim.render.scene import Renderer, create_offscreen_context

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bikesim import _core as core
-from bikesim.engine import Listener
+from bikesim.loop.engine import Listener
+from bikesim.physics import core
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,7 @@ class Demo:
     name: str
     title: str
     sets: tuple                  # configuration overrides (--set syntax)
-    trace: str                   # CSV text (see bikesim.trace)
+    trace: str                   # CSV text (see bikesim.loop.trace)
     duration: float
     captions: tuple              # (start s, end s, text)
     check: object = field(repr=False)   # f(times, states, outputs) -> (ok, text)
@@ -186,7 +186,7 @@ def trace_of(demo: Demo):
     import pathlib
     import tempfile
 
-    from bikesim.trace import Trace
+    from bikesim.loop.trace import Trace
     path = pathlib.Path(tempfile.mkdtemp()) / f"{demo.name}.csv"
     path.write_text(demo.trace)
     return Trace.load(path)

@@ -2,8 +2,8 @@
 
 Everything here works on flat float64 arrays so that numba compiles it once
 and the stepping loop never allocates. Layouts (indices below) are wrapped by
-named Python structures in ``bikesim.model``; the physical conventions are
-documented in ``bikesim/derive.py``.
+named Python structures in ``bikesim.physics.model``; the physical conventions are
+documented in ``bikesim/physics/derive.py``.
 
 DAE: M(q) w' = F(q, w, loads) - D(q)^T lambda,  D(q) w = 0.
 Partitioning: dependent speeds w_d = [u1, u2, yaw', pitch', front_wheel', xi']
@@ -21,11 +21,16 @@ import numpy as np
 from numba import njit
 
 from generated_eom.whipple import (
-    constraint_jacobian, contact, eom, potential_energy, vertical_row)
+    constraint_jacobian,
+    contact,
+    eom,
+    potential_energy,
+    vertical_row,
+)
 
-# Changed by `python -m bikesim.derive`: numba's cache of this file keys on
+# Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "5d648bfa37142f75"
+GENERATED_FINGERPRINT = "4dcd64ba56e56cd8"
 
 # --- state vector y
 X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)

@@ -8,7 +8,7 @@ its accelerations, at imposed constant speed. In Meijaard et al. 2007 form
     f = [roll torque, steer torque],
 
 bikesim's lean and steer are Meijaard's phi and delta (same axes and signs,
-see ``bikesim/conventions.py``), so no sign change is needed: ``TO_MEIJAARD``
+see ``bikesim/physics/conventions.py``), so no sign change is needed: ``TO_MEIJAARD``
 below is that (identity) map, kept explicit and tested.
 """
 
@@ -18,8 +18,8 @@ import math
 
 import numpy as np
 
-from bikesim import _core as core
-from bikesim.model import Inputs, Model
+from bikesim.physics import core
+from bikesim.physics.model import Inputs, Model
 
 # q_meijaard = TO_MEIJAARD * q_bikesim, element-wise: [lean, steer]
 TO_MEIJAARD = np.array([1.0, 1.0])

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from bikesim.closed_form import canonical_matrices as closed_form
-from bikesim.linear import LinearBicycle, canonical_matrices
+from bikesim.physics.closed_form import canonical_matrices as closed_form
+from bikesim.physics.linear import LinearBicycle, canonical_matrices
 
 NAMES = ("M", "C1", "K0", "K2")
 CSV_HEADER = ("v,weave_re,weave_im,capsize,castor,weave_real_1,weave_real_2,"
@@ -246,7 +246,7 @@ def mode_animation_states(model, v, label="weave", seconds=6.0, fps=30.0,
     """States (one per frame) of the bicycle moving in one mode at speed v,
     its growth or decay removed and slowed `slow` times, lean amplitude
     `amplitude`: for drawing the mode in the 3D scene."""
-    from bikesim import _core as core
+    from bikesim.physics import core
     lin = linear_of(model)
     shape = {m[0]: m for m in mode_shapes(lin, v, model.params.bicycle)}
     if label not in shape:
@@ -279,8 +279,8 @@ def compare(model, v=4.0, lean_rate=0.5, seconds=5.0, dt=1e-3):
     model. Returns (t, linear lean, linear steer, nonlinear lean, nonlinear
     steer, parting time or None): they part where the lean differs by more
     than 10 % of the motion so far (and at least 0.5 degrees)."""
-    from bikesim import _core as core
-    from bikesim.model import Inputs
+    from bikesim.physics import core
+    from bikesim.physics.model import Inputs
     lin = linear_of(model)
     n = int(round(seconds / dt))
     t = np.arange(n + 1) * dt

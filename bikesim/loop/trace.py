@@ -30,7 +30,7 @@ import pathlib
 
 import numpy as np
 
-from bikesim import _core as core
+from bikesim.physics import core
 
 # channel -> (input index, unit, description)
 CHANNELS = {

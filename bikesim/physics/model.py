@@ -1,7 +1,7 @@
 """The bicycle model: constants (``Model``) apart from data (``State``), and
 one step function acting on both (MuJoCo's split).
 
-Units SI; conventions in ``bikesim/derive.py`` (ground axes x forward, y
+Units SI; conventions in ``bikesim/physics/derive.py`` (ground axes x forward, y
 right, z down as Meijaard et al. 2007; lean, steer, yaw positive to the
 right; wheel angles positive rolling forward).
 
@@ -32,8 +32,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from bikesim import _core as core
-from bikesim.parameters import ModelParameters, ParameterError
+from bikesim.physics import core
+from bikesim.physics.parameters import ModelParameters, ParameterError
 
 STATE_NAMES = (
     "x", "y", "yaw", "lean", "pitch", "rear_wheel", "steer", "front_wheel",

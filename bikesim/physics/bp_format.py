@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import pathlib
 
-from bikesim.parameters import BENCHMARK_NAMES, Bicycle
+from bikesim.physics.parameters import BENCHMARK_NAMES, Bicycle
 
 # the format's names for ours (lambda is "lam" there)
 FILE_NAMES = {("lam" if n == "lambda" else n): n for n in BENCHMARK_NAMES}

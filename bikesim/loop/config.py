@@ -8,8 +8,9 @@ import copy
 import pathlib
 import tomllib
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-DEFAULT_FILE = ROOT / "config" / "default.toml"
+from bikesim.resources import config_file
+
+DEFAULT_FILE = config_file("default.toml")
 
 
 class ConfigError(ValueError):

@@ -1,0 +1,273 @@
+"""``bikesim run``, ``ride`` and ``snapshot``: riding, headless or in the window."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import sys
+import time
+
+from bikesim.cli.common import CAMERAS, UserError, setup, stop_summary
+
+
+def cmd_run(args) -> int:
+    from bikesim.loop.engine import Engine
+    from bikesim.loop.log import open_log
+    from bikesim.loop.progress import Progress
+    from bikesim.loop.trace import Trace, TraceError
+    try:
+        trace = Trace.load(args.trace)
+    except TraceError as e:
+        raise UserError(str(e)) from None
+    if args.format:
+        args.set.append(f"log.format={args.format}")
+    if args.realtime:
+        args.set.append("run.realtime=true")
+    cfg, model, _ = setup(args)
+    out = pathlib.Path(args.out)
+    if not out.parent.exists():
+        raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    duration = args.duration if args.duration is not None else trace.duration
+    if duration <= 0:
+        raise UserError(f"{args.trace}: the trace lasts {duration:g} s; give "
+                        "--duration")
+    listeners = [open_log(out, cfg)]
+    if args.frames or args.video:
+        from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+        from bikesim.render.scene import RenderError
+        try:
+            listeners.append(FrameWriter(model.params, args.frames, args.video,
+                                         args.fps, parse_size(args.size),
+                                         args.camera, trace.markers))
+        except (VideoError, RenderError, ValueError) as e:
+            listeners[0].close()
+            raise UserError(str(e)) from None
+    engine = Engine(model, cfg, trace, listeners)
+    show = args.progress if args.progress is not None else sys.stderr.isatty()
+    progress = Progress() if show else None
+    t0 = time.perf_counter()
+    try:
+        result = engine.run(duration, progress=progress)
+    except KeyboardInterrupt:
+        engine.close()
+        if progress:
+            progress.close()
+        print(f"\ninterrupted at t = {engine.t:.3f} s; the log {out} keeps "
+              "what was run", file=sys.stderr)
+        return 130
+    finally:
+        engine.close()
+    if progress:
+        progress.update(result.sim_time, duration, result.wall_time, force=True)
+        progress.close()
+    wall = time.perf_counter() - t0
+    for e in result.events:
+        print(e)
+    speedup = result.sim_time / wall if wall > 0 else float("inf")
+    print(f"{result.sim_time:.3f} s simulated in {wall:.2f} s "
+          f"({speedup:.0f}x real time); log: {out}")
+    for listener in listeners[1:]:
+        if args.frames:
+            print(f"{listener.count} frames in {args.frames}")
+        if args.video:
+            print(f"video: {args.video}")
+    if result.dropped_time > 0:
+        print(f"the machine could not keep up: {result.dropped_time:.3f} s of "
+              "real time dropped (physics time is never dropped)")
+    if result.stopped:
+        print(stop_summary(result), file=sys.stderr)
+        return 1
+    return 0
+
+
+class _Printer:
+    """The ride's display: a table row every `every` seconds, with the
+    events in time order between the rows."""
+
+    def __init__(self, every):
+        self.every = every
+        self.next = 0.0
+        self.pending = []
+
+    def on_event(self, event):
+        if event.kind != "reset":
+            self.pending.append(event)
+
+    def _events_until(self, t):
+        while self.pending and self.pending[0].time <= t + 1e-9:
+            print(self.pending.pop(0), flush=True)
+
+    def on_batch(self, batch):
+        from bikesim.physics import core
+        for k in range(len(batch.times)):
+            t = batch.times[k]
+            if t + 1e-9 < self.next:
+                continue
+            self._events_until(t)
+            self.next += self.every
+            y, o = batch.states[k], batch.outputs[k]
+            print(f"{t:6.2f} {o[core.OUT_SPEED]:9.3f} "
+                  f"{math.degrees(y[core.LEAN]):9.3f} "
+                  f"{math.degrees(y[core.STEER]):9.3f} "
+                  f"{math.degrees(y[core.YAW]):8.2f} {y[core.X]:7.2f} "
+                  f"{y[core.Y]:7.2f} {o[core.OUT_REAR_NORMAL]:7.1f} "
+                  f"{o[core.OUT_FRONT_NORMAL]:7.1f}", flush=True)
+        self._events_until(batch.times[-1])
+
+    def close(self):
+        self._events_until(float("inf"))
+
+
+def cmd_ride(args) -> int:
+    if args.speed is not None:
+        args.set.append(f"initial.speed={args.speed}")
+    if args.imposed_speed:
+        args.set.append('modes.speed="imposed"')
+    if args.headless:
+        return _ride_headless(args)
+    from bikesim.render.app import App, NoDisplayError
+    from bikesim.render.offscreen import parse_size
+    from bikesim.render.scene import RenderError
+    try:
+        size = parse_size(args.size)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    cfg, model, _ = setup(args)
+    try:
+        app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
+                  device=args.device, profile=args.profile, imu=args.imu,
+                  force_feedback=args.force_feedback)
+    except ValueError as e:
+        raise UserError(f"ride: {e}") from None
+    except (NoDisplayError, RenderError) as e:
+        print(f"bikesim ride: no display to open the 3D window on ({e}).\n"
+              "Riding headless instead (bikesim ride --headless does this "
+              "directly; bikesim run config/traces/coast_push.csv --out "
+              "ride.csv --frames frames/ renders a ride to pictures).\n",
+              file=sys.stderr, flush=True)
+        return _ride_headless(args)
+    print("riding: arrow keys steer and pedal, A/D lean, H for all keys, Esc quits")
+    try:
+        app.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.close()
+    return 0
+
+
+def _ride_headless(args) -> int:
+    from bikesim.loop.engine import Engine, ZeroSource
+    cfg, model, _ = setup(args)
+    source = ZeroSource(args.push, args.push_at, args.push_duration)
+    printer = _Printer(args.print_every)
+    engine = Engine(model, cfg, source, [printer])
+    print(f"bicycle {cfg['model']['bicycle']!r}, "
+          f"{cfg['initial']['speed']:g} m/s ({cfg['modes']['speed']} speed), "
+          f"hands free; a {args.push:g} N push to the right at "
+          f"{args.push_at:g} s for {args.push_duration:g} s; "
+          f"{cfg['physics']['integrator']} at {cfg['physics']['rate']:g} Hz"
+          f"{'' if args.fast else ', in real time'}")
+    print(f"{'t s':>6} {'speed m/s':>9} {'lean deg':>9} {'steer deg':>9} "
+          f"{'yaw deg':>8} {'x m':>7} {'y m':>7} {'N_rear':>7} {'N_front':>7}")
+    try:
+        result = engine.run(args.seconds, realtime=not args.fast)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted at t = {engine.t:.2f} s")
+        return 130
+    finally:
+        printer.close()
+    if result.stopped:
+        print(stop_summary(result))
+        return 1
+    lean = math.degrees(engine.state.lean)
+    verdict = ("recovered hands-free" if abs(lean) < 1.0 else
+               "still leaning" if abs(lean) < 30 else "falling")
+    print(f"{verdict}: lean {lean:.2f} deg after {args.seconds:g} s")
+    return 0
+
+
+def cmd_snapshot(args) -> int:
+    from bikesim.loop.engine import Engine, ZeroSource
+    from bikesim.render.offscreen import Offscreen, parse_size, save_png
+    from bikesim.render.scene import RenderError
+    try:
+        size = parse_size(args.size)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    cfg, model, _ = setup(args)
+    y = Engine(model, cfg, ZeroSource()).state.vector
+    try:
+        off = Offscreen(model.params, size, args.camera)
+    except RenderError as e:
+        raise UserError(str(e)) from None
+    out = pathlib.Path(args.out)
+    if not out.parent.exists():
+        raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    save_png(off.image(y), out)
+    print(f"{out}: {size[0]}x{size[1]}, camera {args.camera}")
+    return 0
+
+
+def register(sub, common) -> None:
+    """Add this group's subcommands to the parser."""
+    r = sub.add_parser("run", parents=[common], help="headless run of an input trace",
+                       description="Run an input trace (CSV, see the README) "
+                       "headless and log the ride.")
+    r.add_argument("trace", help="input trace, CSV")
+    r.add_argument("--out", required=True, help="log file (.csv, or .npz)")
+    r.add_argument("--format", choices=("csv", "npz"), help="log format "
+                   "(default: from the --out suffix, else the config)")
+    r.add_argument("--duration", type=float, help="seconds to run (default: "
+                   "to the trace's last time)")
+    r.add_argument("--realtime", action="store_true", help="pace to real time")
+    r.add_argument("--progress", dest="progress", action="store_true",
+                   default=None, help="show a progress bar (default: on a terminal)")
+    r.add_argument("--no-progress", dest="progress", action="store_false")
+    r.add_argument("--frames", metavar="DIR", help="write PNG frames of the ride here")
+    r.add_argument("--video", metavar="FILE", help="write a video: .gif (Pillow) "
+                   "or .mp4/.webm (ffmpeg)")
+    r.add_argument("--fps", type=float, default=30.0, help="frames per simulated "
+                   "second (default 30)")
+    r.add_argument("--size", default="640x360", help="frame size (default 640x360)")
+    r.add_argument("--camera", default="chase", choices=CAMERAS)
+    r.set_defaults(func=cmd_run)
+
+    d = sub.add_parser("ride", parents=[common], help="ride in a 3D window "
+                       "(keyboard), or --headless",
+                       description="Ride in a 3D window with the keyboard "
+                       "(H shows the keys). With --headless: hands free, no "
+                       "screen, printed as a table: push the bicycle sideways "
+                       "and watch it recover, or not, below the weave speed.")
+    d.add_argument("--headless", action="store_true", help="no window: a "
+                   "hands-free ride printed as a table")
+    d.add_argument("--size", default="1280x720", help="window size")
+    d.add_argument("--msaa", type=int, help="MSAA samples (default: 4 on a GPU, "
+                   "none on a software renderer)")
+    d.add_argument("--camera", default="chase", choices=CAMERAS)
+    d.add_argument("--fullscreen", action="store_true")
+    d.add_argument("--device", help="ride with a wheel/joystick/pad (index or name; "
+                   "bikesim devices lists them)")
+    d.add_argument("--profile", help="device profile file (default: matched by name)")
+    d.add_argument("--imu", help="game controller (index or name) whose gyro and "
+                   "accelerometer lean the upper body")
+    d.add_argument("--force-feedback", action="store_true", help="send the steer "
+                   "torque to the device as rumble")
+    d.add_argument("--speed", type=float, help="m/s (default: initial.speed, 5)")
+    d.add_argument("--imposed-speed", action="store_true", help="hold the speed")
+    d.add_argument("--push", type=float, default=50.0, help="lateral push, N")
+    d.add_argument("--push-at", type=float, default=1.0, help="s")
+    d.add_argument("--push-duration", type=float, default=0.2, help="s")
+    d.add_argument("--seconds", type=float, default=8.0)
+    d.add_argument("--print-every", type=float, default=0.5, help="s")
+    d.add_argument("--fast", action="store_true", help="headless: as fast as "
+                   "possible, not in real time")
+    d.set_defaults(func=cmd_ride)
+
+    sn = sub.add_parser("snapshot", parents=[common], help="one PNG of a state",
+                        description="Render the configured initial state "
+                        "(--set initial.lean=0.3 ...) to a PNG, offscreen.")
+    sn.add_argument("--out", required=True, help="PNG file")
+    sn.add_argument("--size", default="1280x720")
+    sn.add_argument("--camera", default="chase", choices=CAMERAS)
+    sn.set_defaults(func=cmd_snapshot)

@@ -1,0 +1,229 @@
+"""``bikesim eig``, ``linear``, ``demo``, ``modes`` and ``compare``: the teaching tools."""
+
+from __future__ import annotations
+
+import math
+
+from bikesim.cli.common import CAMERAS, UserError, bike_option, setup
+
+
+def cmd_eig(args) -> int:
+    from bikesim.teach import analysis
+    bike_option(args)
+    try:
+        speeds = analysis.parse_speeds(args.speeds)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    _, model, _ = setup(args)
+    try:
+        print(analysis.eig_report(model, speeds, args.csv, args.plot))
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    return 0
+
+
+def cmd_linear(args) -> int:
+    from bikesim.teach import analysis
+    bike_option(args)
+    _, model, _ = setup(args)
+    print(analysis.linear_report(model, args.json))
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from bikesim.loop.engine import Engine
+    from bikesim.teach import demos
+    if args.list or not args.name:
+        for d in demos.DEMOS.values():
+            print(f"{d.name:16s} {d.title}")
+        return 0
+    if args.name not in demos.DEMOS:
+        raise UserError(f"unknown demo {args.name!r}: expected one of "
+                        f"{', '.join(demos.DEMOS)} (bikesim demo --list)")
+    demo = demos.DEMOS[args.name]
+    args.set[:0] = list(demo.sets)
+    cfg, model, _ = setup(args)
+    trace = demos.trace_of(demo)
+    print(f"{demo.title} ({demo.duration:g} s)")
+    recorder = demos.Recorder()
+    listeners = [recorder, demos.CaptionPrinter(demo)]
+    if args.window:
+        from bikesim.render.app import App, NoDisplayError
+        from bikesim.render.scene import RenderError
+        try:
+            app = App(model, cfg, source=trace, captions=demo)
+        except (NoDisplayError, RenderError) as e:
+            raise UserError(f"demo --window: no display ({e}); run it headless: "
+                            f"bikesim demo {demo.name}") from None
+        app.engine.listeners += listeners
+        try:
+            app.run(seconds=None, sim_seconds=demo.duration)
+        finally:
+            app.close()
+    else:
+        if args.frames or args.video:
+            from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+            from bikesim.render.scene import RenderError
+            try:
+                listeners.append(FrameWriter(model.params, args.frames, args.video,
+                                             args.fps, parse_size(args.size),
+                                             args.camera, captions=demo))
+            except (VideoError, RenderError, ValueError) as e:
+                raise UserError(str(e)) from None
+        engine = Engine(model, cfg, trace, listeners)
+        try:
+            engine.run(demo.duration)
+        finally:
+            engine.close()
+    ok, text = demo.check(*recorder.arrays())
+    print(("shown: " if ok else "NOT shown: ") + text)
+    return 0 if ok else 1
+
+
+def cmd_modes(args) -> int:
+    from bikesim.teach import analysis
+    bike_option(args)
+    cfg, model, _ = setup(args)
+    try:
+        print(analysis.modes_report(model, args.speed, args.plot))
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    if not args.animate:
+        return 0
+    try:
+        states, omega = analysis.mode_animation_states(
+            model, args.speed, args.animate, args.seconds, args.fps, args.slow)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    caption = (f"{args.animate} at {args.speed:g} m/s, slowed {args.slow:g}x"
+               + (f" ({omega / (2 * math.pi):.2f} Hz)" if omega else "")
+               + ", growth removed")
+    from bikesim.render.hud import Hud
+    from bikesim.render.scene import RenderError
+    if args.window:
+        return _animate_window(model, states, caption, args)
+    from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+    try:
+        writer = FrameWriter(model.params, args.frames, args.video, args.fps,
+                             parse_size(args.size), args.camera)
+    except (VideoError, RenderError, ValueError) as e:
+        raise UserError(str(e)) from None
+    if not (args.frames or args.video):
+        raise UserError("--animate needs --frames DIR, --video FILE or --window")
+    hud = Hud()
+    for k, y in enumerate(states):
+        img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size)],
+                               dt=1.0 / args.fps, tracks=False)
+        writer._write(img)
+        writer.count += 1
+    writer.close()
+    print(f"{writer.count} frames of the {args.animate} mode")
+    return 0
+
+
+def _animate_window(model, states, caption, args):
+    import time as _time
+
+    from bikesim.render.app import NoDisplayError, open_window
+    from bikesim.render.camera import Camera
+    from bikesim.render.hud import Hud
+    from bikesim.render.scene import Renderer, RenderError
+    try:
+        ctx, _ = open_window((1280, 720))
+    except (NoDisplayError, RenderError) as e:
+        raise UserError(f"modes --window: no display ({e}); use --frames DIR") from None
+    import pygame
+    size = pygame.display.get_window_size()
+    renderer, camera, hud = Renderer(ctx, model.params, size), Camera(model.params, args.camera), Hud()
+    k, running = 0, True
+    while running:
+        for ev in pygame.event.get():
+            if ev.type == pygame.QUIT or (ev.type == pygame.KEYDOWN and ev.key == pygame.K_ESCAPE):
+                running = False
+            elif ev.type == pygame.KEYDOWN and ev.key == pygame.K_c:
+                camera.cycle()
+        renderer.render(states[k % len(states)], camera, ctx.screen,
+                        hud=[hud.caption(caption + "  (C camera, Esc quit)", size)],
+                        tracks=False)
+        pygame.display.flip()
+        _time.sleep(1.0 / args.fps)
+        k += 1
+    pygame.display.quit()
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from bikesim.teach import analysis
+    bike_option(args)
+    _, model, _ = setup(args)
+    try:
+        print(analysis.compare_report(model, args.speed, args.lean_rate,
+                                      args.seconds, args.csv, args.plot))
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    return 0
+
+
+def register(sub, common) -> None:
+    """Add this group's subcommands to the parser."""
+    e = sub.add_parser("eig", parents=[common], help="eigenvalues against speed",
+                       description="Eigenvalues of the nonlinear model "
+                       "linearised about upright straight running, against speed, "
+                       "labelled weave, capsize, castor; the weave bifurcation, "
+                       "weave and capsize speeds.")
+    e.add_argument("--bike", help="bicycle name in config/bicycles, a .toml file "
+                   "or a BicycleParameters .txt file")
+    e.add_argument("--speeds", default="0:10:0.5", help="START:STOP:STEP, m/s")
+    e.add_argument("--csv", help="write the table as CSV")
+    e.add_argument("--plot", help="write a plot (PNG; needs matplotlib)")
+    e.set_defaults(func=cmd_eig)
+
+    li = sub.add_parser("linear", parents=[common], help="the linear matrices "
+                        "M, C1, K0, K2", description="M, C1, K0, K2 of the "
+                        "linearised model, numerically from the nonlinear model "
+                        "and in closed form (Meijaard et al. 2007).")
+    li.add_argument("--bike")
+    li.add_argument("--json", help="export both as JSON")
+    li.set_defaults(func=cmd_linear)
+
+    dm = sub.add_parser("demo", parents=[common], help="classroom demonstrations",
+                        description="A short scripted scene with captions whose "
+                        "claim is checked on its log. bikesim demo --list.")
+    dm.add_argument("name", nargs="?", help="the demo (see --list)")
+    dm.add_argument("--list", action="store_true")
+    dm.add_argument("--window", action="store_true", help="in the 3D window")
+    dm.add_argument("--frames", metavar="DIR")
+    dm.add_argument("--video", metavar="FILE")
+    dm.add_argument("--fps", type=float, default=30.0)
+    dm.add_argument("--size", default="640x360")
+    dm.add_argument("--camera", default="chase", choices=CAMERAS)
+    dm.set_defaults(func=cmd_demo)
+
+    mo = sub.add_parser("modes", parents=[common], help="mode shapes at a speed",
+                        description="Each mode's eigenvector at one speed: lean, "
+                        "steer and yaw as magnitude and phase; a polar plot; and "
+                        "the bicycle moving in one mode, slowed, in the 3D scene.")
+    mo.add_argument("--bike")
+    mo.add_argument("--speed", type=float, default=5.0, help="m/s")
+    mo.add_argument("--plot", help="write a polar plot (PNG; needs matplotlib)")
+    mo.add_argument("--animate", metavar="MODE", help="weave, capsize, castor, ...")
+    mo.add_argument("--slow", type=float, default=4.0, help="slow motion factor")
+    mo.add_argument("--seconds", type=float, default=6.0, help="animation length")
+    mo.add_argument("--fps", type=float, default=30.0)
+    mo.add_argument("--size", default="640x360")
+    mo.add_argument("--camera", default="chase", choices=CAMERAS)
+    mo.add_argument("--frames", metavar="DIR")
+    mo.add_argument("--video", metavar="FILE")
+    mo.add_argument("--window", action="store_true")
+    mo.set_defaults(func=cmd_modes)
+
+    co = sub.add_parser("compare", parents=[common], help="linear vs nonlinear",
+                        description="The same perturbation through the linear and "
+                        "the nonlinear model, and where they part.")
+    co.add_argument("--bike")
+    co.add_argument("--speed", type=float, default=4.0, help="m/s")
+    co.add_argument("--lean-rate", type=float, default=0.5, help="rad/s, initial")
+    co.add_argument("--seconds", type=float, default=5.0)
+    co.add_argument("--csv")
+    co.add_argument("--plot")
+    co.set_defaults(func=cmd_compare)

@@ -1,0 +1,64 @@
+"""``bikesim info`` and ``bench``: what is installed and how fast it runs."""
+
+from __future__ import annotations
+
+import platform
+
+from bikesim.cli.common import cache_files, cache_is_warm, setup
+
+
+def cmd_info(args) -> int:
+    import numba
+    import numpy
+
+    import bikesim
+    from bikesim.loop import config
+    from bikesim.physics.parameters import _carve
+    cfg, model, load_time = setup(args)
+    print(f"bikesim {bikesim.__version__}, Python {platform.python_version()}, "
+          f"numpy {numpy.__version__}, numba {numba.__version__}", end="")
+    try:
+        import sympy
+        print(f", sympy {sympy.__version__} (can regenerate generated_eom/)")
+    except ImportError:
+        print(" (sympy not installed: riding does not need it)")
+    files = cache_files()
+    print(f"numba cache: {len(files)} compiled functions cached "
+          f"({'warm' if cache_is_warm() else 'cold: the next run compiles'}); "
+          f"model loaded in {load_time:.2f} s")
+    print("\nconfiguration in force:\n")
+    print(config.dumps(cfg))
+    p = model.params
+    print(f"bicycle {cfg['model']['bicycle']!r} (Meijaard 2007 parameters, SI):")
+    for name, value in p.bicycle.as_benchmark().items():
+        print(f"  {name:7s} = {value:.10g}")
+    r = p.rider
+    print(f"rider's upper body: mass {r.mass:g} kg at ({r.x:g}, {r.z:g}) m, "
+          f"hip ({r.hip_x:g}, {r.hip_z:g}) m, inertia Ixx {r.Ixx:g} Iyy "
+          f"{r.Iyy:g} Izz {r.Izz:g} Ixz {r.Ixz:g} kg m^2")
+    if r.mass > 0:
+        m, x, z, _ = _carve(p.bicycle, r)
+        print(f"rear frame without it: {m:g} kg at ({x:.4g}, {z:.4g}) m")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from bikesim.cli import bench as b
+    return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
+                  + (["--ride"] if args.ride else [])
+                  + (["--render"] if args.render else []))
+
+
+def register(sub, common) -> None:
+    """Add this group's subcommands to the parser."""
+    i = sub.add_parser("info", parents=[common], help="versions, configuration, "
+                       "bicycle, numba cache")
+    i.set_defaults(func=cmd_info)
+    b = sub.add_parser("bench", help="the model's speed")
+    b.add_argument("--seconds", type=float, default=20.0)
+    b.add_argument("--repeats", type=int, default=5)
+    b.add_argument("--ride", action="store_true", help="also a 60 s headless "
+                   "ride through the engine with logging")
+    b.add_argument("--render", action="store_true", help="also the 3D scene's "
+                   "frame time at 1280x720")
+    b.set_defaults(func=cmd_bench)
