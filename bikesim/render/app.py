@@ -19,6 +19,7 @@ import numpy as np
 from bikesim.devices.keyboard import KeyboardSource
 from bikesim.loop.engine import Engine, Listener, Pacer
 from bikesim.physics import core
+from bikesim.resources import asset
 
 TIME_SCALES = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 
@@ -86,6 +87,7 @@ def open_window(size, fullscreen=False):
     pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
     pygame.display.gl_set_attribute(pygame.GL_CONTEXT_PROFILE_MASK,
                                     pygame.GL_CONTEXT_PROFILE_CORE)
+    pygame.display.set_icon(pygame.image.load(str(asset("icon.png"))))   # before set_mode
     flags = pygame.OPENGL | pygame.DOUBLEBUF | pygame.RESIZABLE
     if fullscreen:
         flags |= pygame.FULLSCREEN
