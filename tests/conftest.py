@@ -1,7 +1,17 @@
 import json
+import os
 import pathlib
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# property tests: 300 generated cases per surface in CI; a longer run on
+# demand: BIKESIM_HYPOTHESIS=long python -m pytest tests/test_properties.py
+settings.register_profile("ci", max_examples=300, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("long", max_examples=5000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("BIKESIM_HYPOTHESIS", "ci"))
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 REFERENCE = ROOT.parent / "shared" / "reference"

@@ -123,10 +123,11 @@ def write_tmp(text, _n=[0]):
 
 
 def test_a_failed_solve_is_an_event_and_no_nan_reaches_a_listener(engine_model):
-    # at 3 m/s with the fall limit off, the bicycle tumbles until the
-    # contact solve breaks down
+    # at 3 m/s with the fall limits off (lean, wheel lift-off), the bicycle
+    # tumbles until the contact solve breaks down
     eng, rec = make(engine_model, ["initial.speed=3.0", "events.fall_lean=1.57",
-                                   "events.friction=10"], ZeroSource(50.0, 1.0, 0.2))
+                                   "events.friction=10", "events.lift_off_time=1"],
+                    ZeroSource(50.0, 1.0, 0.2))
     result = eng.run(8.0)
     assert result.stopped == "solve_failed"
     assert rec.events[-1].kind == "solve_failed"

@@ -9,6 +9,7 @@ import sys
 import sysconfig
 
 import numpy as np
+import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "bikesim"
@@ -16,7 +17,7 @@ PACKAGE = ROOT / "bikesim"
 # rank of each layer: a module may import its own package and lower ranks
 # (equal ranks only without a cycle between the packages)
 RANKS = {
-    "generated_eom": 0, "resources": 0,
+    "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0,
     "physics": 1, "loop": 2, "world": 3, "rider": 3,
     "render": 4, "teach": 4, "devices": 4, "cli": 5, "__main__": 5,
 }
@@ -88,8 +89,9 @@ def test_no_import_cycle_between_packages():
     assert not cycles, cycles
 
 
-def test_resources_imports_nothing_of_the_project():
-    assert _imports(PACKAGE / "resources.py") == set()
+@pytest.mark.parametrize("module", ["resources", "files", "jitcache"])
+def test_the_base_modules_import_nothing_of_the_project(module):
+    assert _imports(PACKAGE / f"{module}.py") == set()
 
 
 def test_physics_and_loop_load_without_pygame_moderngl_or_glm():

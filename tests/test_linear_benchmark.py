@@ -3,12 +3,8 @@ import numpy as np
 import pytest
 from conftest import load_reference
 
-from bikesim.physics.linear import (
-    TO_MEIJAARD,
-    LinearBicycle,
-    canonical_matrices,
-    forcing_matrix,
-)
+from bikesim.physics.linear import (TO_MEIJAARD, LinearBicycle, canonical_matrices,
+                                    forcing_matrix)
 
 REF = load_reference("benchmark_linear.json")
 

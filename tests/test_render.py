@@ -16,14 +16,8 @@ from bikesim.physics.model import Model
 from bikesim.physics.parameters import ModelParameters
 from bikesim.render import kinematics
 from bikesim.render.camera import Camera, side_camera
-from bikesim.render.scene import (
-    Renderer,
-    RenderError,
-    create_offscreen_context,
-    load_program,
-    project,
-    read_pixels,
-)
+from bikesim.render.scene import (Renderer, RenderError, create_offscreen_context,
+                                  load_program, project, read_pixels)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SIZE = (640, 360)

@@ -12,12 +12,14 @@ kept).
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
+import traceback
 
 from bikesim.cli import hardware, riding, teaching, tools
-from bikesim.cli.common import UserError
+from bikesim.cli.common import (EXIT_BUG, EXIT_USAGE, Parser, UserError,
+                                add_common_options, install_signal_handlers,
+                                interrupted_code, interrupted_name, join_negative_values)
 
 GROUPS = (riding, teaching, hardware, tools)
 
@@ -25,22 +27,19 @@ GROUPS = (riding, teaching, hardware, tools)
 def build_parser():
     """The whole command line: options every command shares, then each
     group's subcommands."""
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--config", action="append", default=[],
-                        metavar="FILE", help="configuration file(s) over "
-                        "config/default.toml")
-    common.add_argument("--set", action="append", default=[],
-                        metavar="KEY=VALUE", help="override one key, e.g. "
-                        "--set initial.speed=4 (repeatable)")
-    ap = argparse.ArgumentParser(
+    common = Parser(add_help=False)
+    add_common_options(common)
+    ap = Parser(
         prog="bikesim",
         description="A real-time bicycle riding simulator: the nonlinear "
         "Carvallo-Whipple bicycle with a leaning rider. Start with `bikesim "
         "ride` (keys: H) or `bikesim demo --list`.",
         epilog="Exit codes: 0 done, 1 a run stopped early (fall, failed solve) "
-        "or a demo's claim did not hold, 2 bad input, 130 interrupted. Each "
-        "subcommand has --help.")
-    sub = ap.add_subparsers(dest="command", required=True)
+        "or a demo's claim did not hold, 2 a mistake in the input (the message "
+        "names the file, key or option), 70 a bug in bikesim (please report "
+        "it), 130/143/129 interrupted by Ctrl-C/SIGTERM/SIGHUP (logs kept). "
+        "Each subcommand has --help.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=Parser)
     for group in GROUPS:
         group.register(sub, common)
     return ap
@@ -51,21 +50,33 @@ def main(argv=None) -> int:
     # joystick events keep coming while the window is not focused (and
     # always with no window): SDL reads this at pygame.init()
     os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
-    args = build_parser().parse_args(argv)
-    for name in ("seconds", "duration", "print_every"):
-        v = getattr(args, name, None)
-        if v is not None and not v > 0:
-            print(f"bikesim: --{name.replace('_', '-')} {v}: expected > 0",
-                  file=sys.stderr)
-            return 2
+    install_signal_handlers()
     try:
+        parser = build_parser()
+        args = parser.parse_args(join_negative_values(
+            parser, sys.argv[1:] if argv is None else argv))
         return args.func(args)
     except UserError as e:
         print(f"bikesim: {e}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
+    except KeyboardInterrupt as e:       # Ctrl-C, SIGTERM, SIGHUP
+        print(f"\nbikesim: interrupted ({interrupted_name(e)})", file=sys.stderr)
+        return interrupted_code(e)
     except BrokenPipeError:          # output piped into head, say
         sys.stderr.close()
         return 0
+    except SystemExit as e:          # argparse: usage mistakes (2), --help (0)
+        return e.code if isinstance(e.code, int) else EXIT_USAGE
+    except Exception as e:
+        from bikesim.jitcache import CacheUnavailable
+        if isinstance(e, CacheUnavailable):
+            print(f"bikesim: {e}", file=sys.stderr)
+            return EXIT_USAGE
+        traceback.print_exc()
+        print("bikesim: internal error: this is a bug in bikesim, not a mistake "
+              "of yours. Please report it with the command line and the text "
+              "above.", file=sys.stderr)
+        return EXIT_BUG
 
 
 if __name__ == "__main__":

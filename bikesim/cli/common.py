@@ -1,37 +1,118 @@
-"""What every command shares: the user-error path, loading the
-configuration and the model, the numba cache's state, stop summaries."""
+"""What every command shares: one error path (a user's mistake is one line
+naming the file, key or option, exit 2), numbers checked where they enter,
+signals handled like Ctrl-C, loading the configuration and the model with
+the first-run compile as a step of its own, stop summaries."""
 
 from __future__ import annotations
 
-import pathlib
+import argparse
+import re
+import signal
 import sys
-import time
+
+from bikesim import files
 
 CAMERAS = ("chase", "first_person", "orbit", "top_down")
+MAX_SECONDS = 1e6       # s of simulated time a command may be asked to run
+EXIT_USAGE, EXIT_STOPPED, EXIT_BUG = 2, 1, 70
 
 
 class UserError(Exception):
     """A mistake in the user's input: printed without a traceback, exit 2."""
 
 
-def cache_files():
-    """numba's cache files of the compiled model."""
-    import bikesim
-    root = pathlib.Path(bikesim.__file__).resolve().parent
-    dirs = [root / "physics" / "__pycache__", root / "loop" / "__pycache__",
-            root.parent / "generated_eom" / "__pycache__"]
-    return [p for d in dirs for p in d.glob("*.nbi")]
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP: handled like Ctrl-C (logs kept), exit 128 + signal."""
+
+    def __init__(self, signum):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
 
 
-def cache_is_warm() -> bool:
-    return any(p.name.startswith("core.simulate-") for p in cache_files())
+def interrupted_code(e: KeyboardInterrupt) -> int:
+    return 128 + (e.signum if isinstance(e, Terminated) else signal.SIGINT)
+
+
+def interrupted_name(e: KeyboardInterrupt) -> str:
+    return signal.Signals(e.signum).name if isinstance(e, Terminated) else "Ctrl-C"
+
+
+def install_signal_handlers() -> None:
+    def handler(signum, frame):
+        raise Terminated(signum)
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is not None:
+            signal.signal(sig, handler)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a usage mistake said in one line (and where to look)."""
+
+    def error(self, message):
+        print(f"{self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def number(lo=None, hi=None, lo_open=False, integer=False, unit=""):
+    """An argparse type: a finite decimal number (an integer if asked) within
+    [lo, hi] (lo excluded if lo_open)."""
+    def parse(text):
+        if integer:
+            v = int(text) if re.fullmatch(r"[+-]?\d+", text.strip()) else None
+        else:
+            v = files.number(text)
+        if v is None:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: expected {'an integer' if integer else 'a finite number'}")
+        if (lo is not None and (v <= lo if lo_open else v < lo)) or (
+                hi is not None and v > hi):
+            bounds = (f"> {lo:g}" if lo_open else f">= {lo:g}") if lo is not None else ""
+            if hi is not None:
+                bounds = (f"{bounds} and <= {hi:g}" if bounds else f"<= {hi:g}")
+            raise argparse.ArgumentTypeError(f"{text}: expected a number {bounds}"
+                                             + (f" {unit}" if unit else ""))
+        return v
+    parse.__name__ = "number"
+    return parse
+
+
+SECONDS = number(0.0, MAX_SECONDS, lo_open=True, unit="s")
+FPS = number(0.0, 1000.0, lo_open=True, unit="frames per second")
+
+
+def join_negative_values(parser, argv):
+    """`--speeds -10:10:1`: argparse takes a value starting with '-' for an
+    option unless it is a plain negative number; join such values to their
+    option (`--speeds=-10:10:1`)."""
+    takes_value = set()
+    stack = [parser]
+    while stack:
+        p = stack.pop()
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                stack += list(a.choices.values())
+            elif a.option_strings and a.nargs is None:
+                takes_value |= set(a.option_strings)
+    out = []
+    argv = list(argv)
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if (tok in takes_value and i + 1 < len(argv) and argv[i + 1].startswith("-")
+                and argv[i + 1] not in takes_value and re.match(r"-[\d.]", argv[i + 1])):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
 
 
 def stop_summary(result) -> str:
     """Why a run stopped, in words, with what came before it."""
     last = next((e for e in reversed(result.events)
                  if e.kind in ("fall", "solve_failed")), None)
-    text = f"stopped at t = {last.time:.3f} s: {last.message}" if last else \
+    text = f"stopped at t = {last.time:.3f} s: {last.kind}: {last.message}" if last else \
         f"stopped: {result.stopped}"
     lift = next((e for e in result.events if e.kind == "lift_off"), None)
     if result.stopped == "solve_failed" and lift is not None:
@@ -40,26 +121,68 @@ def stop_summary(result) -> str:
     return text
 
 
+def say(text, end="\n"):
+    print(text, end=end, file=sys.stderr, flush=True)
+
+
 def setup(args):
     """Configuration and model, or UserError with a message naming the
-    file and key."""
+    file and key. The model's compile (first run only) happens here, said
+    once, before any command starts its clocks. Returns (cfg, model,
+    seconds spent compiling)."""
     from bikesim.loop import config
-    from bikesim.physics import bicycles
+    from bikesim.physics import bicycles, jit
     from bikesim.physics.model import Model
     from bikesim.physics.parameters import ParameterError
+    bike_option(args)
+    if getattr(args, "strict", False):
+        args.set.append("model.strict=true")
     try:
         cfg = config.load(args.config, args.set)
-        params = bicycles.load_with_overrides(cfg["model"]["bicycle"], cfg["bicycle"])
+        tolerance = 0.0 if cfg["model"]["strict"] else cfg["model"]["inertia_tolerance"]
+        params = bicycles.load_with_overrides(cfg["model"]["bicycle"], cfg["bicycle"],
+                                              tolerance)
     except (config.ConfigError, bicycles.BicycleFileError, ParameterError) as e:
         raise UserError(str(e)) from None
-    if not cache_is_warm():
-        print("compiling the model, about 20 s, once (later runs load it from "
-              "numba's cache)...", file=sys.stderr, flush=True)
-    t = time.perf_counter()
-    model = Model(params, integrator=cfg["physics"]["integrator"])
-    return cfg, model, time.perf_counter() - t
+    for w in params.warnings:
+        say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
+    compiled = jit.prepare(say)
+    try:
+        model = Model(params, integrator=cfg["physics"]["integrator"])
+    except ParameterError as e:
+        raise UserError(f"{cfg['model']['bicycle']}: {e}") from None
+    return cfg, model, compiled
 
 
 def bike_option(args):
-    if getattr(args, "bike", None):
-        args.set.append(f'model.bicycle="{args.bike}"')
+    """--bike X is --set model.bicycle=X (once)."""
+    if getattr(args, "bike", None) and not getattr(args, "_bike_set", False):
+        args.set.append("model.bicycle=" + _toml_string(args.bike))
+        args._bike_set = True
+
+
+def _toml_string(text):
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def add_common_options(parser) -> None:
+    """The options of every command that loads a model."""
+    parser.add_argument("--config", action="append", default=[], metavar="FILE",
+                        help="configuration file(s) over config/default.toml")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one key, e.g. --set initial.speed=4 (repeatable)")
+    parser.add_argument("--bike", help="the bicycle: a name in config/bicycles, a "
+                        ".toml file or a BicycleParameters .txt file")
+    parser.add_argument("--strict", action="store_true", help="refuse measured "
+                        "inertias that break the triangle inequality at all")
+
+
+def output(path, what, inputs=(), suffixes=None):
+    """An output path checked before any work (UserError if unusable)."""
+    return files.check_output(path, what, UserError, inputs, suffixes)
+
+
+def output_folder(path, what):
+    return files.check_output_folder(path, what, UserError)
+
+

@@ -6,7 +6,8 @@ import math
 import os
 import pathlib
 
-from bikesim.cli.common import UserError
+from bikesim import files
+from bikesim.cli.common import SECONDS, UserError, output
 
 
 def _joysticks():
@@ -64,6 +65,8 @@ def cmd_devices(args) -> int:
 def cmd_calibrate(args) -> int:
     from bikesim import devices
     from bikesim.devices import ProfileError
+    if args.out:
+        output(args.out, "device profile", suffixes=(".toml",))
     pygame = _joysticks()
     try:
         js, _ = devices.open_device(pygame, args.device)
@@ -91,7 +94,10 @@ def cmd_calibrate(args) -> int:
         raise UserError(str(e)) from None
     out = pathlib.Path(args.out) if args.out else devices.user_profile_dir() / (
         "".join(c if c.isalnum() else "_" for c in js.get_name().lower()) + ".toml")
-    devices.write_profile(out, profile)
+    try:
+        devices.write_profile(out, profile)
+    except OSError as e:
+        raise UserError(files.write_error(out, "device profile", e)) from None
     for target, m in profile.axes.items():
         print(f"  {target}: axis {m.axis}{' inverted' if m.invert else ''}"
               f"{f', rests at {m.rest:+.0f}' if m.rest is not None else ''}")
@@ -109,7 +115,7 @@ def register(sub, common) -> None:
                         description="Lists connected devices (index, name, GUID, "
                         "axes/buttons/hats, matching profile); --watch shows live "
                         "raw and mapped values.")
-    dv.add_argument("--watch", type=float, metavar="SECONDS", help="watch live values")
+    dv.add_argument("--watch", type=SECONDS, metavar="SECONDS", help="watch live values")
     dv.add_argument("--device", help="which device to watch (index or name)")
     dv.set_defaults(func=cmd_devices)
 
@@ -119,7 +125,7 @@ def register(sub, common) -> None:
     ca.add_argument("--device", help="index or name (default: the first)")
     ca.add_argument("--steer", choices=("angle", "torque"), default="angle",
                     help="the wheel imposes the steer angle, or gives steer torque")
-    ca.add_argument("--out", help="profile file to write")
+    ca.add_argument("--out", help="profile file to write (.toml)")
     ca.add_argument("--imu", action="store_true", help="also calibrate the "
                     "controller's motion sensors (upright, then tilted right)")
     ca.set_defaults(func=cmd_calibrate)

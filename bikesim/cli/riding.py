@@ -7,39 +7,93 @@ import pathlib
 import sys
 import time
 
-from bikesim.cli.common import CAMERAS, UserError, setup, stop_summary
+from bikesim import files
+from bikesim.cli.common import (CAMERAS, EXIT_STOPPED, FPS, SECONDS, UserError,
+                                interrupted_code, interrupted_name, number, output,
+                                output_folder, setup, stop_summary)
+
+
+def _inputs_of(args, *extra):
+    """The files this run reads (an output must never overwrite one)."""
+    paths = [*extra, *args.config]
+    if getattr(args, "bike", None):
+        paths.append(args.bike)
+    return [p for p in paths if p and pathlib.Path(p).is_file()]
+
+
+def check_video(path, inputs=()):
+    from bikesim.render.offscreen import VideoError, check_video_encoder
+    output(path, "video", inputs)
+    try:
+        check_video_encoder(path)
+    except VideoError as e:
+        raise UserError(str(e)) from None
+
+
+def trace_progress(path):
+    """A progress callback for reading a large trace on a terminal."""
+    size = pathlib.Path(path).stat().st_size if pathlib.Path(path).is_file() else 0
+    if size < 20e6 or not sys.stderr.isatty():
+        return None
+
+    def show(done, total):
+        sys.stderr.write(f"\rreading {path}: {done / 1e6:.0f} / {total / 1e6:.0f} MB")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+    return show
 
 
 def cmd_run(args) -> int:
     from bikesim.loop.engine import Engine
-    from bikesim.loop.log import open_log
+    from bikesim.loop.log import LogError, log_format, open_log
     from bikesim.loop.progress import Progress
     from bikesim.loop.trace import Trace, TraceError
+    from bikesim.render.offscreen import parse_size
+    # every output checked before any work (a run never fails at its end
+    # for a folder that does not exist)
+    inputs = _inputs_of(args, args.trace)
+    out = output(args.out, "log", inputs)
     try:
-        trace = Trace.load(args.trace)
+        fmt = log_format(args.out, args.format or "auto", "--format")
+    except LogError as e:
+        raise UserError(str(e)) from None
+    if args.frames:
+        output_folder(args.frames, "frames folder")
+    if args.video:
+        check_video(args.video, inputs)
+    if args.frames or args.video:
+        try:
+            size = parse_size(args.size)
+        except ValueError as e:
+            raise UserError(f"--size: {e}") from None
+    try:
+        trace = Trace.load(args.trace, trace_progress(args.trace))
     except TraceError as e:
         raise UserError(str(e)) from None
-    if args.format:
-        args.set.append(f"log.format={args.format}")
     if args.realtime:
         args.set.append("run.realtime=true")
     cfg, model, _ = setup(args)
-    out = pathlib.Path(args.out)
-    if not out.parent.exists():
-        raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    if not args.format:
+        try:
+            fmt = log_format(args.out, cfg["log"]["format"])
+        except LogError as e:
+            raise UserError(str(e)) from None
     duration = args.duration if args.duration is not None else trace.duration
     if duration <= 0:
         raise UserError(f"{args.trace}: the trace lasts {duration:g} s; give "
                         "--duration")
-    listeners = [open_log(out, cfg)]
+    try:
+        listeners = [open_log(out, cfg, fmt)]
+    except OSError as e:
+        raise UserError(files.write_error(out, "log", e)) from None
     if args.frames or args.video:
-        from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+        from bikesim.render.offscreen import FrameWriter
         from bikesim.render.scene import RenderError
         try:
             listeners.append(FrameWriter(model.params, args.frames, args.video,
-                                         args.fps, parse_size(args.size),
-                                         args.camera, trace.markers))
-        except (VideoError, RenderError, ValueError) as e:
+                                         args.fps, size, args.camera, trace.markers))
+        except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None
     engine = Engine(model, cfg, trace, listeners)
@@ -48,15 +102,22 @@ def cmd_run(args) -> int:
     t0 = time.perf_counter()
     try:
         result = engine.run(duration, progress=progress)
-    except KeyboardInterrupt:
-        engine.close()
+    except KeyboardInterrupt as e:
         if progress:
             progress.close()
-        print(f"\ninterrupted at t = {engine.t:.3f} s; the log {out} keeps "
-              "what was run", file=sys.stderr)
-        return 130
-    finally:
-        engine.close()
+        _close(engine, out)
+        print(f"\ninterrupted ({interrupted_name(e)}) at t = {engine.t:.3f} s; "
+              f"the log {out} keeps what was run", file=sys.stderr)
+        return interrupted_code(e)
+    except OSError as e:
+        if progress:
+            progress.close()
+        _close(engine, out)
+        raise UserError(files.write_error(getattr(e, "filename", None) or out,
+                                          "output", e)
+                        + f" at t = {engine.t:.3f} s; the log keeps what was "
+                        "written before") from None
+    _close(engine, out)
     if progress:
         progress.update(result.sim_time, duration, result.wall_time, force=True)
         progress.close()
@@ -76,8 +137,18 @@ def cmd_run(args) -> int:
               "real time dropped (physics time is never dropped)")
     if result.stopped:
         print(stop_summary(result), file=sys.stderr)
-        return 1
+        return EXIT_STOPPED
     return 0
+
+
+def _close(engine, out):
+    """Close the listeners (the NPZ is written here); a failure to write
+    is the user's environment (a full disk), said as such."""
+    try:
+        engine.close()
+    except OSError as e:
+        raise UserError(files.write_error(getattr(e, "filename", None) or out,
+                                          "log", e)) from None
 
 
 class _Printer:
@@ -124,14 +195,14 @@ def cmd_ride(args) -> int:
     if args.imposed_speed:
         args.set.append('modes.speed="imposed"')
     if args.headless:
-        return _ride_headless(args)
+        return _ride_headless(args, *setup(args)[:2])
     from bikesim.render.app import App, NoDisplayError
     from bikesim.render.offscreen import parse_size
     from bikesim.render.scene import RenderError
     try:
         size = parse_size(args.size)
     except ValueError as e:
-        raise UserError(str(e)) from None
+        raise UserError(f"--size: {e}") from None
     cfg, model, _ = setup(args)
     try:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
@@ -145,20 +216,19 @@ def cmd_ride(args) -> int:
               "directly; bikesim run config/traces/coast_push.csv --out "
               "ride.csv --frames frames/ renders a ride to pictures).\n",
               file=sys.stderr, flush=True)
-        return _ride_headless(args)
+        return _ride_headless(args, cfg, model)
     print("riding: arrow keys steer and pedal, A/D lean, H for all keys, Esc quits")
     try:
         app.run()
-    except KeyboardInterrupt:
-        pass
+    except KeyboardInterrupt as e:
+        return interrupted_code(e)
     finally:
         app.close()
     return 0
 
 
-def _ride_headless(args) -> int:
+def _ride_headless(args, cfg, model) -> int:
     from bikesim.loop.engine import Engine, ZeroSource
-    cfg, model, _ = setup(args)
     source = ZeroSource(args.push, args.push_at, args.push_duration)
     printer = _Printer(args.print_every)
     engine = Engine(model, cfg, source, [printer])
@@ -172,14 +242,14 @@ def _ride_headless(args) -> int:
           f"{'yaw deg':>8} {'x m':>7} {'y m':>7} {'N_rear':>7} {'N_front':>7}")
     try:
         result = engine.run(args.seconds, realtime=not args.fast)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted at t = {engine.t:.2f} s")
-        return 130
+    except KeyboardInterrupt as e:
+        print(f"\ninterrupted ({interrupted_name(e)}) at t = {engine.t:.2f} s")
+        return interrupted_code(e)
     finally:
         printer.close()
     if result.stopped:
         print(stop_summary(result))
-        return 1
+        return EXIT_STOPPED
     lean = math.degrees(engine.state.lean)
     verdict = ("recovered hands-free" if abs(lean) < 1.0 else
                "still leaning" if abs(lean) < 30 else "falling")
@@ -194,17 +264,18 @@ def cmd_snapshot(args) -> int:
     try:
         size = parse_size(args.size)
     except ValueError as e:
-        raise UserError(str(e)) from None
+        raise UserError(f"--size: {e}") from None
+    out = output(args.out, "picture", _inputs_of(args), suffixes=(".png",))
     cfg, model, _ = setup(args)
     y = Engine(model, cfg, ZeroSource()).state.vector
     try:
         off = Offscreen(model.params, size, args.camera)
     except RenderError as e:
         raise UserError(str(e)) from None
-    out = pathlib.Path(args.out)
-    if not out.parent.exists():
-        raise UserError(f"--out {out}: folder {out.parent} does not exist")
-    save_png(off.image(y), out)
+    try:
+        save_png(off.image(y), out)
+    except OSError as e:
+        raise UserError(files.write_error(out, "picture", e)) from None
     print(f"{out}: {size[0]}x{size[1]}, camera {args.camera}")
     return 0
 
@@ -215,10 +286,11 @@ def register(sub, common) -> None:
                        description="Run an input trace (CSV, see the README) "
                        "headless and log the ride.")
     r.add_argument("trace", help="input trace, CSV")
-    r.add_argument("--out", required=True, help="log file (.csv, or .npz)")
-    r.add_argument("--format", choices=("csv", "npz"), help="log format "
-                   "(default: from the --out suffix, else the config)")
-    r.add_argument("--duration", type=float, help="seconds to run (default: "
+    r.add_argument("--out", required=True, help="log file: .csv or .npz (the "
+                   "suffix decides the format)")
+    r.add_argument("--format", choices=("csv", "npz"), help="log format; must "
+                   "agree with the --out suffix")
+    r.add_argument("--duration", type=SECONDS, help="seconds to run (default: "
                    "to the trace's last time)")
     r.add_argument("--realtime", action="store_true", help="pace to real time")
     r.add_argument("--progress", dest="progress", action="store_true",
@@ -227,7 +299,7 @@ def register(sub, common) -> None:
     r.add_argument("--frames", metavar="DIR", help="write PNG frames of the ride here")
     r.add_argument("--video", metavar="FILE", help="write a video: .gif (Pillow) "
                    "or .mp4/.webm (ffmpeg)")
-    r.add_argument("--fps", type=float, default=30.0, help="frames per simulated "
+    r.add_argument("--fps", type=FPS, default=30.0, help="frames per simulated "
                    "second (default 30)")
     r.add_argument("--size", default="640x360", help="frame size (default 640x360)")
     r.add_argument("--camera", default="chase", choices=CAMERAS)
@@ -242,8 +314,8 @@ def register(sub, common) -> None:
     d.add_argument("--headless", action="store_true", help="no window: a "
                    "hands-free ride printed as a table")
     d.add_argument("--size", default="1280x720", help="window size")
-    d.add_argument("--msaa", type=int, help="MSAA samples (default: 4 on a GPU, "
-                   "none on a software renderer)")
+    d.add_argument("--msaa", type=int, choices=(0, 2, 4, 8, 16), help="MSAA "
+                   "samples (default: 4 on a GPU, none on a software renderer)")
     d.add_argument("--camera", default="chase", choices=CAMERAS)
     d.add_argument("--fullscreen", action="store_true")
     d.add_argument("--device", help="ride with a wheel/joystick/pad (index or name; "
@@ -253,13 +325,16 @@ def register(sub, common) -> None:
                    "accelerometer lean the upper body")
     d.add_argument("--force-feedback", action="store_true", help="send the steer "
                    "torque to the device as rumble")
-    d.add_argument("--speed", type=float, help="m/s (default: initial.speed, 5)")
+    d.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"),
+                   help="m/s (default: initial.speed, 5)")
     d.add_argument("--imposed-speed", action="store_true", help="hold the speed")
-    d.add_argument("--push", type=float, default=50.0, help="lateral push, N")
-    d.add_argument("--push-at", type=float, default=1.0, help="s")
-    d.add_argument("--push-duration", type=float, default=0.2, help="s")
-    d.add_argument("--seconds", type=float, default=8.0)
-    d.add_argument("--print-every", type=float, default=0.5, help="s")
+    d.add_argument("--push", type=number(-1e5, 1e5, unit="N"), default=50.0,
+                   help="lateral push, N")
+    d.add_argument("--push-at", type=number(0.0, 1e6, unit="s"), default=1.0, help="s")
+    d.add_argument("--push-duration", type=number(0.0, 1e6, unit="s"), default=0.2,
+                   help="s")
+    d.add_argument("--seconds", type=SECONDS, default=8.0)
+    d.add_argument("--print-every", type=SECONDS, default=0.5, help="s")
     d.add_argument("--fast", action="store_true", help="headless: as fast as "
                    "possible, not in real time")
     d.set_defaults(func=cmd_ride)

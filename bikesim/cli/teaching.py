@@ -3,30 +3,66 @@
 from __future__ import annotations
 
 import math
+import sys
 
-from bikesim.cli.common import CAMERAS, UserError, bike_option, setup
+from bikesim import files
+from bikesim.cli.common import (CAMERAS, EXIT_STOPPED, FPS, UserError, number, output,
+                                output_folder, setup)
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _check_outputs(args, **kinds):
+    """Check each output option (--csv, --plot, --json) before any work."""
+    suffixes = {"csv": (".csv",), "plot": PLOT_SUFFIXES, "json": (".json",)}
+    for option, what in kinds.items():
+        path = getattr(args, option, None)
+        if path:
+            output(path, what, suffixes=suffixes[option])
+
+
+def _report(fn, *a):
+    """Run an analysis that writes files: missing plotters and failed
+    writes are the user's to fix."""
+    from bikesim.teach import analysis
+    try:
+        return fn(*a)
+    except analysis.PlotUnavailable as e:
+        raise UserError(str(e)) from None
+    except OSError as e:
+        raise UserError(files.write_error(e.filename or "output", "output", e)) from None
+
+
+def _frames_outputs(args):
+    from bikesim.cli.riding import check_video
+    from bikesim.render.offscreen import parse_size
+    if args.frames:
+        output_folder(args.frames, "frames folder")
+    if args.video:
+        check_video(args.video)
+    try:
+        return parse_size(args.size)
+    except ValueError as e:
+        raise UserError(f"--size: {e}") from None
 
 
 def cmd_eig(args) -> int:
     from bikesim.teach import analysis
-    bike_option(args)
     try:
         speeds = analysis.parse_speeds(args.speeds)
     except ValueError as e:
         raise UserError(str(e)) from None
+    _check_outputs(args, csv="table", plot="plot")
     _, model, _ = setup(args)
-    try:
-        print(analysis.eig_report(model, speeds, args.csv, args.plot))
-    except analysis.PlotUnavailable as e:
-        raise UserError(str(e)) from None
+    print(_report(analysis.eig_report, model, speeds, args.csv, args.plot))
     return 0
 
 
 def cmd_linear(args) -> int:
     from bikesim.teach import analysis
-    bike_option(args)
+    _check_outputs(args, json="JSON file")
     _, model, _ = setup(args)
-    print(analysis.linear_report(model, args.json))
+    print(_report(analysis.linear_report, model, args.json))
     return 0
 
 
@@ -41,6 +77,7 @@ def cmd_demo(args) -> int:
         raise UserError(f"unknown demo {args.name!r}: expected one of "
                         f"{', '.join(demos.DEMOS)} (bikesim demo --list)")
     demo = demos.DEMOS[args.name]
+    size = _frames_outputs(args) if (args.frames or args.video) else None
     args.set[:0] = list(demo.sets)
     cfg, model, _ = setup(args)
     trace = demos.trace_of(demo)
@@ -62,32 +99,37 @@ def cmd_demo(args) -> int:
             app.close()
     else:
         if args.frames or args.video:
-            from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+            from bikesim.render.offscreen import FrameWriter
             from bikesim.render.scene import RenderError
             try:
                 listeners.append(FrameWriter(model.params, args.frames, args.video,
-                                             args.fps, parse_size(args.size),
-                                             args.camera, captions=demo))
-            except (VideoError, RenderError, ValueError) as e:
+                                             args.fps, size, args.camera, captions=demo))
+            except RenderError as e:
                 raise UserError(str(e)) from None
         engine = Engine(model, cfg, trace, listeners)
         try:
             engine.run(demo.duration)
+        except OSError as e:
+            raise UserError(files.write_error(e.filename or args.frames or args.video,
+                                              "frames", e)) from None
         finally:
-            engine.close()
+            try:
+                engine.close()
+            except OSError as e:
+                raise UserError(files.write_error(args.video, "video", e)) from None
     ok, text = demo.check(*recorder.arrays())
     print(("shown: " if ok else "NOT shown: ") + text)
-    return 0 if ok else 1
+    return 0 if ok else EXIT_STOPPED
 
 
 def cmd_modes(args) -> int:
     from bikesim.teach import analysis
-    bike_option(args)
+    _check_outputs(args, plot="plot")
+    if args.animate and not (args.frames or args.video or args.window):
+        raise UserError("--animate needs --frames DIR, --video FILE or --window")
+    size = _frames_outputs(args) if (args.frames or args.video) else None
     cfg, model, _ = setup(args)
-    try:
-        print(analysis.modes_report(model, args.speed, args.plot))
-    except analysis.PlotUnavailable as e:
-        raise UserError(str(e)) from None
+    print(_report(analysis.modes_report, model, args.speed, args.plot))
     if not args.animate:
         return 0
     try:
@@ -102,21 +144,29 @@ def cmd_modes(args) -> int:
     from bikesim.render.scene import RenderError
     if args.window:
         return _animate_window(model, states, caption, args)
-    from bikesim.render.offscreen import FrameWriter, VideoError, parse_size
+    from bikesim.render.offscreen import FrameWriter
     try:
         writer = FrameWriter(model.params, args.frames, args.video, args.fps,
-                             parse_size(args.size), args.camera)
-    except (VideoError, RenderError, ValueError) as e:
+                             size, args.camera)
+    except RenderError as e:
         raise UserError(str(e)) from None
-    if not (args.frames or args.video):
-        raise UserError("--animate needs --frames DIR, --video FILE or --window")
     hud = Hud()
-    for k, y in enumerate(states):
-        img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size)],
-                               dt=1.0 / args.fps, tracks=False)
-        writer._write(img)
-        writer.count += 1
-    writer.close()
+    show = sys.stderr.isatty()
+    try:
+        for k, y in enumerate(states):
+            img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size)],
+                                   dt=1.0 / args.fps, tracks=False)
+            writer._write(img)
+            writer.count += 1
+            if show and k % 10 == 0:
+                print(f"\rframe {k + 1} / {len(states)}", end="", file=sys.stderr,
+                      flush=True)
+        writer.close()
+    except OSError as e:
+        raise UserError(files.write_error(e.filename or args.frames or args.video,
+                                          "frames", e)) from None
+    if show:
+        print(file=sys.stderr)
     print(f"{writer.count} frames of the {args.animate} mode")
     return 0
 
@@ -154,13 +204,10 @@ def _animate_window(model, states, caption, args):
 
 def cmd_compare(args) -> int:
     from bikesim.teach import analysis
-    bike_option(args)
+    _check_outputs(args, csv="table", plot="plot")
     _, model, _ = setup(args)
-    try:
-        print(analysis.compare_report(model, args.speed, args.lean_rate,
-                                      args.seconds, args.csv, args.plot))
-    except analysis.PlotUnavailable as e:
-        raise UserError(str(e)) from None
+    print(_report(analysis.compare_report, model, args.speed, args.lean_rate,
+                  args.seconds, args.csv, args.plot))
     return 0
 
 
@@ -171,18 +218,15 @@ def register(sub, common) -> None:
                        "linearised about upright straight running, against speed, "
                        "labelled weave, capsize, castor; the weave bifurcation, "
                        "weave and capsize speeds.")
-    e.add_argument("--bike", help="bicycle name in config/bicycles, a .toml file "
-                   "or a BicycleParameters .txt file")
     e.add_argument("--speeds", default="0:10:0.5", help="START:STOP:STEP, m/s")
-    e.add_argument("--csv", help="write the table as CSV")
-    e.add_argument("--plot", help="write a plot (PNG; needs matplotlib)")
+    e.add_argument("--csv", help="write the table as CSV (.csv)")
+    e.add_argument("--plot", help="write a plot (.png, .pdf or .svg; needs matplotlib)")
     e.set_defaults(func=cmd_eig)
 
     li = sub.add_parser("linear", parents=[common], help="the linear matrices "
                         "M, C1, K0, K2", description="M, C1, K0, K2 of the "
                         "linearised model, numerically from the nonlinear model "
                         "and in closed form (Meijaard et al. 2007).")
-    li.add_argument("--bike")
     li.add_argument("--json", help="export both as JSON")
     li.set_defaults(func=cmd_linear)
 
@@ -194,7 +238,7 @@ def register(sub, common) -> None:
     dm.add_argument("--window", action="store_true", help="in the 3D window")
     dm.add_argument("--frames", metavar="DIR")
     dm.add_argument("--video", metavar="FILE")
-    dm.add_argument("--fps", type=float, default=30.0)
+    dm.add_argument("--fps", type=FPS, default=30.0)
     dm.add_argument("--size", default="640x360")
     dm.add_argument("--camera", default="chase", choices=CAMERAS)
     dm.set_defaults(func=cmd_demo)
@@ -203,13 +247,15 @@ def register(sub, common) -> None:
                         description="Each mode's eigenvector at one speed: lean, "
                         "steer and yaw as magnitude and phase; a polar plot; and "
                         "the bicycle moving in one mode, slowed, in the 3D scene.")
-    mo.add_argument("--bike")
-    mo.add_argument("--speed", type=float, default=5.0, help="m/s")
+    mo.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"), default=5.0,
+                    help="m/s")
     mo.add_argument("--plot", help="write a polar plot (PNG; needs matplotlib)")
     mo.add_argument("--animate", metavar="MODE", help="weave, capsize, castor, ...")
-    mo.add_argument("--slow", type=float, default=4.0, help="slow motion factor")
-    mo.add_argument("--seconds", type=float, default=6.0, help="animation length")
-    mo.add_argument("--fps", type=float, default=30.0)
+    mo.add_argument("--slow", type=number(0.0, 100.0, lo_open=True), default=4.0,
+                    help="slow motion factor")
+    mo.add_argument("--seconds", type=number(0.0, 600.0, lo_open=True, unit="s"),
+                    default=6.0, help="animation length")
+    mo.add_argument("--fps", type=FPS, default=30.0)
     mo.add_argument("--size", default="640x360")
     mo.add_argument("--camera", default="chase", choices=CAMERAS)
     mo.add_argument("--frames", metavar="DIR")
@@ -220,10 +266,12 @@ def register(sub, common) -> None:
     co = sub.add_parser("compare", parents=[common], help="linear vs nonlinear",
                         description="The same perturbation through the linear and "
                         "the nonlinear model, and where they part.")
-    co.add_argument("--bike")
-    co.add_argument("--speed", type=float, default=4.0, help="m/s")
-    co.add_argument("--lean-rate", type=float, default=0.5, help="rad/s, initial")
-    co.add_argument("--seconds", type=float, default=5.0)
-    co.add_argument("--csv")
-    co.add_argument("--plot")
+    co.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"), default=4.0,
+                    help="m/s")
+    co.add_argument("--lean-rate", type=number(-20.0, 20.0, unit="rad/s"), default=0.5,
+                    help="rad/s, initial")
+    co.add_argument("--seconds", type=number(0.0, 600.0, lo_open=True, unit="s"),
+                    default=5.0)
+    co.add_argument("--csv", help="write the two runs as CSV (.csv)")
+    co.add_argument("--plot", help="write a plot (.png, .pdf or .svg; needs matplotlib)")
     co.set_defaults(func=cmd_compare)

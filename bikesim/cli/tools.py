@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import platform
 
-from bikesim.cli.common import cache_files, cache_is_warm, setup
+from bikesim.cli.common import number, setup
 
 
 def cmd_info(args) -> int:
@@ -13,8 +13,10 @@ def cmd_info(args) -> int:
 
     import bikesim
     from bikesim.loop import config
+    from bikesim.physics import jit
     from bikesim.physics.parameters import _carve
-    cfg, model, load_time = setup(args)
+    before = jit.cache_report()
+    cfg, model, compiled = setup(args)
     print(f"bikesim {bikesim.__version__}, Python {platform.python_version()}, "
           f"numpy {numpy.__version__}, numba {numba.__version__}", end="")
     try:
@@ -22,10 +24,15 @@ def cmd_info(args) -> int:
         print(f", sympy {sympy.__version__} (can regenerate generated_eom/)")
     except ImportError:
         print(" (sympy not installed: riding does not need it)")
-    files = cache_files()
-    print(f"numba cache: {len(files)} compiled functions cached "
-          f"({'warm' if cache_is_warm() else 'cold: the next run compiles'}); "
-          f"model loaded in {load_time:.2f} s")
+    print(f"numba cache: {before['folder']}"
+          + (f" (a fallback: {before['fallback']})" if before["fallback"] else ""))
+    if compiled:
+        print(f"  it held {len(before['cached'])} of the model's {before['total']} "
+              f"compiled entry points; compiled the rest now in {compiled:.1f} s "
+              "(cached for later runs)")
+    else:
+        print(f"  all {before['total']} compiled entry points were cached and "
+              "current: loaded without compiling")
     print("\nconfiguration in force:\n")
     print(config.dumps(cfg))
     p = model.params
@@ -44,6 +51,9 @@ def cmd_info(args) -> int:
 
 def cmd_bench(args) -> int:
     from bikesim.cli import bench as b
+    from bikesim.cli.common import say
+    from bikesim.physics import jit
+    jit.prepare(say)
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
                   + (["--ride"] if args.ride else [])
                   + (["--render"] if args.render else []))
@@ -55,8 +65,9 @@ def register(sub, common) -> None:
                        "bicycle, numba cache")
     i.set_defaults(func=cmd_info)
     b = sub.add_parser("bench", help="the model's speed")
-    b.add_argument("--seconds", type=float, default=20.0)
-    b.add_argument("--repeats", type=int, default=5)
+    b.add_argument("--seconds", type=number(0.0, 3600.0, lo_open=True, unit="s"),
+                   default=20.0, help="simulated seconds per repeat")
+    b.add_argument("--repeats", type=number(1, 1000, integer=True), default=5)
     b.add_argument("--ride", action="store_true", help="also a 60 s headless "
                    "ride through the engine with logging")
     b.add_argument("--render", action="store_true", help="also the 3D scene's "

@@ -10,34 +10,14 @@ package's face for its users; the modules import each other directly.
 
 from bikesim.devices.calibration import Calibration
 from bikesim.devices.feedback import ForceFeedback
-from bikesim.devices.imu import (
-                                 ControllerSensors,
-                                 ImuSource,
-                                 JoystickSensors,
-                                 SyntheticSensors,
-                                 TiltEstimator,
-)
+from bikesim.devices.imu import (ControllerSensors, ImuSource, JoystickSensors,
+                                 SyntheticSensors, TiltEstimator)
 from bikesim.devices.keyboard import KeyboardSource
-from bikesim.devices.profiles import (
-                                 ACTIONS,
-                                 TARGETS,
-                                 AxisMap,
-                                 Profile,
-                                 ProfileError,
-                                 choose_profile,
-                                 load_profile,
-                                 shipped_profiles,
-                                 user_profile_dir,
-                                 user_profiles,
-                                 write_profile,
-)
-from bikesim.devices.sources import (
-                                 CombinedSource,
-                                 DeviceSource,
-                                 LowPass,
-                                 describe,
-                                 open_device,
-)
+from bikesim.devices.profiles import (ACTIONS, TARGETS, AxisMap, Profile, ProfileError,
+                                      choose_profile, load_profile, shipped_profiles,
+                                      user_profile_dir, user_profiles, write_profile)
+from bikesim.devices.sources import (CombinedSource, DeviceSource, LowPass, describe,
+                                     open_device)
 
 __all__ = [
     "ACTIONS", "TARGETS", "AxisMap", "Calibration", "CombinedSource",

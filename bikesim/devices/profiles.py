@@ -16,9 +16,11 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import sys
 import tomllib
 from dataclasses import dataclass, field
 
+from bikesim.files import read_text
 from bikesim.physics import core
 from bikesim.resources import config_file
 
@@ -116,24 +118,38 @@ class Profile:
 def _number(path, key, v, lo=None, hi=None, integer=False):
     if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
         raise ProfileError(f"{path}: {key} = {v!r}: expected {'an integer' if integer else 'a number'}")
+    if not math.isfinite(v):
+        raise ProfileError(f"{path}: {key} = {v!r}: expected a finite number")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
         raise ProfileError(f"{path}: {key} = {v!r}: expected {lo} to {hi}")
     return v
 
 
+def _table(path, key, v):
+    if not isinstance(v, dict):
+        raise ProfileError(f"{path}: {key} = {v!r}: expected a table [{key}]")
+    return v
+
+
+MAX_RANGE = 1e4     # the value at full deflection, SI (rad, N m, m/s)
+TABLES = ("axes", "buttons", "imu", "hats", "imu_axes")
+
+
 def load_profile(path) -> Profile:
     path = pathlib.Path(path)
+    text = read_text(path, "device profile", ProfileError)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ProfileError(f"{path}: no such device profile") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ProfileError(f"{path}: not valid TOML: {e}") from None
     for key in data:
-        if key not in ("name", "match", "guid", "axes", "buttons", "imu", "hats",
-                       "imu_axes"):
-            raise ProfileError(f"{path}: unknown key {key!r}: expected name, match, "
-                               "[axes.TARGET], [buttons]")
+        if key not in ("name", "match", "guid") + TABLES:
+            raise ProfileError(f"{path}: unknown key {key!r}: expected name, match, guid, "
+                               "[axes.TARGET], [buttons], [hats], [imu], [imu_axes]")
+        if key in TABLES:
+            _table(path, key, data[key])
+    if not isinstance(data.get("name", ""), str):
+        raise ProfileError(f"{path}: name = {data['name']!r}: expected a string")
     match = data.get("match", [])
     if not isinstance(match, list) or not all(isinstance(m, str) for m in match):
         raise ProfileError(f"{path}: match = {match!r}: expected a list of names")
@@ -142,6 +158,7 @@ def load_profile(path) -> Profile:
         if target not in TARGETS:
             raise ProfileError(f"{path}: axes.{target}: unknown input: expected one "
                                f"of {', '.join(TARGETS)}")
+        _table(path, f"axes.{target}", table)
         for k in table:
             if k not in AXIS_KEYS:
                 raise ProfileError(f"{path}: axes.{target}.{k}: unknown key: expected "
@@ -149,7 +166,11 @@ def load_profile(path) -> Profile:
         if "axis" not in table or "range" not in table:
             raise ProfileError(f"{path}: axes.{target}: needs axis and range")
         kw = dict(axis=_number(path, f"axes.{target}.axis", table["axis"], 0, 255, True),
-                  range=_number(path, f"axes.{target}.range", table["range"]))
+                  range=float(_number(path, f"axes.{target}.range", table["range"],
+                                      -MAX_RANGE, MAX_RANGE)))
+        if kw["range"] == 0:
+            raise ProfileError(f"{path}: axes.{target}.range = 0: expected the (nonzero) "
+                               "value at full deflection")
         if "invert" in table:
             if not isinstance(table["invert"], bool):
                 raise ProfileError(f"{path}: axes.{target}.invert: expected true or false")
@@ -182,14 +203,17 @@ def load_profile(path) -> Profile:
     for k, v in data.get("imu", {}).items():
         if k not in ("bias", "zero", "sign"):
             raise ProfileError(f"{path}: imu.{k}: unknown key: expected bias, zero, sign")
-        imu[k] = float(_number(path, f"imu.{k}", v))
+        imu[k] = float(_number(path, f"imu.{k}", v, *((-1, 1) if k == "sign" else (-10, 10))))
+        if k == "sign" and imu[k] not in (-1.0, 1.0):
+            raise ProfileError(f"{path}: imu.sign = {v!r}: expected 1 or -1")
     hats = {}
     for action, spec in data.get("hats", {}).items():
         if action not in ACTIONS:
             raise ProfileError(f"{path}: hats.{action}: unknown action: expected one "
                                f"of {', '.join(ACTIONS)}")
-        if (not isinstance(spec, list) or len(spec) != 2 or not isinstance(spec[0], int)
-                or spec[1] not in HAT_DIRECTIONS):
+        if (not isinstance(spec, list) or len(spec) != 2 or isinstance(spec[0], bool)
+                or not isinstance(spec[0], int) or not 0 <= spec[0] <= 255
+                or not isinstance(spec[1], str) or spec[1] not in HAT_DIRECTIONS):
             raise ProfileError(f"{path}: hats.{action} = {spec!r}: expected [hat, "
                                f"direction] with direction one of {', '.join(HAT_DIRECTIONS)}")
         hats[action] = (spec[0], spec[1])
@@ -199,16 +223,37 @@ def load_profile(path) -> Profile:
             raise ProfileError(f"{path}: imu_axes.{k}: unknown key: expected "
                                f"{', '.join(IMU_AXIS_KEYS)}")
         integer = k in ("gyro", "acc_y", "acc_z")
-        imu_axes[k] = _number(path, f"imu_axes.{k}", v, 0 if integer else None,
-                              255 if integer else None, integer)
+        imu_axes[k] = _number(path, f"imu_axes.{k}", v, 0 if integer else 1e-3,
+                              255 if integer else 1e3, integer)
     if imu_axes and not {"gyro", "acc_y", "acc_z"} <= set(imu_axes):
         raise ProfileError(f"{path}: imu_axes: needs gyro, acc_y and acc_z axes")
+    if not axes and not imu_axes:
+        raise ProfileError(f"{path}: no [axes.TARGET] table: a profile maps at least "
+                           f"one axis (targets: {', '.join(TARGETS)})")
     return Profile(str(data.get("name", path.stem)), path, tuple(match), axes, buttons,
                    tuple(guid), imu, hats, imu_axes)
 
 
+_REPORTED = set()
+
+
+def _load_all(paths) -> list:
+    """The profiles that load; a broken one is skipped with a message on
+    stderr (once), so that it cannot keep every other device from working.
+    Asked for by name (--profile), a broken profile is an error instead."""
+    out = []
+    for p in paths:
+        try:
+            out.append(load_profile(p))
+        except ProfileError as e:
+            if str(p) not in _REPORTED:
+                _REPORTED.add(str(p))
+                print(f"bikesim: skipped a device profile: {e}", file=sys.stderr)
+    return out
+
+
 def shipped_profiles() -> list:
-    return [load_profile(p) for p in sorted(PROFILE_DIR.glob("*.toml"))]
+    return _load_all(sorted(PROFILE_DIR.glob("*.toml")))
 
 
 def user_profile_dir() -> pathlib.Path:
@@ -218,7 +263,7 @@ def user_profile_dir() -> pathlib.Path:
 
 def user_profiles() -> list:
     d = user_profile_dir()
-    return [load_profile(p) for p in sorted(d.glob("*.toml"))] if d.is_dir() else []
+    return _load_all(sorted(d.glob("*.toml"))) if d.is_dir() else []
 
 
 def write_profile(path, profile: Profile) -> None:

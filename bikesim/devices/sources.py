@@ -9,14 +9,8 @@ import math
 
 import numpy as np
 
-from bikesim.devices.profiles import (
-    HAT_DIRECTIONS,
-    TARGETS,
-    Profile,
-    ProfileError,
-    choose_profile,
-    load_profile,
-)
+from bikesim.devices.profiles import (HAT_DIRECTIONS, TARGETS, Profile, ProfileError,
+                                      choose_profile, load_profile)
 from bikesim.loop.engine import Follower
 from bikesim.physics import core
 

@@ -1,13 +1,18 @@
 """Configuration: ``config/default.toml`` overridden by ``--config FILE`` and
-``--set section.key=value``. Every key is checked: unknown keys, wrong types
-and out-of-range values are errors naming the key and the file."""
+``--set section.key=value``. Every key is checked where it enters: unknown
+keys, wrong types, NaN, infinities and out-of-range values are errors naming
+the key and the file (or the --set), and so are keys that disagree with each
+other (a log rate above the physics rate). The bounds are stated beside each
+key in ``config/default.toml``."""
 
 from __future__ import annotations
 
 import copy
+import math
 import pathlib
 import tomllib
 
+from bikesim.files import read_text, shown
 from bikesim.resources import config_file
 
 DEFAULT_FILE = config_file("default.toml")
@@ -21,6 +26,8 @@ def _num(lo=None, hi=None, lo_open=False):
     def check(v):
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             return "a number"
+        if not math.isfinite(v):
+            return "a finite number"
         if lo is not None and (v <= lo if lo_open else v < lo):
             return f"a number {'>' if lo_open else '>='} {lo}"
         if hi is not None and v > hi:
@@ -47,7 +54,8 @@ def _str(v):
 # section -> key -> check (returns None when valid, else what was expected)
 SCHEMA = {
     "physics": {"rate": _num(10.0, 100000.0), "integrator": _choice("rk4", "ab4")},
-    "model": {"bicycle": _str},
+    "model": {"bicycle": _str, "inertia_tolerance": _num(0.0, 0.5),
+              "strict": _bool},
     # overrides of the chosen bicycle's benchmark parameters (SI units;
     # validated with the bicycle): --set bicycle.c=0.02
     "bicycle": {name: _num() for name in (
@@ -55,27 +63,36 @@ SCHEMA = {
         "IBxx", "IByy", "IBzz", "IBxz", "xH", "zH", "mH", "IHxx", "IHyy", "IHzz",
         "IHxz", "rF", "mF", "IFxx", "IFyy")},
     "initial": {"speed": _num(-50.0, 50.0), "lean": _num(-1.5, 1.5),
-                "steer": _num(-1.5, 1.5), "heading": _num(),
-                "x": _num(), "y": _num(), "lean_rate": _num(-20.0, 20.0),
-                "steer_rate": _num(-50.0, 50.0)},
+                "steer": _num(-1.5, 1.5), "heading": _num(-100.0, 100.0),
+                "x": _num(-1e6, 1e6), "y": _num(-1e6, 1e6),
+                "lean_rate": _num(-20.0, 20.0), "steer_rate": _num(-50.0, 50.0)},
     "modes": {"steer": _choice("torque", "angle"),
               "speed": _choice("free", "imposed")},
     "events": {"fall_lean": _num(0.0, 1.5707963267948966, lo_open=True),
                "friction": _num(0.0, 10.0, lo_open=True),
+               "lift_off_time": _num(0.0, 1.0, lo_open=True),
                "on_fall": _choice("stop", "reset")},
     "log": {"rate": _num(0.0, 100000.0, lo_open=True),
-            "format": _choice("csv", "npz"),
+            "format": _choice("auto", "csv", "npz"),
             "flush_interval": _num(0.0, 3600.0)},
     "run": {"realtime": _bool, "time_scale": _num(0.1, 10.0),
             "max_catch_up": _num(0.0, 10.0, lo_open=True)},
 }
 
 
+def _check_together(cfg: dict, source: str) -> None:
+    """Keys that must agree with each other."""
+    if cfg["log"]["rate"] > cfg["physics"]["rate"]:
+        raise ConfigError(
+            f"{source}: log.rate = {cfg['log']['rate']:g} Hz is above "
+            f"physics.rate = {cfg['physics']['rate']:g} Hz: a log cannot "
+            "sample more often than the physics steps")
+
+
 def _read(path: pathlib.Path) -> dict:
+    text = read_text(path, "configuration file", ConfigError)
     try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such configuration file") from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
 
@@ -104,7 +121,7 @@ def _merge(base: dict, extra: dict, source: str) -> None:
 
 def _parse_set(item: str) -> tuple[str, str, object]:
     if "=" not in item or "." not in item.split("=", 1)[0]:
-        raise ConfigError(f"--set {item}: expected section.key=value")
+        raise ConfigError(f"--set {shown(item)}: expected section.key=value")
     name, text = item.split("=", 1)
     section, key = name.strip().split(".", 1)
     try:
@@ -123,11 +140,15 @@ def load(config_files=(), sets=()) -> dict:
                if k not in cfg[s] and s != "bicycle"]
     if missing:
         raise ConfigError(f"{DEFAULT_FILE}: missing {', '.join(missing)}")
+    sources = [str(DEFAULT_FILE)]
     for f in config_files:
         _merge(cfg, _read(pathlib.Path(f)), str(f))
+        sources.append(str(f))
     for item in sets:
         section, key, value = _parse_set(item)
-        _merge(cfg, {section: {key: value}}, f"--set {item}")
+        _merge(cfg, {section: {key: value}}, f"--set {shown(item)}")
+        sources.append(f"--set {shown(item)}")
+    _check_together(cfg, " and ".join(sources[1:]) or sources[0])
     return copy.deepcopy(cfg)
 
 

@@ -17,16 +17,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from bikesim.physics import core
 from bikesim.physics.model import STATUS_TEXT, Model, State
-from generated_eom.whipple import points
 
-# the parts of the bicycle and rider checked against the ground (rows of
-# generated points(): wheel centres, rear frame, upper body, front frame)
-_BODY_ROWS = (0, 1, 2, 3, 4)
 HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
+SIDEWAYS_LEAN = 0.5        # rad: a wheel lifting beyond this lean is a fall sideways
 
 
 @dataclass(frozen=True)
@@ -101,26 +97,6 @@ class ZeroSource:
         u[:, core.IN_STEER_MODE] = steer_mode
         u[:, core.IN_SPEED_MODE] = speed_mode
         return u
-
-
-@njit(cache=True)
-def lowest_heights(states, par, out):
-    """Height above the ground (m) of the lowest body part, per state."""
-    q = np.zeros(5)
-    pts = np.zeros((6, 3))
-    for k in range(states.shape[0]):
-        q[0] = states[k, core.LEAN]
-        q[1] = states[k, core.PITCH]
-        q[2] = states[k, core.STEER]
-        q[3] = states[k, core.XI]
-        q[4] = states[k, core.UPPER_LEAN]
-        points(q, par, pts)
-        low = np.inf
-        for i in range(5):
-            h = -pts[i, 2]
-            if h < low:
-                low = h
-        out[k] = low
 
 
 class Pacer:
@@ -198,6 +174,7 @@ class Engine:
         self._hold = None               # (t0, steer0, rate0) while holding
         self._held_speed = None
         self._conditions = {}           # edge detection of lift-off/skid
+        self._lift_since = {}           # wheel -> time its lift-off began
         self._heights = np.zeros(0)
         self.pacer: Pacer | None = None   # while a paced run goes on
         self.state = self._initial_state()
@@ -217,6 +194,7 @@ class Engine:
         self._hold = None
         self._held_speed = None
         self._conditions.clear()
+        self._lift_since.clear()
         self._emit(Event(self.t, "reset", "back to the initial condition"))
 
     # --- controls
@@ -324,23 +302,34 @@ class Engine:
                     break
             elif stop is not None:
                 self.stopped = stop
+                # the last state reached (after the fallen step, or at the
+                # start of the step that could not be solved)
+                if np.all(np.isfinite(states[keep])):
+                    self.state = State(states[keep].copy(), self.t)
             else:
                 self.state = State(states[keep].copy(), self.t)
         return found
 
     def _detect(self, states, outs, done, u):
-        """Events in a simulated batch: (events, steps to keep, stop)."""
+        """Events in a simulated batch: (events, steps to keep, stop).
+
+        A fall is a lean beyond events.fall_lean, a body part below the
+        ground, or a wheel pulled off the ground (normal force < 0: the
+        model's contact is two-sided, so it would hold the wheel down) for
+        longer than events.lift_off_time."""
         ev_cfg = self.cfg["events"]
         n_ok = done
         events = []
         stop = None
         keep = n_ok
+        times = self.t + self.dt * np.arange(n_ok)
         lean = states[:n_ok, core.LEAN]
         if len(self._heights) < n_ok:
             self._heights = np.zeros(n_ok)
         heights = self._heights[:n_ok]
-        lowest_heights(states[:n_ok], self.model.par, heights)
+        core.lowest_heights(states[:n_ok], self.model.par, heights)
         fallen = (np.abs(lean) > ev_cfg["fall_lean"]) | (heights < 0.0)
+        fall = None           # (step, why, values)
         if fallen.any():
             k = int(np.argmax(fallen))
             why = (f"lean {math.degrees(lean[k]):.1f} degrees passed "
@@ -348,9 +337,26 @@ class Engine:
                    if abs(lean[k]) > ev_cfg["fall_lean"] else
                    f"a part of the bicycle or rider is {-heights[k]:.3f} m "
                    "below the ground")
-            events.append(Event(self.t + k * self.dt, "fall", why,
-                                {"lean": float(lean[k]),
-                                 "lowest_height": float(heights[k])}))
+            fall = (k, why, {"lean": float(lean[k]),
+                             "lowest_height": float(heights[k])})
+        for wheel, n_idx, what in (
+                ("rear", core.OUT_REAR_NORMAL, "over the bars"),
+                ("front", core.OUT_FRONT_NORMAL, "a wheelie")):
+            k = self._lifted_too_long(wheel, outs[:n_ok, n_idx] < 0.0, times,
+                                      ev_cfg["lift_off_time"])
+            if k is not None and (fall is None or k < fall[0]):
+                # a wheel that leaves the ground while the bicycle lies over
+                # is part of a fall sideways, not a pitch over a wheel
+                if abs(lean[k]) > SIDEWAYS_LEAN:
+                    what = f"fell over sideways (lean {math.degrees(lean[k]):.0f} degrees)"
+                fall = (k, f"{what}: the {wheel} wheel stayed off the ground for "
+                           f"{1e3 * ev_cfg['lift_off_time']:.0f} ms (normal force "
+                           f"{outs[k, n_idx]:.0f} N)",
+                        {"wheel": wheel, "lean": float(lean[k]),
+                         "normal": float(outs[k, n_idx])})
+        if fall is not None:
+            k, why, values = fall
+            events.append(Event(times[k], "fall", why, values))
             keep = k + 1
             stop = "fall"
         o = outs[:keep]
@@ -385,8 +391,28 @@ class Engine:
                                 STATUS_TEXT.get(status, f"status {status}"),
                                 {"status": status}))
             stop = "solve_failed"
-        events.sort(key=lambda e: e.time)
+        events.sort(key=lambda e: (e.time, e.kind == "fall"))
         return events, keep, stop
+
+    def _lifted_too_long(self, wheel, lifted, times, limit):
+        """The first step at which the wheel has been off the ground (for
+        this batch and those before it) for at least ``limit`` s, or None;
+        remembers a lift still going on at the batch's end."""
+        since = self._lift_since.get(wheel)
+        found = None
+        run_start = since if (len(lifted) and lifted[0]) else None
+        for k in range(len(lifted)):
+            if not lifted[k]:
+                run_start = None
+                continue
+            if run_start is None:
+                run_start = times[k]
+            if times[k] - run_start >= limit - 1e-9:
+                found = k
+                break
+        if found is None:
+            self._lift_since[wheel] = run_start if len(lifted) and lifted[-1] else None
+        return found
 
     def _emit(self, event):
         self.events.append(event)

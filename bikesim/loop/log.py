@@ -6,7 +6,10 @@ contact forces, energy, constraint residuals, and the events since the
 previous row. A headless run's log is byte-identical across repeated runs
 (floats written in Python's shortest round-trip form). The CSV is flushed
 every flush_interval seconds of wall time and on close, so an interrupted
-run keeps what it had; NPZ is written on close (Ctrl-C included).
+run keeps what it had; NPZ is written on close (Ctrl-C and SIGTERM
+included). The format follows the file's suffix (.csv or .npz); an event
+after the last row (a solve that failed) gets a last row of its own that
+holds only its time and the event.
 """
 
 from __future__ import annotations
@@ -116,9 +119,20 @@ class CsvLog(_Sampler):
             self._flushed = now
 
     def close(self):
-        if not self.file.closed:
+        if self.file.closed:
+            return
+        try:
+            if self.pending:
+                t = self.pending[-1][0]
+                self.file.write(repr(float(t)) + "," * len(COLUMNS) + ","
+                                + ";".join(k for _, k in self.pending) + "\n")
+                self.pending = []
             self.file.flush()
-            self.file.close()
+        finally:
+            try:
+                self.file.close()
+            except OSError:
+                pass            # the flush above already said what failed
 
 
 class NpzLog(_Sampler):
@@ -159,10 +173,31 @@ class NpzLog(_Sampler):
                                               allow_pickle=False)
 
 
-def open_log(path, cfg):
-    fmt = cfg["log"]["format"]
-    if str(path).endswith(".npz"):
-        fmt = "npz"
+class LogError(ValueError):
+    """A log that cannot be written as asked: the message names the file
+    and the option or key."""
+
+
+FORMATS = {".csv": "csv", ".npz": "npz"}
+
+
+def log_format(path, configured: str = "auto", option: str = "log.format") -> str:
+    """The format of a log file: its suffix decides (.csv, .npz, in any
+    case); a configured format other than "auto" must agree."""
+    suffix = pathlib.Path(path).suffix.lower()
+    if suffix not in FORMATS:
+        raise LogError(f"{path}: a log must end in .csv or .npz (got "
+                       f"{suffix or 'no suffix'!r})")
+    fmt = FORMATS[suffix]
+    if configured not in ("auto", fmt):
+        raise LogError(f"{option} {configured} disagrees with {path} (a {fmt} "
+                       f"file): name the file .{configured} or leave {option} out")
+    return fmt
+
+
+def open_log(path, cfg, fmt: str | None = None):
+    """A CSV or NPZ log at path (fmt from log_format, else worked out here)."""
+    fmt = fmt or log_format(path, cfg["log"]["format"])
     cls = NpzLog if fmt == "npz" else CsvLog
     return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
                cfg["log"]["flush_interval"])

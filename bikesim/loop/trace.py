@@ -20,32 +20,45 @@ increasing) and one column per input channel (README: "Input traces"):
   imposed speed throughout; otherwise the configuration's modes apply.
 * Lines starting with ``#`` and blank lines are ignored, except
   ``# cones: x,y x,y ...``: course markers (m, ground frame) for the scene.
+* Numbers are plain decimals (``1e-3``, not ``1_000``, ``nan`` or ``inf``);
+  times run from 0 to MAX_TIME; each channel has a range (CHANNELS) beyond
+  which a value is a mistake, not a ride. UTF-8 text (a BOM is skipped),
+  LF or CRLF line ends.
 """
 
 from __future__ import annotations
 
 import csv
-import math
 import pathlib
+from array import array
 
 import numpy as np
 
+from bikesim.files import number, text_lines
 from bikesim.physics import core
 
-# channel -> (input index, unit, description)
+# channel -> (input index, unit, description, (lowest, highest) accepted)
 CHANNELS = {
-    "steer_torque": (core.IN_STEER_TORQUE, "N m", "rider's torque about the steer axis"),
-    "steer_angle": (core.IN_STEER_ANGLE, "rad", "imposed steer angle (angle mode)"),
+    "steer_torque": (core.IN_STEER_TORQUE, "N m", "rider's torque about the steer axis",
+                     (-1000.0, 1000.0)),
+    "steer_angle": (core.IN_STEER_ANGLE, "rad", "imposed steer angle (angle mode)",
+                    (-1.5, 1.5)),
     "handlebar_torque": (core.IN_HANDLEBAR_TORQUE, "N m",
-                         "hands on the bar about the rear frame's forward axis"),
-    "lean_angle": (core.IN_UPPER_LEAN, "rad", "upper-body lean relative to the rear frame"),
-    "speed": (core.IN_SPEED, "m/s", "imposed speed"),
-    "drive_torque": (core.IN_DRIVE_TORQUE, "N m", "pedalling torque on the rear wheel"),
-    "brake_front": (core.IN_BRAKE_FRONT, "N m", "front brake torque (>= 0)"),
-    "brake_rear": (core.IN_BRAKE_REAR, "N m", "rear brake torque (>= 0)"),
-    "roll_torque": (core.IN_ROLL_TORQUE, "N m", "external roll torque on the rear frame"),
-    "lateral_force": (core.IN_LATERAL_FORCE, "N", "external push to the right"),
+                         "hands on the bar about the rear frame's forward axis",
+                         (-1000.0, 1000.0)),
+    "lean_angle": (core.IN_UPPER_LEAN, "rad", "upper-body lean relative to the rear frame",
+                   (-1.5, 1.5)),
+    "speed": (core.IN_SPEED, "m/s", "imposed speed", (-50.0, 50.0)),
+    "drive_torque": (core.IN_DRIVE_TORQUE, "N m", "pedalling torque on the rear wheel",
+                     (-10000.0, 10000.0)),
+    "brake_front": (core.IN_BRAKE_FRONT, "N m", "front brake torque (>= 0)", (0.0, 10000.0)),
+    "brake_rear": (core.IN_BRAKE_REAR, "N m", "rear brake torque (>= 0)", (0.0, 10000.0)),
+    "roll_torque": (core.IN_ROLL_TORQUE, "N m", "external roll torque on the rear frame",
+                    (-10000.0, 10000.0)),
+    "lateral_force": (core.IN_LATERAL_FORCE, "N", "external push to the right",
+                      (-100000.0, 100000.0)),
 }
+MAX_TIME = 1e6        # s (11.6 days): a trace's times are 0 to this
 # imposed channels: their rate and acceleration come from the interpolant
 DERIVATIVES = {
     "steer_angle": (core.IN_STEER_RATE, core.IN_STEER_ACCEL),
@@ -57,7 +70,6 @@ MODE_COLUMNS = {
     "speed_mode": (core.IN_SPEED_MODE, {"free": 0.0, "imposed": 1.0}),
 }
 INTERPOLATIONS = ("linear", "hold", "cubic")
-NONNEGATIVE = ("brake_front", "brake_rear")
 
 
 class TraceError(ValueError):
@@ -85,87 +97,41 @@ class Trace:
         return float(self.times[-1])
 
     @classmethod
-    def load(cls, path) -> "Trace":
+    def load(cls, path, on_progress=None) -> "Trace":
+        """Read a trace file line by line (bounded memory: a few times the
+        numbers' size); on_progress(bytes read, total) as it goes. Every
+        problem is a TraceError naming the file, line and column."""
         path = pathlib.Path(path)
-        try:
-            text = path.read_text()
-        except FileNotFoundError:
-            raise TraceError(f"{path}: no such trace file") from None
-        except UnicodeDecodeError:
-            raise TraceError(f"{path}: not a text (CSV) file") from None
         markers = []
-        for i, line in enumerate(text.splitlines(), start=1):
-            if line.lstrip().startswith("#") and "cones:" in line:
-                for item in line.split("cones:", 1)[1].split():
-                    try:
-                        x, y = (float(v) for v in item.split(","))
-                    except ValueError:
-                        raise TraceError(f"{path}:{i}: cone {item!r}: expected "
-                                         "x,y in metres") from None
-                    markers.append((x, y))
-        rows = [(i + 1, r) for i, r in enumerate(csv.reader(text.splitlines()))
-                if r and not r[0].lstrip().startswith("#")
-                and any(c.strip() for c in r)]
-        if not rows:
+        columns = None        # [(name, interpolation)] from the header
+        values = None         # name -> array of floats
+        header_line = None
+        for line_no, line in text_lines(path, "trace file", TraceError, on_progress):
+            stripped = line.strip()
+            if stripped.startswith("#"):
+                if "cones:" in stripped:
+                    markers += _cones(path, line_no, stripped)
+                continue
+            cells = (next(csv.reader([line])) if '"' in line else line.split(","))
+            if not any(c.strip() for c in cells):
+                continue
+            if columns is None:
+                header_line = line_no
+                columns = _header(path, line_no, cells)
+                values = {name: array("d") for name, _ in columns}
+                continue
+            _row(path, line_no, cells, columns, values)
+        if columns is None:
             raise TraceError(f"{path}: empty trace: expected a header line "
                              "with a time column, then data rows")
-        header_line, header = rows[0]
-        names = [h.strip() for h in header]
-        columns = []          # (name, interpolation)
-        for col, raw in enumerate(names, start=1):
-            name, _, interp = raw.partition(":")
-            interp = interp or "linear"
-            where = f"{path}:{header_line}: column {col} {raw!r}"
-            if name != "time" and name not in CHANNELS and name not in MODE_COLUMNS:
-                raise TraceError(
-                    f"{where}: unknown channel: expected time, "
-                    f"{', '.join(CHANNELS)}, {', '.join(MODE_COLUMNS)}")
-            if interp not in INTERPOLATIONS:
-                raise TraceError(f"{where}: unknown interpolation {interp!r}: "
-                                 f"expected {', '.join(INTERPOLATIONS)}")
-            if name in (c for c, _ in columns):
-                raise TraceError(f"{where}: {name} appears twice")
-            columns.append((name, interp))
-        if "time" not in (c for c, _ in columns):
-            raise TraceError(f"{path}:{header_line}: no 'time' column "
-                             f"(columns: {', '.join(names)})")
-        data = rows[1:]
-        if not data:
-            raise TraceError(f"{path}: empty trace: a header but no data rows")
-        values = {name: [] for name, _ in columns}
-        for line, row in data:
-            if len(row) != len(columns):
-                raise TraceError(f"{path}:{line}: {len(row)} fields, expected "
-                                 f"{len(columns)} (as in the header)")
-            for (name, _), cell in zip(columns, row):
-                cell = cell.strip()
-                where = f"{path}:{line}: column {name!r}"
-                if name in MODE_COLUMNS:
-                    options = MODE_COLUMNS[name][1]
-                    if cell not in options:
-                        raise TraceError(f"{where}: {cell!r}: expected "
-                                         f"{' or '.join(options)}")
-                    values[name].append(options[cell])
-                    continue
-                try:
-                    v = float(cell)
-                except ValueError:
-                    raise TraceError(f"{where}: {cell!r} is not a number") from None
-                if not math.isfinite(v):
-                    raise TraceError(f"{where}: {cell}: expected a finite number")
-                if name in NONNEGATIVE and v < 0:
-                    raise TraceError(f"{where}: {cell}: a brake torque is a "
-                                     "magnitude, expected >= 0")
-                if name == "time" and values["time"] and v <= values["time"][-1]:
-                    raise TraceError(
-                        f"{where}: {cell} is not after the previous time "
-                        f"{values['time'][-1]:g} (time must increase)")
-                values[name].append(v)
-        times = np.array(values.pop("time"))
+        if not len(values["time"]):
+            raise TraceError(f"{path}:{header_line}: empty trace: a header but no data rows")
+        times = np.frombuffer(values.pop("time"), dtype=float)
         interp = dict(columns)
-        channels = {n: (np.array(v), interp[n]) for n, v in values.items()
-                    if n in CHANNELS}
-        modes = {n: np.array(v) for n, v in values.items() if n in MODE_COLUMNS}
+        channels = {n: (np.frombuffer(v, dtype=float), interp[n])
+                    for n, v in values.items() if n in CHANNELS}
+        modes = {n: np.frombuffer(v, dtype=float) for n, v in values.items()
+                 if n in MODE_COLUMNS}
         return cls(path, times, channels, modes, markers)
 
     def inputs(self, t0: float, dt: float, n: int, steer_mode: float = 0.0,
@@ -230,3 +196,82 @@ def _interpolate(tk, vk, how, t):
           + (6 * s - 2) * m1) / (h * h)
     outside = before | after
     return v, np.where(outside, 0.0, d1), np.where(outside, 0.0, d2)
+
+
+def _is_float(text):
+    """float() reads it (nan, inf, 1e999), though it is no finite number."""
+    try:
+        float(text)
+        return "_" not in text
+    except ValueError:
+        return False
+
+
+def _cones(path, line, text):
+    out = []
+    for item in text.split("cones:", 1)[1].split():
+        xy = [number(v) for v in item.split(",")]
+        if len(xy) != 2 or None in xy:
+            raise TraceError(f"{path}:{line}: cone {item!r}: expected x,y in metres "
+                             "(finite numbers)")
+        out.append((xy[0], xy[1]))
+    return out
+
+
+def _header(path, line, cells):
+    columns = []          # (name, interpolation)
+    for col, raw in enumerate((c.strip() for c in cells), start=1):
+        name, _, interp = raw.partition(":")
+        name, interp = name.strip(), (interp.strip() or "linear")
+        where = f"{path}:{line}: column {col} {raw!r}"
+        if name != "time" and name not in CHANNELS and name not in MODE_COLUMNS:
+            raise TraceError(
+                f"{where}: unknown channel: expected time, "
+                f"{', '.join(CHANNELS)}, {', '.join(MODE_COLUMNS)}")
+        if interp not in INTERPOLATIONS:
+            raise TraceError(f"{where}: unknown interpolation {interp!r}: "
+                             f"expected {', '.join(INTERPOLATIONS)}")
+        if name in (c for c, _ in columns):
+            raise TraceError(f"{where}: {name} appears twice")
+        columns.append((name, interp))
+    if "time" not in (c for c, _ in columns):
+        raise TraceError(f"{path}:{line}: no 'time' column "
+                         f"(columns: {', '.join(c.strip() for c in cells)})")
+    return columns
+
+
+def _row(path, line, cells, columns, values):
+    if len(cells) != len(columns):
+        raise TraceError(f"{path}:{line}: {len(cells)} fields, expected "
+                         f"{len(columns)} (as in the header)")
+    for col, ((name, _), cell) in enumerate(zip(columns, cells), start=1):
+        cell = cell.strip()
+        where = f"{path}:{line}: column {name!r}"
+        if name in MODE_COLUMNS:
+            options = MODE_COLUMNS[name][1]
+            if cell not in options:
+                raise TraceError(f"{where}: {cell!r}: expected "
+                                 f"{' or '.join(options)}")
+            values[name].append(options[cell])
+            continue
+        v = number(cell)
+        if v is None:
+            unit = CHANNELS[name][1] if name in CHANNELS else "s"
+            raise TraceError(f"{where}: {cell}: expected a finite number ({unit})"
+                             if _is_float(cell) else
+                             f"{where}: {cell!r} is not a number (expected {unit})")
+        if name == "time":
+            if not 0.0 <= v <= MAX_TIME:
+                raise TraceError(f"{where}: {cell}: expected a time of 0 to "
+                                 f"{MAX_TIME:g} s")
+            if values["time"] and v <= values["time"][-1]:
+                raise TraceError(
+                    f"{where}: {cell} is not after the previous time "
+                    f"{values['time'][-1]:g} (time must increase)")
+        else:
+            lo, hi = CHANNELS[name][3]
+            if not lo <= v <= hi:
+                what = " (a brake torque is a magnitude)" if lo == 0 else ""
+                raise TraceError(f"{where}: {cell}: expected {lo:g} to {hi:g} "
+                                 f"{CHANNELS[name][1]}{what}")
+        values[name].append(v)

@@ -7,3 +7,7 @@ written down there), ``parameters`` and the bicycle files (``bicycles``,
 ``bp_format``), ``conventions`` (other authors' variables), ``linear`` and
 ``closed_form`` (the linearised model). Nothing here knows about time,
 pygame or OpenGL."""
+
+from bikesim import jitcache
+
+jitcache.choose()       # numba's cache folder, before any decorator runs

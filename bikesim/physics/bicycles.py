@@ -5,16 +5,13 @@ Errors name the file and the key, and say what was expected."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import pathlib
 import tomllib
 
-from bikesim.physics.parameters import (
-    BENCHMARK_NAMES,
-    Bicycle,
-    ModelParameters,
-    ParameterError,
-    Rider,
-)
+from bikesim.files import read_text
+from bikesim.physics.parameters import (BENCHMARK_NAMES, NO_RIDER, Bicycle,
+                                        ModelParameters, ParameterError, Rider)
 from bikesim.resources import config_file
 
 BICYCLE_DIR = config_file("bicycles")
@@ -30,9 +27,12 @@ def available() -> list[str]:
 
 def resolve(name_or_path: str) -> pathlib.Path:
     p = pathlib.Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix.lower() == ".toml" or p.exists() or "/" in str(name_or_path):
         if not p.exists():
             raise BicycleFileError(f"{p}: no such bicycle file")
+        if p.is_dir():
+            raise BicycleFileError(f"{p}: is a folder, expected a bicycle file "
+                                   "(.toml, or a BicycleParameters .txt)")
         return p
     p = BICYCLE_DIR / f"{name_or_path}.toml"
     if not p.exists():
@@ -52,14 +52,19 @@ def _numbers(path, table_name, table, allowed):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise BicycleFileError(
                 f"{path}: [{table_name}] {key} = {value!r}: expected a number")
+        if not math.isfinite(value):
+            raise BicycleFileError(
+                f"{path}: [{table_name}] {key} = {value!r}: expected a finite number")
         out[key] = float(value)
     return out
 
 
-def load_with_overrides(name_or_path: str, overrides: dict) -> ModelParameters:
+def load_with_overrides(name_or_path: str, overrides: dict,
+                        tolerance: float = 0.0) -> ModelParameters:
     """A bicycle file with some benchmark parameters replaced (config
-    section [bicycle]); an unphysical result names the parameter."""
-    params = load(name_or_path)
+    section [bicycle]); an unphysical result names the parameter.
+    tolerance: see ModelParameters.inertia_tolerance."""
+    params = load(name_or_path, tolerance)
     if not overrides:
         return params
     changes = {("lam" if k == "lambda" else k): float(v) for k, v in overrides.items()}
@@ -70,28 +75,31 @@ def load_with_overrides(name_or_path: str, overrides: dict) -> ModelParameters:
                                f"{', '.join(f'bicycle.{k}={v:g}' for k, v in overrides.items())}: {e}") from None
 
 
-def load(name_or_path: str = "benchmark") -> ModelParameters:
+def load(name_or_path: str = "benchmark", tolerance: float = 0.0) -> ModelParameters:
     """Model parameters from a bicycle file (by name or path): bikesim's
     .toml, or a BicycleParameters benchmark-format .txt (no separate upper
-    body then)."""
-    if str(name_or_path).endswith(".txt"):
+    body then). tolerance: see ModelParameters.inertia_tolerance."""
+    if str(name_or_path).lower().endswith(".txt"):
         from bikesim.physics import bp_format
         try:
             bike, _ = bp_format.read(name_or_path)
-            return ModelParameters(bicycle=bike, rider=Rider(mass=0.0, Ixx=0,
-                                                             Iyy=0, Izz=0, Ixz=0))
+            return ModelParameters(bicycle=bike, rider=NO_RIDER,
+                                   inertia_tolerance=tolerance)
         except (bp_format.FormatError, ParameterError) as e:
             raise BicycleFileError(f"{name_or_path}: {e}" if isinstance(
                 e, ParameterError) else str(e)) from None
     path = resolve(name_or_path)
+    text = read_text(path, "bicycle file", BicycleFileError)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise BicycleFileError(f"{path}: not valid TOML: {e}") from None
-    for key in data:
+    for key, value in data.items():
         if key not in ("name", "bicycle", "rider", "push"):
             raise BicycleFileError(f"{path}: unknown key {key!r}: expected "
                                    "name, [bicycle], [rider], [push]")
+        if key != "name" and not isinstance(value, dict):
+            raise BicycleFileError(f"{path}: {key} = {value!r}: expected a table [{key}]")
     if "bicycle" not in data:
         raise BicycleFileError(f"{path}: missing table [bicycle]")
     b = _numbers(path, "bicycle", data["bicycle"], BENCHMARK_NAMES)
@@ -102,9 +110,10 @@ def load(name_or_path: str = "benchmark") -> ModelParameters:
     r = _numbers(path, "rider", data.get("rider", {}), rider_keys)
     push = _numbers(path, "push", data.get("push", {}), ("x", "z"))
     try:
-        rider = Rider(**r) if r else Rider(mass=0.0, Ixx=0, Iyy=0, Izz=0, Ixz=0)
+        rider = Rider(**r) if r else NO_RIDER
         return ModelParameters(bicycle=Bicycle.from_benchmark(b), rider=rider,
                                push_x=push.get("x", 0.3),
-                               push_z=push.get("z", -0.9))
+                               push_z=push.get("z", -0.9),
+                               inertia_tolerance=tolerance)
     except ParameterError as e:
         raise BicycleFileError(f"{path}: {e}") from None

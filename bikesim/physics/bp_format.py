@@ -4,9 +4,9 @@
 
 from __future__ import annotations
 
-import math
 import pathlib
 
+from bikesim.files import number, read_text
 from bikesim.physics.parameters import BENCHMARK_NAMES, Bicycle
 
 # the format's names for ours (lambda is "lam" there)
@@ -20,12 +20,9 @@ class FormatError(ValueError):
 def read(path):
     """(Bicycle, uncertainties dict) from a BicycleParameters file."""
     path = pathlib.Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise FormatError(f"{path}: no such parameter file") from None
+    text = read_text(path, "parameter file", FormatError)
     values, unc = {}, {}
-    for i, raw in enumerate(text.splitlines(), start=1):
+    for i, raw in enumerate(text.split("\n"), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -36,17 +33,14 @@ def read(path):
         if name not in FILE_NAMES:
             raise FormatError(f"{path}:{i}: unknown parameter {name!r}: expected "
                               f"one of {', '.join(FILE_NAMES)}")
-        if name in values:
+        if FILE_NAMES[name] in values:
             raise FormatError(f"{path}:{i}: {name} given twice")
-        value_text, _, unc_text = rhs.partition("+/-")
-        try:
-            value = float(value_text)
-            u = float(unc_text) if unc_text.strip() else 0.0
-        except ValueError:
-            raise FormatError(f"{path}:{i}: {name} = {rhs!r}: expected a number, "
-                              "optionally +/- an uncertainty") from None
-        if not (math.isfinite(value) and math.isfinite(u)):
-            raise FormatError(f"{path}:{i}: {name} = {rhs!r}: expected a finite number")
+        value_text, sep, unc_text = rhs.partition("+/-")
+        value = number(value_text)
+        u = number(unc_text) if sep else 0.0
+        if value is None or u is None:
+            raise FormatError(f"{path}:{i}: {name} = {rhs!r}: expected a number "
+                              "(finite), optionally +/- an uncertainty (e.g. 0.08+/-0.001)")
         values[FILE_NAMES[name]] = value
         unc[FILE_NAMES[name]] = u
     missing = [n for n in BENCHMARK_NAMES if n not in values]

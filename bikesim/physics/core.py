@@ -21,12 +21,7 @@ import numpy as np
 from numba import njit
 
 from generated_eom.whipple import (
-    constraint_jacobian,
-    contact,
-    eom,
-    potential_energy,
-    vertical_row,
-)
+    constraint_jacobian, contact, eom, points, potential_energy, vertical_row)
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
@@ -649,3 +644,25 @@ def simulate(y, inputs, par, dt, states, outs, work, method):
     for i in range(y.shape[0]):
         states[n, i] = y[i]
     return n
+
+
+@njit(cache=True)
+def lowest_heights(states, par, out):
+    """Height above the ground (m) of the lowest body part (wheel centres,
+    rear frame, upper body, front frame: rows 0-4 of the generated points),
+    per state."""
+    q = np.zeros(5)
+    pts = np.zeros((6, 3))
+    for k in range(states.shape[0]):
+        q[0] = states[k, LEAN]
+        q[1] = states[k, PITCH]
+        q[2] = states[k, STEER]
+        q[3] = states[k, XI]
+        q[4] = states[k, UPPER_LEAN]
+        points(q, par, pts)
+        low = np.inf
+        for i in range(5):
+            h = -pts[i, 2]
+            if h < low:
+                low = h
+        out[k] = low

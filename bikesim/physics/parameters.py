@@ -108,10 +108,49 @@ def _tensor(xx, yy, zz, xz):
     return np.array([[xx, 0.0, xz], [0.0, yy, 0.0], [xz, 0.0, zz]])
 
 
-def _check_inertia(name: str, I: np.ndarray, allow_zero=False):
+# Bounds of what a bicycle can be (SI units; lo, hi, what): beyond them a
+# number is a typing error, not a design. Stated in config/bicycles/*.toml.
+BOUNDS = {
+    "w": (0.2, 5.0, "wheelbase"), "c": (-0.5, 0.5, "trail"),
+    "g": (0.1, 30.0, "gravity"), "rR": (0.05, 1.5, "rear wheel radius"),
+    "rF": (0.05, 1.5, "front wheel radius"),
+    "mR": (0.01, 100.0, "rear wheel mass"), "mF": (0.01, 100.0, "front wheel mass"),
+    "mB": (1.0, 1000.0, "rear frame and rider mass"),
+    "mH": (0.01, 200.0, "front frame mass"),
+    "xB": (-5.0, 5.0, "rear frame mass centre"), "zB": (-5.0, 0.0, "rear frame mass centre"),
+    "xH": (-5.0, 5.0, "front frame mass centre"), "zH": (-5.0, 0.0, "front frame mass centre"),
+}
+INERTIA_LIMIT = 1000.0     # kg m^2, any component
+PUSH_BOUNDS = {"push_x": (-5.0, 5.0), "push_z": (-5.0, 0.0)}
+RIDER_BOUNDS = {"mass": (0.0, 500.0), "x": (-5.0, 5.0), "z": (-5.0, 0.0),
+                "hip_x": (-5.0, 5.0), "hip_z": (-5.0, 0.0)}
+UNIT = {"w": "m", "c": "m", "g": "m/s^2", "rR": "m", "rF": "m", "mR": "kg",
+        "mF": "kg", "mB": "kg", "mH": "kg", "xB": "m", "zB": "m", "xH": "m",
+        "zH": "m", "mass": "kg", "x": "m", "z": "m", "hip_x": "m",
+        "hip_z": "m", "push_x": "m", "push_z": "m"}
+
+
+def _within(name, value, lo, hi, what=""):
+    if not lo <= value <= hi:
+        unit = UNIT.get(name.split(".")[-1], "")
+        above = " (z is down: heights are negative)" if hi == 0.0 and value > 0 else ""
+        raise ParameterError(f"{name} = {value:g} {unit}: out of range"
+                             f"{' for the ' + what if what else ''}: expected {lo:g} to "
+                             f"{hi:g} {unit}{above}".replace(" :", ":"))
+
+
+def _check_inertia(name: str, I: np.ndarray, allow_zero=False, tolerance=0.0,
+                   warnings=None):
+    """Positive definite, and the triangle inequality of the principal
+    moments (largest <= sum of the others) up to ``tolerance`` (a fraction
+    of that sum: measured data can break it within its errors), each such
+    violation appended to ``warnings``."""
     ev = np.linalg.eigvalsh(I)
     if allow_zero and np.allclose(I, 0.0):
         return
+    if np.max(np.abs(I)) > INERTIA_LIMIT:
+        raise ParameterError(f"{name}: a component of {np.max(np.abs(I)):g} kg m^2: "
+                             f"expected at most {INERTIA_LIMIT:g} kg m^2")
     tol = 1e-12 * max(1.0, float(np.max(np.abs(ev))))
     if np.min(ev) <= tol:
         raise ParameterError(
@@ -119,9 +158,18 @@ def _check_inertia(name: str, I: np.ndarray, allow_zero=False):
             f"(principal moments {', '.join(f'{e:.6g}' for e in ev)} kg m^2)")
     a, b, c = sorted(ev)
     if c > a + b + tol:
-        raise ParameterError(
-            f"{name}: principal moments {a:.6g}, {b:.6g}, {c:.6g} kg m^2 "
-            "violate the triangle inequality (no real mass distribution)")
+        excess = c / (a + b) - 1.0
+        text = (f"{name}: principal moments {a:.6g}, {b:.6g}, {c:.6g} kg m^2 "
+                f"violate the triangle inequality (the largest is {excess:.1%} "
+                "above the sum of the other two)")
+        if excess > tolerance:
+            raise ParameterError(
+                text + (": no real mass distribution" if tolerance == 0 else
+                        f", beyond the {tolerance:.1%} that measured data may "
+                        "miss by (model.inertia_tolerance)"))
+        if warnings is not None:
+            warnings.append(text + ": within measurement error, loaded anyway "
+                            "(--strict refuses it)")
 
 
 def _finite(name, value):
@@ -129,8 +177,11 @@ def _finite(name, value):
         raise ParameterError(f"{name} = {value!r}: expected a finite number")
 
 
-def validate(bike: Bicycle, rider: Rider = NO_RIDER) -> None:
-    """Raise ParameterError naming the first parameter that is not physical."""
+def validate(bike: Bicycle, rider: Rider = NO_RIDER, tolerance: float = 0.0) -> list:
+    """Raise ParameterError naming the first parameter that is not physical;
+    returns the warnings (inertias that break the triangle inequality by at
+    most ``tolerance``)."""
+    warnings = []
     b = bike
     for f in fields(b):
         _finite(f.name if f.name != "lam" else "lambda", getattr(b, f.name))
@@ -151,6 +202,12 @@ def validate(bike: Bicycle, rider: Rider = NO_RIDER) -> None:
     if not -math.pi / 2 < b.lam < math.pi / 2:
         raise ParameterError(f"lambda = {b.lam} rad: steer axis tilt must be "
                              "between -pi/2 and pi/2")
+    if b.zB >= 0 or b.zH >= 0:
+        raise ParameterError(
+            f"{'zB' if b.zB >= 0 else 'zH'}: mass centre must be above the "
+            "ground (z < 0, z axis down)")
+    for name, (lo, hi, what) in BOUNDS.items():
+        _within(name, getattr(b, name), lo, hi, what)
     # The front wheel stands on the ground at (w, 0) beside the rear one at
     # (0, 0): the two wheels may not overlap (the front wheel would have to
     # pass through the rear one to touch the ground there).
@@ -161,33 +218,33 @@ def validate(bike: Bicycle, rider: Rider = NO_RIDER) -> None:
             f"overlap (centres {centre_distance:.4g} m apart, radii sum "
             f"{b.rR + b.rF:.4g} m): the front wheel cannot touch the ground "
             "in front of the rear wheel")
-    if b.zB >= 0 or b.zH >= 0:
-        raise ParameterError(
-            f"{'zB' if b.zB >= 0 else 'zH'}: mass centre must be above the "
-            "ground (z < 0, z axis down)")
     for name in ("IRxx", "IRyy", "IFxx", "IFyy"):
         if getattr(b, name) <= 0:
             raise ParameterError(f"{name} = {getattr(b, name)} kg m^2: must be > 0")
-    _check_inertia("IR (IRxx, IRyy)", _tensor(b.IRxx, b.IRyy, b.IRxx, 0.0))
-    _check_inertia("IF (IFxx, IFyy)", _tensor(b.IFxx, b.IFyy, b.IFxx, 0.0))
+    check = dict(tolerance=tolerance, warnings=warnings)
+    _check_inertia("IR (IRxx, IRyy)", _tensor(b.IRxx, b.IRyy, b.IRxx, 0.0), **check)
+    _check_inertia("IF (IFxx, IFyy)", _tensor(b.IFxx, b.IFyy, b.IFxx, 0.0), **check)
     _check_inertia("IB (IBxx, IByy, IBzz, IBxz)",
-                   _tensor(b.IBxx, b.IByy, b.IBzz, b.IBxz))
+                   _tensor(b.IBxx, b.IByy, b.IBzz, b.IBxz), **check)
     _check_inertia("IH (IHxx, IHyy, IHzz, IHxz)",
-                   _tensor(b.IHxx, b.IHyy, b.IHzz, b.IHxz))
+                   _tensor(b.IHxx, b.IHyy, b.IHzz, b.IHxz), **check)
     if rider.mass < 0:
         raise ParameterError(f"rider.mass = {rider.mass} kg: must be >= 0")
     if rider.mass > 0:
+        for name, (lo, hi) in RIDER_BOUNDS.items():
+            _within("rider." + name, getattr(rider, name), lo, hi)
         if rider.mass >= b.mB:
             raise ParameterError(
                 f"rider.mass = {rider.mass} kg: the upper body must be lighter "
                 f"than the whole rear frame with rider (mB = {b.mB} kg)")
         _check_inertia("rider inertia (Ixx, Iyy, Izz, Ixz)",
-                       _tensor(rider.Ixx, rider.Iyy, rider.Izz, rider.Ixz))
+                       _tensor(rider.Ixx, rider.Iyy, rider.Izz, rider.Ixz), **check)
         remainder = _carve(b, rider)
         _check_inertia(
             "rear frame without the rider's upper body (IB minus the rider "
             "inertia: the rider parameters do not fit inside the rear frame)",
-            remainder[3])
+            remainder[3], **check)
+    return warnings
 
 
 def _carve(b: Bicycle, rider: Rider):
@@ -211,16 +268,27 @@ def _carve(b: Bicycle, rider: Rider):
 @dataclass(frozen=True)
 class ModelParameters:
     """Immutable model constants: bicycle, rider and the point where a
-    lateral push acts (benchmark coordinates of the rear frame)."""
+    lateral push acts (benchmark coordinates of the rear frame).
+
+    ``inertia_tolerance``: the fraction by which an inertia may break the
+    triangle inequality (measured data; 0, exact, by default); ``warnings``
+    lists each such violation (both are left out of comparisons)."""
     bicycle: Bicycle = field(default_factory=Bicycle)
     rider: Rider = field(default_factory=Rider)
     push_x: float = 0.3
     push_z: float = -0.9
+    inertia_tolerance: float = field(default=0.0, compare=False)
+    warnings: tuple = field(default=(), init=False, compare=False)
 
     def __post_init__(self):
-        validate(self.bicycle, self.rider)
+        _finite("inertia_tolerance", self.inertia_tolerance)
+        warnings = validate(self.bicycle, self.rider, self.inertia_tolerance)
         _finite("push_x", self.push_x)
         _finite("push_z", self.push_z)
+        for name, (lo, hi) in PUSH_BOUNDS.items():
+            _within(name, getattr(self, name), lo, hi,
+                    "push point" + (" (above the ground)" if name == "push_z" else ""))
+        object.__setattr__(self, "warnings", tuple(warnings))
 
     def as_array(self) -> np.ndarray:
         """Flat array in generated_eom.whipple.PARAMETER_NAMES order."""

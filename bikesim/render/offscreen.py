@@ -71,10 +71,16 @@ class Offscreen:
 
 
 def save_png(img: np.ndarray, path) -> None:
+    """An RGB image as a PNG file (encoded in memory, then written, so that
+    a failed write is an OSError naming the file)."""
+    import io
+
     import pygame
     h, w = img.shape[:2]
+    buf = io.BytesIO()
     pygame.image.save(pygame.image.frombuffer(np.ascontiguousarray(img).tobytes(),
-                                              (w, h), "RGB"), str(path))
+                                              (w, h), "RGB"), buf, "frame.png")
+    pathlib.Path(path).write_bytes(buf.getvalue())
 
 
 class FrameWriter(Listener):
@@ -87,7 +93,7 @@ class FrameWriter(Listener):
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
         if self.folder:
-            self.folder.mkdir(parents=True, exist_ok=True)
+            self.folder.mkdir(exist_ok=True)
         self.fps = fps
         self.off = Offscreen(params, size, camera, markers=markers)
         self.captions = captions        # a bikesim.teach.demos.Demo, or None

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from bikesim.files import number
 from bikesim.physics.closed_form import canonical_matrices as closed_form
 from bikesim.physics.linear import LinearBicycle, canonical_matrices
 
@@ -17,12 +18,14 @@ CSV_HEADER = ("v,weave_re,weave_im,capsize,castor,weave_real_1,weave_real_2,"
 
 
 def parse_speeds(text: str) -> np.ndarray:
-    """START:STOP:STEP (STOP included) -> speeds."""
-    try:
-        start, stop, step = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise ValueError(f"--speeds {text!r}: expected START:STOP:STEP in m/s, "
-                         "e.g. 0:10:0.5") from None
+    """START:STOP:STEP (STOP included) -> speeds (m/s, each within +-50)."""
+    parts = [number(x) for x in text.split(":")]
+    if len(parts) != 3 or None in parts:
+        raise ValueError(f"--speeds {text!r}: expected START:STOP:STEP in m/s "
+                         "(finite numbers), e.g. 0:10:0.5")
+    start, stop, step = parts
+    if max(abs(start), abs(stop)) > 50.0:
+        raise ValueError(f"--speeds {text!r}: expected speeds of -50 to 50 m/s")
     if step <= 0 or stop < start:
         raise ValueError(f"--speeds {text!r}: expected STEP > 0 and STOP >= START")
     n = int(round((stop - start) / step)) + 1
