@@ -1,0 +1,106 @@
+"""The README matches the program: every command line it shows parses,
+every option it names exists on its command, and each command runs (with
+--help where it needs a screen, a device or minutes)."""
+import os
+import pathlib
+import re
+import shlex
+import subprocess
+import sys
+
+import pytest
+
+from bikesim.cli import build_parser
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+# the README's placeholders, and what stands in for them here
+PLACEHOLDERS = {"TRACE": "config/traces/coast_push.csv", "LOG": "log.csv",
+                "LOG.npz": "log.npz", "PNG": "snap.png", "NAME": "self_stability",
+                "V": "5", "DIR": "frames", "FILE": "clip.gif", "SECONDS": "1",
+                "RIDE.csv": "ride.csv", "LOG2.csv": "log2.csv", "SPEC.toml":
+                "config/sweeps/trail_vs_head_angle.toml", "RESULTS": "results.csv",
+                "FILE.json": "score.json", "FILE.png": "plot.png"}
+# commands that need a screen, a device, a cluster or minutes: --help only
+HELP_ONLY = re.compile(r"--window|--device|--imu|--watch|--scheduler|^bench|^calibrate"
+                       r"|^devices|^replay|^ride(?!.*--headless)")
+
+
+def _commands():
+    found = []
+    for m in re.finditer(r"`((?:\.venv/bin/)?bikesim [^`]+)`", README):
+        found.append(m.group(1))
+    for block in re.findall(r"```\w*\n(.*?)```", README, re.S) + re.findall(
+            r"\n\n((?:    .*\n)+)", README):
+        for line in block.splitlines():
+            m = re.search(r"(?:\.venv/bin/)?bikesim (?!\.)[a-z].*", line)
+            if m and "pip install" not in line:
+                found.append(m.group(0).split(" && ")[0])
+    commands = []
+    for text in found:
+        text = text.replace(".venv/bin/", "").replace("[", "").replace("]", "")
+        tokens = [PLACEHOLDERS.get(t, t) for t in shlex.split(text)[1:]]
+        if tokens and re.fullmatch(r"[a-z]+", tokens[0]):
+            commands.append(tokens)
+    return commands
+
+
+COMMANDS = _commands()
+
+
+def _subparsers():
+    parser = build_parser()
+    action = next(a for a in parser._actions if a.dest == "command")
+    return action.choices
+
+
+def test_the_readme_shows_commands():
+    assert len(COMMANDS) >= 15
+
+
+@pytest.mark.parametrize("tokens", COMMANDS, ids=" ".join)
+def test_each_command_line_in_the_readme_parses(tokens):
+    assert tokens[0] in _subparsers(), f"bikesim {tokens[0]}: no such command"
+    build_parser().parse_args(tokens)        # exits 2 on an unknown option
+
+
+def test_every_option_in_the_command_table_exists():
+    subs = _subparsers()
+    table = README[README.index("| command |"):].split("\n\n")[0]
+    for row in table.splitlines()[2:]:
+        command = re.search(r"`bikesim (\w+)", row).group(1)
+        known = set(subs[command]._option_string_actions)
+        for option in re.findall(r"(?<![\w-])(--[a-z][a-z-]*)", row):
+            assert option in known, f"bikesim {command} has no {option}"
+
+
+def test_every_command_that_loads_a_model_takes_config_set_and_bike():
+    for name, sub in _subparsers().items():
+        if name in ("devices", "calibrate", "bench", "replay"):
+            continue
+        for option in ("--config", "--set", "--bike", "--strict"):
+            assert option in sub._option_string_actions, f"{name} lacks {option}"
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("readme")
+    (d / "config").symlink_to(ROOT / "config")
+    (d / "frames").mkdir()
+    return d
+
+
+@pytest.mark.parametrize("tokens", COMMANDS, ids=" ".join)
+def test_each_command_in_the_readme_runs(tokens, workdir):
+    text = " ".join(tokens)
+    args = tokens + ["--help"] if HELP_ONLY.search(text) else list(tokens)
+    if tokens[0] == "ride" and "--help" not in args:
+        args += ["--fast", "--seconds", "2"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT), SDL_AUDIODRIVER="dummy",
+               PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
+    r = subprocess.run([sys.executable, "-m", "bikesim", *args], cwd=workdir,
+                       capture_output=True, text=True, timeout=600, env=env)
+    # 0 done; 1 a run that stopped early as documented (a fall)
+    assert r.returncode in (0, 1), f"bikesim {' '.join(args)}:\n{r.stdout}\n{r.stderr}"
+    assert "Traceback" not in r.stderr
