@@ -320,3 +320,25 @@ def test_a_number_option_is_finite_within_bounds_or_refused_naming_it(
     assert action.type(str(value)) == value          # within its own bounds
     with pytest.raises(argparse.ArgumentTypeError):
         action.type("nan")
+
+
+# --- path files
+PATH_LINE = st.one_of(
+    st.tuples(st.floats(-100, 100), st.floats(-100, 100)).map(lambda p: f"{p[0]:.3f},{p[1]:.3f}"),
+    st.lists(NUMBER_TEXTS, max_size=3).map(",".join),
+    st.sampled_from(["# comment", "", "x,y", "0,0", "0,0,0"]))
+
+
+@given(st.sampled_from(["x,y", "X, Y", "y,x", "x", ""]), st.lists(PATH_LINE, max_size=12),
+       st.booleans())
+def test_any_path_file_is_a_smooth_path_or_refused_naming_file_and_line(header, lines, crlf):
+    from bikesim.world.path import PathError, load
+    path = _write("path.csv", "\n".join([header] + lines) + "\n", crlf=crlf)
+    try:
+        p = load(path)
+    except PathError as e:
+        _one_line_naming(e, path)
+        return
+    for a in (p.s, p.x, p.y, p.heading, p.curvature):
+        assert np.all(np.isfinite(a))
+    assert p.length > 0 and np.all(np.diff(p.s) > 0)

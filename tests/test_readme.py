@@ -22,6 +22,9 @@ PLACEHOLDERS = {"TRACE": "config/traces/coast_push.csv", "LOG": "log.csv",
                 "RIDE.csv": "ride.csv", "LOG2.csv": "log2.csv", "SPEC.toml":
                 "config/sweeps/trail_vs_head_angle.toml", "RESULTS": "results.csv",
                 "FILE.json": "score.json", "FILE.png": "plot.png"}
+# placeholders that depend on the option before them
+AFTER = {("--path", "FILE"): "config/paths/lane_change.csv",
+         ("--course", "NAME"): "lane_change", ("--bike", "FILE"): "config/bicycles/city.toml"}
 # commands that need a screen, a device, a cluster or minutes: --help only
 HELP_ONLY = re.compile(r"--window|--device|--imu|--watch|--scheduler|^bench|^calibrate"
                        r"|^devices|^replay|^ride(?!.*--headless)")
@@ -40,7 +43,9 @@ def _commands():
     commands = []
     for text in found:
         text = text.replace(".venv/bin/", "").replace("[", "").replace("]", "")
-        tokens = [PLACEHOLDERS.get(t, t) for t in shlex.split(text)[1:]]
+        raw = shlex.split(text)[1:]
+        tokens = [AFTER.get((a, t), PLACEHOLDERS.get(t, t))
+                  for a, t in zip([""] + raw, raw)]
         if tokens and re.fullmatch(r"[a-z]+", tokens[0]):
             commands.append(tokens)
     return commands

@@ -88,6 +88,37 @@ def ride_benchmark(integrator, seconds=60.0, repeats=3):
     return _best(engine_run, repeats), _best(bare, repeats)
 
 
+def rider_benchmark(seconds=60.0, repeats=3):
+    """Wall time of a 60 s headless run (no log) without a rider, with the
+    balance rider and with the path rider on the 10 m circle: what a
+    controller in the loop costs."""
+    from bikesim.loop import config
+    from bikesim.loop.engine import Engine, ZeroSource
+    from bikesim.rider.rider import from_config
+    from bikesim.world.path import load
+    model = Model()
+    cfg = config.load()
+    circle = load("circle_10m")
+    path_cfg = config.load(sets=["initial.speed=4"])
+    path_cfg["initial"]["x"], path_cfg["initial"]["y"], path_cfg["initial"]["heading"] = \
+        circle.start
+
+    def plain():
+        Engine(model, cfg, ZeroSource(50.0, 1.0, 0.2)).run(seconds)
+
+    def balance():
+        Engine(model, cfg, ZeroSource(50.0, 1.0, 0.2),
+               rider=from_config(model, cfg, "balance")).run(seconds)
+
+    def path():
+        Engine(model, path_cfg, ZeroSource(),
+               rider=from_config(model, path_cfg, "path", circle)).run(seconds)
+    for fn in (plain, balance, path):
+        fn()
+    return [(name, _best(fn, repeats)) for name, fn in
+            (("no rider", plain), ("balance rider", balance), ("path rider", path))]
+
+
 def render_benchmark(size=(1280, 720), frames=60):
     """Per-frame cost of the default scene drawn offscreen (chase camera,
     HUD, tracks) with and without 4x MSAA, and the physics of one 60 Hz
@@ -165,6 +196,11 @@ def main(argv=None):
                   f"bare steps {bare:.3f} s ({60 / bare:.0f}x): loop and "
                   f"logging {ride - bare:.3f} s = {(ride - bare) / bare:.0%} "
                   "of the physics")
+        rows = rider_benchmark(repeats=args.repeats)
+        base = rows[0][1]
+        print("a rider in the loop (60 s headless, rk4, no log): " + ", ".join(
+            f"{name} {t:.3f} s" + (f" ({(t - base) / base:+.1%})" if t is not base else "")
+            for name, t in rows))
     return 0
 
 

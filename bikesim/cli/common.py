@@ -130,6 +130,7 @@ def setup(args):
     file and key. The model's compile (first run only) happens here, said
     once, before any command starts its clocks. Returns (cfg, model,
     seconds spent compiling)."""
+    import bikesim.rider.kernel  # noqa: F401  (its loop joins the compile step)
     from bikesim.loop import config
     from bikesim.physics import bicycles, jit
     from bikesim.physics.model import Model
@@ -186,3 +187,46 @@ def output_folder(path, what):
     return files.check_output_folder(path, what, UserError)
 
 
+
+
+RIDERS = ("balance", "heading", "path")
+
+
+def add_rider_options(parser, speed=False) -> None:
+    parser.add_argument("--rider", choices=RIDERS, help="a rider controller in the loop: "
+                        "balance (LQR), heading (turns on command), path (follows --path)")
+    parser.add_argument("--path", metavar="FILE", help="a path to follow (CSV of x,y "
+                        "points, or a name in config/paths): implies --rider path")
+
+
+def load_path(args):
+    """The --path option's path (UserError naming the file and line)."""
+    if not getattr(args, "path", None):
+        return None
+    from bikesim.world.path import PathError, load
+    try:
+        return load(args.path)
+    except PathError as e:
+        raise UserError(str(e)) from None
+
+
+def start_on(args, path, speed=None):
+    """Start on the path's first point, heading along it (and at a speed)."""
+    x, y, heading = path.start
+    args.set += [f"initial.x={x!r}", f"initial.y={y!r}", f"initial.heading={heading!r}"]
+    if speed is not None:
+        args.set.append(f"initial.speed={speed!r}")
+
+
+def make_rider(args, cfg, model, path):
+    """The rider the options ask for, or None."""
+    mode = getattr(args, "rider", None) or ("path" if path is not None else None)
+    if mode is None:
+        return None
+    from bikesim.rider.rider import RiderError, from_config
+    if mode == "path" and path is None:
+        raise UserError("--rider path needs --path FILE (a CSV of x,y points)")
+    try:
+        return from_config(model, cfg, mode, path if mode == "path" else None)
+    except RiderError as e:
+        raise UserError(str(e)) from None

@@ -9,8 +9,9 @@ import time
 
 from bikesim import files
 from bikesim.cli.common import (CAMERAS, EXIT_STOPPED, FPS, SECONDS, UserError,
-                                interrupted_code, interrupted_name, number, output,
-                                output_folder, setup, stop_summary)
+                                add_rider_options, interrupted_code, interrupted_name,
+                                load_path, make_rider, number, output, output_folder,
+                                setup, start_on, stop_summary)
 
 
 def _inputs_of(args, *extra):
@@ -45,14 +46,17 @@ def trace_progress(path):
 
 
 def cmd_run(args) -> int:
-    from bikesim.loop.engine import Engine
+    from bikesim.loop.engine import Engine, ZeroSource
     from bikesim.loop.log import LogError, log_format, open_log
     from bikesim.loop.progress import Progress
     from bikesim.loop.trace import Trace, TraceError
     from bikesim.render.offscreen import parse_size
     # every output checked before any work (a run never fails at its end
     # for a folder that does not exist)
-    inputs = _inputs_of(args, args.trace)
+    if not args.trace and not args.path:
+        raise UserError("run: give a TRACE file, or --path FILE --speed V to ride a path")
+    path = load_path(args)
+    inputs = _inputs_of(args, args.trace, args.path)
     out = output(args.out, "log", inputs)
     try:
         fmt = log_format(args.out, args.format or "auto", "--format")
@@ -67,24 +71,40 @@ def cmd_run(args) -> int:
             size = parse_size(args.size)
         except ValueError as e:
             raise UserError(f"--size: {e}") from None
-    try:
-        trace = Trace.load(args.trace, trace_progress(args.trace))
-    except TraceError as e:
-        raise UserError(str(e)) from None
+    if args.trace:
+        try:
+            trace = Trace.load(args.trace, trace_progress(args.trace))
+        except TraceError as e:
+            raise UserError(str(e)) from None
+    else:
+        trace = ZeroSource()
+    if args.trace and (args.rider or path) and "steer_angle" in trace.provides:
+        raise UserError(f"{args.trace}: the trace imposes the steer angle (column "
+                        "steer_angle), but a rider steers by torque: drop one of them")
+    if path is not None and not args.trace:
+        start_on(args, path, args.speed)
+    elif args.speed is not None:
+        args.set.append(f"initial.speed={args.speed!r}")
     if args.realtime:
         args.set.append("run.realtime=true")
     cfg, model, _ = setup(args)
+    rider = make_rider(args, cfg, model, path)
     if not args.format:
         try:
             fmt = log_format(args.out, cfg["log"]["format"])
         except LogError as e:
             raise UserError(str(e)) from None
     duration = args.duration if args.duration is not None else trace.duration
+    if duration is None:          # a path: to its end (once round a closed one)
+        speed = abs(cfg["initial"]["speed"])
+        if speed < 0.1:
+            raise UserError("--path: give --speed V (m/s), or --duration")
+        duration = min(path.length / speed * (1.0 if path.closed else 1.5) + 5.0, 1e6)
     if duration <= 0:
         raise UserError(f"{args.trace}: the trace lasts {duration:g} s; give "
                         "--duration")
     try:
-        listeners = [open_log(out, cfg, fmt)]
+        listeners = [open_log(out, cfg, fmt, rider.extras if rider else ())]
     except OSError as e:
         raise UserError(files.write_error(out, "log", e)) from None
     if args.frames or args.video:
@@ -96,7 +116,9 @@ def cmd_run(args) -> int:
         except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None
-    engine = Engine(model, cfg, trace, listeners)
+    errors = _PathErrors() if path is not None else None
+    engine = Engine(model, cfg, trace, listeners + ([errors] if errors else []),
+                    rider=rider)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     progress = Progress() if show else None
     t0 = time.perf_counter()
@@ -135,10 +157,40 @@ def cmd_run(args) -> int:
     if result.dropped_time > 0:
         print(f"the machine could not keep up: {result.dropped_time:.3f} s of "
               "real time dropped (physics time is never dropped)")
+    if errors is not None and errors.count:
+        print(errors.summary(path, engine.finished))
     if result.stopped:
         print(stop_summary(result), file=sys.stderr)
         return EXIT_STOPPED
     return 0
+
+
+class _PathErrors:
+    """Max and rms of a path rider's lateral error, for the run's summary."""
+
+    def __init__(self):
+        self.max = self.sum2 = self.progress = 0.0
+        self.count = 0
+
+    def on_batch(self, batch):
+        e = batch.extras.get("path_error")
+        if e is not None and len(e):
+            self.max = max(self.max, float(abs(e).max()))
+            self.sum2 += float((e * e).sum())
+            self.count += len(e)
+            self.progress = float(batch.extras["path_progress"][-1])
+
+    def on_event(self, event):
+        pass
+
+    def close(self):
+        pass
+
+    def summary(self, path, finished):
+        rms = (self.sum2 / self.count) ** 0.5
+        where = "to the end of the path" if finished else f"{self.progress:.1f} m along it"
+        return (f"path {path.name}: max |error| {self.max:.3f} m, rms {rms:.3f} m, "
+                f"ridden {where}")
 
 
 def _close(engine, out):
@@ -195,6 +247,9 @@ def cmd_ride(args) -> int:
     if args.imposed_speed:
         args.set.append('modes.speed="imposed"')
     if args.headless:
+        path = load_path(args)
+        if path is not None:
+            start_on(args, path)
         return _ride_headless(args, *setup(args)[:2])
     from bikesim.render.app import App, NoDisplayError
     from bikesim.render.offscreen import parse_size
@@ -203,11 +258,15 @@ def cmd_ride(args) -> int:
         size = parse_size(args.size)
     except ValueError as e:
         raise UserError(f"--size: {e}") from None
+    path = load_path(args)
+    if path is not None:
+        start_on(args, path)
     cfg, model, _ = setup(args)
+    rider = make_rider(args, cfg, model, path)
     try:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
                   device=args.device, profile=args.profile, imu=args.imu,
-                  force_feedback=args.force_feedback)
+                  force_feedback=args.force_feedback, rider=rider)
     except ValueError as e:
         raise UserError(f"ride: {e}") from None
     except (NoDisplayError, RenderError) as e:
@@ -231,10 +290,12 @@ def _ride_headless(args, cfg, model) -> int:
     from bikesim.loop.engine import Engine, ZeroSource
     source = ZeroSource(args.push, args.push_at, args.push_duration)
     printer = _Printer(args.print_every)
-    engine = Engine(model, cfg, source, [printer])
+    rider = make_rider(args, cfg, model, load_path(args))
+    engine = Engine(model, cfg, source, [printer], rider=rider)
+    who = f"the {rider.mode} rider" if rider else "hands free"
     print(f"bicycle {cfg['model']['bicycle']!r}, "
           f"{cfg['initial']['speed']:g} m/s ({cfg['modes']['speed']} speed), "
-          f"hands free; a {args.push:g} N push to the right at "
+          f"{who}; a {args.push:g} N push to the right at "
           f"{args.push_at:g} s for {args.push_duration:g} s; "
           f"{cfg['physics']['integrator']} at {cfg['physics']['rate']:g} Hz"
           f"{'' if args.fast else ', in real time'}")
@@ -251,7 +312,8 @@ def _ride_headless(args, cfg, model) -> int:
         print(stop_summary(result))
         return EXIT_STOPPED
     lean = math.degrees(engine.state.lean)
-    verdict = ("recovered hands-free" if abs(lean) < 1.0 else
+    verdict = (("recovered hands-free" if rider is None else f"kept up by the {rider.mode} "
+                "rider") if abs(lean) < 1.0 else
                "still leaning" if abs(lean) < 30 else "falling")
     print(f"{verdict}: lean {lean:.2f} deg after {args.seconds:g} s")
     return 0
@@ -285,7 +347,7 @@ def register(sub, common) -> None:
     r = sub.add_parser("run", parents=[common], help="headless run of an input trace",
                        description="Run an input trace (CSV, see the README) "
                        "headless and log the ride.")
-    r.add_argument("trace", help="input trace, CSV")
+    r.add_argument("trace", nargs="?", help="input trace, CSV (or ride --path)")
     r.add_argument("--out", required=True, help="log file: .csv or .npz (the "
                    "suffix decides the format)")
     r.add_argument("--format", choices=("csv", "npz"), help="log format; must "
@@ -303,6 +365,9 @@ def register(sub, common) -> None:
                    "second (default 30)")
     r.add_argument("--size", default="640x360", help="frame size (default 640x360)")
     r.add_argument("--camera", default="chase", choices=CAMERAS)
+    add_rider_options(r)
+    r.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"), help="m/s: the "
+                   "initial speed, which the rider holds")
     r.set_defaults(func=cmd_run)
 
     d = sub.add_parser("ride", parents=[common], help="ride in a 3D window "
@@ -337,6 +402,7 @@ def register(sub, common) -> None:
     d.add_argument("--print-every", type=SECONDS, default=0.5, help="s")
     d.add_argument("--fast", action="store_true", help="headless: as fast as "
                    "possible, not in real time")
+    add_rider_options(d)
     d.set_defaults(func=cmd_ride)
 
     sn = sub.add_parser("snapshot", parents=[common], help="one PNG of a state",

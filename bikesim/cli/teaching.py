@@ -7,7 +7,7 @@ import sys
 
 from bikesim import files
 from bikesim.cli.common import (CAMERAS, EXIT_STOPPED, FPS, UserError, number, output,
-                                output_folder, setup)
+                                output_folder, setup, start_on)
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -79,7 +79,16 @@ def cmd_demo(args) -> int:
     demo = demos.DEMOS[args.name]
     size = _frames_outputs(args) if (args.frames or args.video) else None
     args.set[:0] = list(demo.sets)
+    path = None
+    if demo.path:
+        from bikesim.world.path import load
+        path = load(demo.path)
+        start_on(args, path)
     cfg, model, _ = setup(args)
+    rider = None
+    if demo.rider:
+        from bikesim.rider.rider import from_config
+        rider = from_config(model, cfg, demo.rider, path)
     trace = demos.trace_of(demo)
     print(f"{demo.title} ({demo.duration:g} s)")
     recorder = demos.Recorder()
@@ -88,7 +97,7 @@ def cmd_demo(args) -> int:
         from bikesim.render.app import App, NoDisplayError
         from bikesim.render.scene import RenderError
         try:
-            app = App(model, cfg, source=trace, captions=demo)
+            app = App(model, cfg, source=trace, captions=demo, rider=rider)
         except (NoDisplayError, RenderError) as e:
             raise UserError(f"demo --window: no display ({e}); run it headless: "
                             f"bikesim demo {demo.name}") from None
@@ -106,7 +115,7 @@ def cmd_demo(args) -> int:
                                              args.fps, size, args.camera, captions=demo))
             except RenderError as e:
                 raise UserError(str(e)) from None
-        engine = Engine(model, cfg, trace, listeners)
+        engine = Engine(model, cfg, trace, listeners, rider=rider)
         try:
             engine.run(demo.duration)
         except OSError as e:

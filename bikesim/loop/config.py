@@ -77,11 +77,45 @@ SCHEMA = {
             "flush_interval": _num(0.0, 3600.0)},
     "run": {"realtime": _bool, "time_scale": _num(0.1, 10.0),
             "max_catch_up": _num(0.0, 10.0, lo_open=True)},
+    "rider": {
+        "control_rate": _num(10.0, 1000.0), "min_speed": _num(0.1, 5.0),
+        "max_speed": _num(1.0, 50.0), "speed_step": _num(0.05, 2.0),
+        "max_steer_torque": _num(0.0, 1000.0, lo_open=True),
+        **{k: _num(0.0, 1e6) for k in (
+            "q_lean", "q_steer", "q_lean_rate", "q_steer_rate", "q_path_lean",
+            "q_path_lean_rate", "q_path_steer_rate", "q_heading_error",
+            "q_lateral_error")},
+        "q_lateral_integral": _num(0.0, 1e6, lo_open=True),
+        "r_torque": _num(0.0, 1e6, lo_open=True),
+        "r_path_torque": _num(0.0, 1e6, lo_open=True),
+        "preview_time": _num(0.0, 10.0, lo_open=True),
+        "max_turn_accel": _num(0.5, 20.0), "max_turn_curvature": _num(0.05, 2.0),
+        "turn_points": _num(5.0, 201.0),
+        "heading_gain": _num(0.0, 100.0), "heading_damping": _num(0.0, 10.0), "max_lean": _num(0.0, 1.4, lo_open=True),
+        "max_lateral_accel": _num(0.0, 20.0, lo_open=True),
+        "max_yaw_rate": _num(0.0, 10.0, lo_open=True),
+        "target_speed": lambda v: None if v in ("initial", "none") else (
+            _num(-50.0, 50.0)(v) and "\"initial\", \"none\" or a number -50 to 50"),
+        "max_steer": _num(0.0, 1.0, lo_open=True),
+        "speed_gain": _num(0.0, 100.0), "speed_integral_gain": _num(0.0, 100.0),
+        "speed_gain_lean": _num(0.01, 1.5),
+        "max_drive_torque": _num(0.0, 10000.0), "max_brake_torque": _num(0.0, 10000.0),
+        "front_brake_share": _num(0.0, 1.0),
+        "reaction_delay": _num(0.0, 2.0), "neuromuscular_lag": _num(0.0, 2.0),
+    },
 }
 
 
 def _check_together(cfg: dict, source: str) -> None:
     """Keys that must agree with each other."""
+    rider = cfg["rider"]
+    if rider["min_speed"] + 2 * rider["speed_step"] > rider["max_speed"]:
+        raise ConfigError(f"{source}: rider.min_speed = {rider['min_speed']:g} and "
+                          f"rider.max_speed = {rider['max_speed']:g} m/s: the gain table "
+                          "needs at least three speeds (see rider.speed_step)")
+    if rider["control_rate"] > cfg["physics"]["rate"]:
+        raise ConfigError(f"{source}: rider.control_rate = {rider['control_rate']:g} Hz "
+                          f"is above physics.rate = {cfg['physics']['rate']:g} Hz")
     if cfg["log"]["rate"] > cfg["physics"]["rate"]:
         raise ConfigError(
             f"{source}: log.rate = {cfg['log']['rate']:g} Hz is above "

@@ -22,7 +22,7 @@ from bikesim.physics import core
 from bikesim.physics.model import STATUS_TEXT, Model, State
 
 HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
-SIDEWAYS_LEAN = 0.5        # rad: a wheel lifting beyond this lean is a fall sideways
+SIDEWAYS_LEAN = 0.5        # rad: a wheel lifting beyond this lean is a fall over
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,7 @@ class Batch:
     inputs: np.ndarray
     outputs: np.ndarray
     events: list
+    extras: dict = field(default_factory=dict)   # a rider's logged values (n each)
 
 
 class Listener:
@@ -156,12 +157,19 @@ class RunResult:
 
 
 class Engine:
-    """Steps a Model from an input source, publishing to listeners."""
+    """Steps a Model from an input source, publishing to listeners.
 
-    def __init__(self, model: Model, cfg: dict, source, listeners=()):
+    rider: a controller between the source and the model (bikesim.rider's
+    Rider, or anything with its ``simulate(model, state, inputs, dt,
+    targets)``, ``reset()``, ``finished`` and ``extras``); the source's
+    ``targets(t0, dt, n)``, where it has them, command it."""
+
+    def __init__(self, model: Model, cfg: dict, source, listeners=(), rider=None):
         self.model = model
         self.cfg = cfg
         self.source = source
+        self.rider = rider
+        self.finished = False            # the rider reached the end of its path
         self.listeners = list(listeners)
         self.dt = 1.0 / cfg["physics"]["rate"]
         self.t = 0.0
@@ -190,7 +198,10 @@ class Engine:
     def reset(self):
         """Back to the initial condition (also after a stop); time goes on."""
         self.stopped = None
+        self.finished = False
         self.state = self._initial_state()
+        if self.rider is not None:
+            self.rider.reset()
         self._hold = None
         self._held_speed = None
         self._conditions.clear()
@@ -280,9 +291,18 @@ class Engine:
         if self.stopped or n <= 0 or (self.paused and not force):
             return []
         found = []
-        while n > 0 and not self.stopped:
+        while n > 0 and not self.stopped and not self.finished:
             u = self._inputs(n)
-            states, outs, done = self.model.simulate(self.state, u, self.dt)
+            extras = {}
+            if self.rider is None:
+                states, outs, done = self.model.simulate(self.state, u, self.dt)
+            else:
+                targets = getattr(self.source, "targets", None)
+                states, outs, done, extras = self.rider.simulate(
+                    self.model, self.state, u, self.dt,
+                    targets(self.t, self.dt, n) if targets else None)
+                if self.rider.finished:
+                    self.finished = True
             events, keep, stop = self._detect(states, outs, done, u)
             for e in events:           # first, so a batch's rows see them
                 self._emit(e)
@@ -290,7 +310,7 @@ class Engine:
             if keep > 0:
                 times = self.t + self.dt * np.arange(keep)
                 batch = Batch(times, states[:keep], u[:keep], outs[:keep],
-                              events)
+                              events, {k: v[:keep] for k, v in extras.items()})
                 for listener in self.listeners:
                     listener.on_batch(batch)
             self.t += keep * self.dt
@@ -339,16 +359,25 @@ class Engine:
                    "below the ground")
             fall = (k, why, {"lean": float(lean[k]),
                              "lowest_height": float(heights[k])})
-        for wheel, n_idx, what in (
-                ("rear", core.OUT_REAR_NORMAL, "over the bars"),
-                ("front", core.OUT_FRONT_NORMAL, "a wheelie")):
+        for wheel, n_idx in (("rear", core.OUT_REAR_NORMAL),
+                             ("front", core.OUT_FRONT_NORMAL)):
             k = self._lifted_too_long(wheel, outs[:n_ok, n_idx] < 0.0, times,
                                       ev_cfg["lift_off_time"])
             if k is not None and (fall is None or k < fall[0]):
-                # a wheel that leaves the ground while the bicycle lies over
-                # is part of a fall sideways, not a pitch over a wheel
-                if abs(lean[k]) > SIDEWAYS_LEAN:
-                    what = f"fell over sideways (lean {math.degrees(lean[k]):.0f} degrees)"
+                # braking lifts the rear wheel (over the bars), driving the
+                # front one (a wheelie); otherwise a wheel leaves the ground
+                # as the bicycle falls over
+                hard = self._hard_torque()
+                if wheel == "rear" and u[k, core.IN_BRAKE_FRONT] > hard \
+                        and abs(lean[k]) < SIDEWAYS_LEAN:
+                    what = "over the bars"
+                elif wheel == "front" and outs[k, core.OUT_DRIVE_TORQUE] > hard \
+                        and abs(lean[k]) < SIDEWAYS_LEAN:
+                    what = "a wheelie"
+                elif abs(lean[k]) >= SIDEWAYS_LEAN:
+                    what = f"fell over (lean {math.degrees(lean[k]):.0f} degrees)"
+                else:
+                    what = f"lost a wheel (lean {math.degrees(lean[k]):.0f} degrees)"
                 fall = (k, f"{what}: the {wheel} wheel stayed off the ground for "
                            f"{1e3 * ev_cfg['lift_off_time']:.0f} ms (normal force "
                            f"{outs[k, n_idx]:.0f} N)",
@@ -385,7 +414,7 @@ class Engine:
                          "lateral": float(lateral[k])}))
                 if len(mask):
                     self._conditions[key] = bool(mask[-1])
-        if done < len(u) and stop is None:
+        if done < len(u) and stop is None and not self.finished:
             status = int(outs[done, core.OUT_STATUS])
             events.append(Event(self.t + done * self.dt, "solve_failed",
                                 STATUS_TEXT.get(status, f"status {status}"),
@@ -393,6 +422,12 @@ class Engine:
             stop = "solve_failed"
         events.sort(key=lambda e: (e.time, e.kind == "fall"))
         return events, keep, stop
+
+    def _hard_torque(self) -> float:
+        """A brake or drive torque that can lift a wheel: one decelerating
+        (accelerating) the bicycle at a tenth of g or more (N m)."""
+        b = self.model.params.bicycle
+        return 0.1 * (b.mR + b.mB + b.mH + b.mF) * b.g * b.rR
 
     def _lifted_too_long(self, wheel, lifted, times, limit):
         """The first step at which the wheel has been off the ground (for
@@ -440,7 +475,7 @@ class Engine:
             pacer.frame()
         per_chunk = max(1, int(round(chunk / self.dt)))
         target = self.steps + total
-        while self.steps < target and not self.stopped:
+        while self.steps < target and not self.stopped and not self.finished:
             if pacer is None:
                 self.advance(min(per_chunk, target - self.steps))
             else:

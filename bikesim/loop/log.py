@@ -55,13 +55,16 @@ NAMES = ["time"] + [c for c, _, _ in COLUMNS] + ["events"]
 _S = np.array([i for _, s, i in COLUMNS if s == "s"])
 
 
-def _table(batch, rows):
-    """The logged columns of the chosen step indices (rows x columns)."""
+def _table(batch, rows, extras=()):
+    """The logged columns of the chosen step indices (rows x columns), a
+    rider's extras last."""
     parts = {"s": batch.states, "o": batch.outputs, "u": batch.inputs}
-    out = np.empty((len(rows), len(COLUMNS) + 1))
+    out = np.empty((len(rows), len(COLUMNS) + 1 + len(extras)))
     out[:, 0] = batch.times[rows]
     for j, (_, src, i) in enumerate(COLUMNS, start=1):
         out[:, j] = parts[src][rows, i]
+    for j, name in enumerate(extras, start=len(COLUMNS) + 1):
+        out[:, j] = batch.extras[name][rows]
     return out
 
 
@@ -69,10 +72,12 @@ class _Sampler(Listener):
     """Picks the steps to log (every physics_rate / log_rate steps) and
     collects the events that happened since the previous row."""
 
-    def __init__(self, physics_rate, log_rate):
+    def __init__(self, physics_rate, log_rate, extras=()):
         self.every = max(1, int(round(physics_rate / log_rate)))
         self.count = 0
         self.pending = []
+        self.extras = tuple(extras)
+        self.names = NAMES[:-1] + list(self.extras) + NAMES[-1:]
 
     def on_event(self, event):
         self.pending.append((event.time, event.kind))
@@ -91,11 +96,11 @@ class _Sampler(Listener):
 
 
 class CsvLog(_Sampler):
-    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5):
-        super().__init__(physics_rate, log_rate)
+    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=()):
+        super().__init__(physics_rate, log_rate, extras)
         self.path = pathlib.Path(path)
         self.file = open(self.path, "w", newline="")
-        self.file.write(",".join(NAMES) + "\n")
+        self.file.write(",".join(self.names) + "\n")
         self.file.flush()
         self.flush_interval = flush_interval
         self._flushed = time.monotonic()
@@ -105,7 +110,7 @@ class CsvLog(_Sampler):
         if len(rows) == 0:
             return
         buf = io.StringIO()
-        for row in _table(batch, rows).tolist():
+        for row in _table(batch, rows, self.extras).tolist():
             # events go to the first row at or after them
             here = [k for et, k in self.pending if et <= row[0] + 1e-9]
             if here:
@@ -124,7 +129,7 @@ class CsvLog(_Sampler):
         try:
             if self.pending:
                 t = self.pending[-1][0]
-                self.file.write(repr(float(t)) + "," * len(COLUMNS) + ","
+                self.file.write(repr(float(t)) + "," * (len(self.names) - 2) + ","
                                 + ";".join(k for _, k in self.pending) + "\n")
                 self.pending = []
             self.file.flush()
@@ -138,8 +143,8 @@ class CsvLog(_Sampler):
 class NpzLog(_Sampler):
     """Columns as arrays in a .npz (deterministic: fixed zip timestamps)."""
 
-    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5):
-        super().__init__(physics_rate, log_rate)
+    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=()):
+        super().__init__(physics_rate, log_rate, extras)
         self.path = pathlib.Path(path)
         self.tables = []
         self.event_log = []
@@ -148,7 +153,7 @@ class NpzLog(_Sampler):
     def on_batch(self, batch):
         rows = self.rows(batch)
         if len(rows):
-            self.tables.append(_table(batch, rows))
+            self.tables.append(_table(batch, rows, self.extras))
 
     def on_event(self, event):
         self.event_log.append((event.time, event.kind, event.message))
@@ -159,8 +164,8 @@ class NpzLog(_Sampler):
             return
         self._closed = True
         table = (np.concatenate(self.tables) if self.tables
-                 else np.zeros((0, len(COLUMNS) + 1)))
-        arrays = {name: table[:, j] for j, name in enumerate(NAMES[:-1])}
+                 else np.zeros((0, len(self.names) - 1)))
+        arrays = {name: table[:, j] for j, name in enumerate(self.names[:-1])}
         arrays["event_time"] = np.array([e[0] for e in self.event_log], float)
         arrays["event_kind"] = np.array([e[1] for e in self.event_log], str)
         arrays["event_message"] = np.array([e[2] for e in self.event_log], str)
@@ -195,9 +200,10 @@ def log_format(path, configured: str = "auto", option: str = "log.format") -> st
     return fmt
 
 
-def open_log(path, cfg, fmt: str | None = None):
-    """A CSV or NPZ log at path (fmt from log_format, else worked out here)."""
+def open_log(path, cfg, fmt: str | None = None, extras=()):
+    """A CSV or NPZ log at path (fmt from log_format, else worked out here);
+    extras: a rider's columns (its ``extras``), after the standard ones."""
     fmt = fmt or log_format(path, cfg["log"]["format"])
     cls = NpzLog if fmt == "npz" else CsvLog
     return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
-               cfg["log"]["flush_interval"])
+               cfg["log"]["flush_interval"], extras)

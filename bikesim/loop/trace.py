@@ -58,6 +58,14 @@ CHANNELS = {
     "lateral_force": (core.IN_LATERAL_FORCE, "N", "external push to the right",
                       (-100000.0, 100000.0)),
 }
+# what a rider (bikesim.rider) is asked for: name -> (column of the targets
+# array, unit, description, range); not inputs of the model
+TARGETS = {
+    "target_heading": (0, "rad", "heading for the rider to turn to", (-100.0, 100.0)),
+    "target_lean": (1, "rad", "lean for the rider to hold", (-1.5, 1.5)),
+    "target_speed": (2, "m/s", "speed for the rider to hold", (-50.0, 50.0)),
+    "target_yaw_rate": (3, "rad/s", "yaw rate for the rider to turn at", (-5.0, 5.0)),
+}
 MAX_TIME = 1e6        # s (11.6 days): a trace's times are 0 to this
 # imposed channels: their rate and acceleration come from the interpolant
 DERIVATIVES = {
@@ -89,8 +97,21 @@ class Trace:
 
     @property
     def provides(self) -> set:
-        """The channels this trace commands."""
+        """The channels this trace commands (targets for a rider included)."""
         return set(self.channels)
+
+    def targets(self, t0: float, dt: float, n: int):
+        """What the trace asks of a rider for the steps starting at t0 + k dt
+        (n x 4 in TARGETS' columns, NaN where not given); None if nothing."""
+        given = [name for name in self.channels if name in TARGETS]
+        if not given:
+            return None
+        t = t0 + dt * np.arange(n)
+        out = np.full((n, len(TARGETS)), np.nan)
+        for name in given:
+            vals, how = self.channels[name]
+            out[:, TARGETS[name][0]] = _interpolate(self.times, vals, how, t)[0]
+        return out
 
     @property
     def duration(self) -> float:
@@ -129,7 +150,7 @@ class Trace:
         times = np.frombuffer(values.pop("time"), dtype=float)
         interp = dict(columns)
         channels = {n: (np.frombuffer(v, dtype=float), interp[n])
-                    for n, v in values.items() if n in CHANNELS}
+                    for n, v in values.items() if n in CHANNELS or n in TARGETS}
         modes = {n: np.frombuffer(v, dtype=float) for n, v in values.items()
                  if n in MODE_COLUMNS}
         return cls(path, times, channels, modes, markers)
@@ -142,6 +163,8 @@ class Trace:
         t = t0 + dt * np.arange(n)
         u = np.zeros((n, core.N_INPUT))
         for name, (vals, how) in self.channels.items():
+            if name in TARGETS:
+                continue
             v, d1, d2 = _interpolate(self.times, vals, how, t)
             u[:, CHANNELS[name][0]] = v
             if name in DERIVATIVES:
@@ -224,10 +247,11 @@ def _header(path, line, cells):
         name, _, interp = raw.partition(":")
         name, interp = name.strip(), (interp.strip() or "linear")
         where = f"{path}:{line}: column {col} {raw!r}"
-        if name != "time" and name not in CHANNELS and name not in MODE_COLUMNS:
+        if name != "time" and name not in CHANNELS and name not in MODE_COLUMNS \
+                and name not in TARGETS:
             raise TraceError(
                 f"{where}: unknown channel: expected time, "
-                f"{', '.join(CHANNELS)}, {', '.join(MODE_COLUMNS)}")
+                f"{', '.join(CHANNELS)}, {', '.join(MODE_COLUMNS)}, {', '.join(TARGETS)}")
         if interp not in INTERPOLATIONS:
             raise TraceError(f"{where}: unknown interpolation {interp!r}: "
                              f"expected {', '.join(INTERPOLATIONS)}")
@@ -254,9 +278,10 @@ def _row(path, line, cells, columns, values):
                                  f"{' or '.join(options)}")
             values[name].append(options[cell])
             continue
+        spec = CHANNELS.get(name) or TARGETS.get(name)
         v = number(cell)
         if v is None:
-            unit = CHANNELS[name][1] if name in CHANNELS else "s"
+            unit = spec[1] if spec else "s"
             raise TraceError(f"{where}: {cell}: expected a finite number ({unit})"
                              if _is_float(cell) else
                              f"{where}: {cell!r} is not a number (expected {unit})")
@@ -269,9 +294,9 @@ def _row(path, line, cells, columns, values):
                     f"{where}: {cell} is not after the previous time "
                     f"{values['time'][-1]:g} (time must increase)")
         else:
-            lo, hi = CHANNELS[name][3]
+            lo, hi = spec[3]
             if not lo <= v <= hi:
                 what = " (a brake torque is a magnitude)" if lo == 0 else ""
                 raise TraceError(f"{where}: {cell}: expected {lo:g} to {hi:g} "
-                                 f"{CHANNELS[name][1]}{what}")
+                                 f"{spec[1]}{what}")
         values[name].append(v)

@@ -20,8 +20,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from generated_eom.whipple import (
-    constraint_jacobian, contact, eom, points, potential_energy, vertical_row)
+from generated_eom.whipple import (constraint_jacobian, contact, eom, points,
+                                   potential_energy, vertical_row)
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
@@ -74,6 +74,7 @@ NEWTON_MAX_ITER = 30
 BRAKE_SLIP_RATE = 0.5   # rad/s: brakes act as regularised Coulomb friction
 
 _P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
+P_RR = _P_RR
 
 
 Work = namedtuple("Work", [

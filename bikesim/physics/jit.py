@@ -34,6 +34,23 @@ def _sample():
     return par, work, y, u, inputs, states, outs
 
 
+_EXTRA = []      # entry points of the layers above (the rider's loop)
+
+
+def register(name, dispatcher, call) -> None:
+    """Add a compiled entry point of a layer above the physics to the
+    compile step: call() compiles it with the argument types it is used
+    with."""
+    if all(d is not dispatcher for _, d, _ in _EXTRA):
+        _EXTRA.append((name, dispatcher, call))
+
+
+def sample_arguments():
+    """(par, work, y, u, inputs, states, outs): arguments of the types the
+    stepping loops are called with, for registered entry points."""
+    return _sample()
+
+
 # (what a person would call it, the dispatcher, how to call it)
 def _entry_points():
     par, work, y, u, inputs, states, outs = _sample()
@@ -48,7 +65,7 @@ def _entry_points():
         ("ground check", core.lowest_heights,
          lambda: core.lowest_heights(states, par, heights)),
         ("history reset", core.reset_history, lambda: core.reset_history(work)),
-    )
+    ) + tuple(_EXTRA)
 
 
 def _cached(dispatcher) -> bool:

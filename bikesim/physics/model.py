@@ -247,14 +247,22 @@ class Model:
         len(inputs) if a step failed (its status is in
         outputs[completed, OUT_STATUS]). Continues the multistep history
         when called again on the state it left."""
+        return self.simulate_with(core.simulate, state, inputs, dt)
+
+    def simulate_with(self, loop, state: State, inputs: np.ndarray, dt: float,
+                      *extra):
+        """simulate() through another compiled stepping loop that takes the
+        same first arguments, ``loop(y, inputs, par, dt, states, outs, work,
+        method, *extra)`` and returns the steps completed: a controller in
+        the loop (``bikesim.rider``). inputs may be changed by it in place."""
         inputs = np.ascontiguousarray(inputs, dtype=np.float64)
         n = inputs.shape[0]
         states = np.full((n + 1, core.N_STATE), np.nan)
         outs = np.full((n, core.N_OUT), np.nan)
         if self._last is None or not np.array_equal(self._last, state.vector):
             core.reset_history(self._work)
-        done = core.simulate(state.vector, inputs, self.par, dt, states, outs,
-                             self._work, self._method)
+        done = loop(state.vector, inputs, self.par, dt, states, outs,
+                    self._work, self._method, *extra)
         self._last = state.vector.copy() if done == n else None
         state.t += done * dt
         return states, outs, done

@@ -115,12 +115,14 @@ class App:
     def __init__(self, model, cfg, size=(1280, 720), samples=None,
                  camera="chase", fullscreen=False, markers=(), source=None,
                  captions=None, device=None, profile=None, imu=None,
-                 force_feedback=False):
+                 force_feedback=False, rider=None):
         """source: an input source to ride from instead of the keyboard (a
         demo's trace); captions: a bikesim.teach.demos.Demo whose captions show;
         device (index or name) and profile (file): a wheel/joystick/pad in
         front of the keyboard; imu: a game controller whose motion sensors
-        lean the upper body; force_feedback: rumble the steer torque."""
+        lean the upper body; force_feedback: rumble the steer torque;
+        rider: a bikesim.rider Rider in the loop (what the keys give adds to
+        what it gives)."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -148,7 +150,7 @@ class App:
         self.captions = captions
         if getattr(source, "markers", None):
             self.renderer.markers = [np.asarray(m, float) for m in source.markers]
-        self.engine = Engine(model, cfg, self.source)
+        self.engine = Engine(model, cfg, self.source, rider=rider)
         self.latest = _Latest(self.engine.state.vector)
         self.engine.listeners.append(self.latest)
         self.pacer = Pacer(self.engine.dt, time.monotonic,
@@ -353,6 +355,8 @@ class App:
         from bikesim.render.scene import Renderer
         self.model = Model(params, integrator=self.model.integrator)
         self.engine.model = self.model
+        if self.engine.rider is not None:
+            self.engine.rider.retune(self.model)     # gains for the new bicycle
         self.renderer = Renderer(self.ctx, params, self.size, self._samples,
                                  self._markers or self.renderer.markers)
         from bikesim.render.camera import Camera

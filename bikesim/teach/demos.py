@@ -26,6 +26,8 @@ class Demo:
     duration: float
     captions: tuple              # (start s, end s, text)
     check: object = field(repr=False)   # f(times, states, outputs) -> (ok, text)
+    rider: str = ""              # a rider controller in the loop (bikesim.rider)
+    path: str = ""               # the path it follows (config/paths), started on
 
 
 def _peaks(t, lean, t0, t1):
@@ -100,6 +102,29 @@ def _two_mass_skate(t, y, o):
                 "negative trail" if ok else "it did not recover")
 
 
+def _lane_change(t, y, o):
+    from bikesim.world.path import load
+    path = load("lane_change")
+    off = np.array([abs(path.nearest(x, yy)[1]) for x, yy in
+                    zip(y[::10, core.X], y[::10, core.Y])])
+    lean = np.degrees(np.abs(y[:, core.LEAN])).max()
+    ok = off.max() < 0.25 and abs(y[-1, core.Y] - 3.0) < 0.1
+    return ok, (f"the rider changed lane 3 m to the right, never more than "
+                f"{100 * off.max():.1f} cm off the path, leaning up to {lean:.1f} "
+                "degrees" if ok else f"it left the path by {off.max():.2f} m")
+
+
+def _balance_slow(t, y, o):
+    lean = y[:, core.LEAN]
+    peak = _peaks(t, lean, 1.0, 4.0)
+    end = _peaks(t, lean, t[-1] - 1.0, t[-1] + 1)
+    ok = t[-1] > 9.9 and peak > math.radians(0.5) and end < math.radians(0.2)
+    return ok, (f"the push leaned it {math.degrees(peak):.1f} degrees; the rider's "
+                f"steering brought it back ({math.degrees(end):.2f} degrees at the "
+                "end) at a speed where it cannot balance itself" if ok
+                else "the rider did not keep it up")
+
+
 PUSH = "time,lateral_force:hold\n0,0\n1.0,{f}\n1.2,0\n{end},0\n"
 
 DEMOS = {d.name: d for d in (
@@ -145,6 +170,18 @@ DEMOS = {d.name: d for d in (
          ((0.0, 1.5, "a two-mass skate: wheels with no spin inertia, negative trail"),
           (1.5, 12.0, "started with a lean rate, it recovers anyway (Kooijman et al. 2011)")),
          _two_mass_skate),
+    Demo("balance_slow", "A rider balancing at 2 m/s",
+         ("initial.speed=2.0",), PUSH.format(f=100, end=10), 10.0,
+         ((0.0, 1.0, "2 m/s: far below the weave speed; hands off it falls in seconds"),
+          (1.0, 1.2, "a 100 N push to the right..."),
+          (1.2, 10.0, "...the LQR rider steers into the fall and holds it up")),
+         _balance_slow, rider="balance"),
+    Demo("lane_change", "A lane change at 5 m/s",
+         ("initial.speed=5.0",), "time,lateral_force\n0,0\n17,0\n", 17.0,
+         ((0.0, 4.0, "5 m/s along a lane; the rider looks 1.5 s ahead"),
+          (4.0, 9.0, "a 3 m lane change to the right: it steers left first, then leans in"),
+          (9.0, 17.0, "...and settles in the new lane")),
+         _lane_change, rider="path", path="lane_change"),
 )}
 
 

@@ -1,0 +1,157 @@
+"""A rider: one of the controllers, with its gains, limits, targets and
+human-like options, plugged into the engine between the input source and
+the model step (``Engine(..., rider=Rider(...))``).
+
+The engine calls ``simulate(model, state, inputs, dt, targets)`` in place of
+the model's own; it runs the compiled loop of ``bikesim.rider.kernel``. What
+the rider gives adds to what the source gives (a person's steer torque on
+top of the balance controller's: an assist); a speed it holds sets the
+drive and brake torques. ``extras`` name the quantities it logs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bikesim.rider import kernel as K
+from bikesim.rider.design import DesignError, Tuning, design
+
+MODES = {"balance": K.BALANCE, "heading": K.HEADING, "path": K.PATH}
+TARGET_NAMES = ("target_heading", "target_lean", "target_speed", "target_yaw_rate")
+
+
+class RiderError(ValueError):
+    """A rider that cannot ride as asked: the message says why."""
+
+
+class Rider:
+    def __init__(self, model, mode: str, tuning: Tuning | None = None, path=None,
+                 speed: float | None = None, heading: float | None = None):
+        """mode: balance, heading or path (then ``path``, a
+        bikesim.world.path.Path); speed: the speed to hold (m/s; None: do
+        not hold one); heading: the heading to hold when no target comes
+        (rad; None: the heading at the start)."""
+        if mode not in MODES:
+            raise RiderError(f"rider {mode!r}: expected one of {', '.join(MODES)}")
+        if mode == "path" and path is None:
+            raise RiderError("the path rider needs a path (--path FILE)")
+        self.mode = mode
+        self.tuning = tuning or Tuning()
+        self.path = path if mode == "path" else None
+        self.speed = speed
+        self.heading = heading
+        self.finished = False
+        self.extras = (("path_error", "path_progress") if self.path is not None else ()) \
+            + ("target_lean", "target_speed")
+        self._columns = [{"path_error": K.X_PATH_ERROR, "path_progress": K.X_PATH_PROGRESS,
+                          "target_lean": K.X_TARGET_LEAN,
+                          "target_speed": K.X_TARGET_SPEED}[n] for n in self.extras]
+        self.retune(model)
+        self.reset()
+
+    # --- gains and parameters
+    def retune(self, model):
+        """(Re)design the gains for this model (a parameter changed)."""
+        t = self.tuning
+        try:
+            g = self.gains = design(model, t)
+        except DesignError as e:
+            raise RiderError(str(e)) from None
+        w, c, lam, grav, rR = g.bicycle
+        rp = np.zeros(K.N_P)
+        rp[K.P_MODE] = MODES[self.mode]
+        rp[K.P_TC] = 1.0 / t.control_rate
+        rp[K.P_RR], rp[K.P_W], rp[K.P_C] = rR, w, c
+        rp[K.P_COSLAM], rp[K.P_G] = math.cos(lam), grav
+        rp[K.P_V0], rp[K.P_DV], rp[K.P_NS] = g.speeds[0], t.speed_step, len(g.speeds)
+        rp[K.P_MAX_TORQUE], rp[K.P_MAX_LEAN] = t.max_steer_torque, t.max_lean
+        rp[K.P_HEADING_GAIN], rp[K.P_MAX_LAT] = t.heading_gain, t.max_lateral_accel
+        rp[K.P_MAX_YAW_RATE] = t.max_yaw_rate
+        rp[K.P_KP_SPEED], rp[K.P_KI_SPEED] = t.speed_gain, t.speed_integral_gain
+        rp[K.P_MAX_STEER] = t.max_steer
+        rp[K.P_HEADING_DAMPING] = t.heading_damping
+        rp[K.P_SPEED_LEAN] = t.speed_gain_lean
+        b = model.params.bicycle
+        rp[K.P_INERTIA] = (b.mR + b.mB + b.mH + b.mF + b.IRyy / b.rR ** 2
+                           + b.IFyy / b.rF ** 2) * b.rR     # kg m: torque per acceleration
+        rp[K.P_MAX_DRIVE], rp[K.P_MAX_BRAKE] = t.max_drive_torque, t.max_brake_torque
+        rp[K.P_FRONT_SHARE] = t.front_brake_share
+        rp[K.P_SPEED] = np.nan if self.speed is None else self.speed
+        rp[K.P_HEADING] = np.nan if self.heading is None else self.heading
+        rp[K.P_LAG] = t.neuromuscular_lag
+        rp[K.P_DELAY] = int(round(t.reaction_delay * t.control_rate))
+        if self.path is not None:
+            from bikesim.world.path import DS
+            p = self.path
+            rp[K.P_CLOSED], rp[K.P_LENGTH] = float(p.closed), p.length
+            rp[K.P_DS], rp[K.P_N_PATH] = DS, len(p.s)
+            self._path_arrays = (p.x, p.y, p.heading, p.curvature)
+        else:
+            z = np.zeros(1)
+            rp[K.P_DS], rp[K.P_N_PATH], rp[K.P_LENGTH] = 1.0, 1, 1.0
+            self._path_arrays = (z, z, z, z)
+        self.rp = rp
+        self.ring = np.zeros((int(rp[K.P_DELAY]) + 1, 3))
+
+    def reset(self):
+        """Forget integrators, delays and progress (the engine's reset)."""
+        self.rs = np.zeros(K.N_S)
+        self.rs[K.S_TARGET_SPEED] = np.nan
+        self.ring[:] = 0.0
+        self.finished = False
+        self._started = False
+
+    def _start(self, state, dt):
+        """At the first step: the control period in steps, the heading to
+        hold, where on the path the bicycle is."""
+        self.rp[K.P_EVERY] = max(1, int(round(1.0 / (self.tuning.control_rate * dt))))
+        if self.heading is None:
+            self.rp[K.P_HEADING] = state.yaw
+        if self.path is not None:
+            s, _ = self.path.nearest(state.x, state.y)
+            self.rs[K.S_INDEX] = min(max(int(s / self.rp[K.P_DS]), 0),
+                                     len(self.path.s) - 1)
+        self._started = True
+
+    # --- the engine's side
+    def simulate(self, model, state, inputs, dt, targets=None):
+        """(states, outputs, completed, extras) for the steps of inputs
+        (which are changed to what was applied)."""
+        if not self._started:
+            self._start(state, dt)
+        n = inputs.shape[0]
+        if targets is None:
+            targets = np.full((n, K.N_TARGETS), np.nan)
+        extras = np.zeros((n, K.N_EXTRAS))
+        g = self.gains
+        states, outs, done = model.simulate_with(
+            K.simulate_ridden, state, inputs, dt,
+            np.ascontiguousarray(targets, dtype=np.float64), self.rp, self.rs, self.ring,
+            g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras)
+        self.finished = bool(self.rs[K.S_FINISHED])
+        return states, outs, done, {name: extras[:, col] for name, col
+                                    in zip(self.extras, self._columns)}
+
+    @property
+    def steer_torque(self) -> float:
+        """The steer torque it applies now (N m)."""
+        return float(self.rs[K.S_APPLIED])
+
+
+def targets_of(source, t0, dt, n):
+    """The targets a source commands for n steps (n x 4, NaN where none)."""
+    fn = getattr(source, "targets", None)
+    return fn(t0, dt, n) if fn is not None else None
+
+
+def from_config(model, cfg, mode, path=None, speed=None):
+    """A rider from the [rider] section; speed: None holds the configured
+    target (\"initial\": the initial speed), a number holds that."""
+    table = cfg["rider"]
+    if speed is None:
+        aim = table["target_speed"]
+        speed = cfg["initial"]["speed"] if aim == "initial" else (
+            None if aim == "none" else float(aim))
+    return Rider(model, mode, Tuning.from_config(table), path, speed)
