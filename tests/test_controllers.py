@@ -39,6 +39,11 @@ class Recorder(Listener):
     def outputs(self, i):
         return np.concatenate([b.outputs[:, i] for b in self.batches])
 
+    @property
+    def output_times(self):
+        """The times of the steps that have outputs."""
+        return np.concatenate([b.times[b.output_steps] for b in self.batches])
+
     def extra(self, name):
         return np.concatenate([b.extras[name] for b in self.batches])
 
@@ -240,7 +245,7 @@ def test_paths_on_every_shipped_bicycle(bike):
 def test_a_target_speed_is_held_within_5_cm_s_after_3_s(tmp_path):
     src = trace(tmp_path, "time,target_speed:hold\n0,4\n1,6\n8,6\n8.01,3\n14,3\n")
     result, rec, _ = ride("balance", 4.0, source=src, seconds=14)
-    v, t = rec.outputs(core.OUT_SPEED), rec.times
+    v, t = rec.outputs(core.OUT_SPEED), rec.output_times
     assert np.abs(v[(t >= 4.0) & (t < 8.0)] - 6.0).max() < 0.05
     assert np.abs(v[t >= 11.01] - 3.0).max() < 0.05
     assert np.abs(rec.states(core.LEAN)).max() < math.radians(0.5)   # balance untouched

@@ -120,8 +120,9 @@ class Steps(Listener):
         self.rows = []
 
     def on_batch(self, batch):
-        self.rows.append((batch.times.copy(), batch.states.copy(), batch.outputs.copy(),
-                          batch.inputs.copy()))
+        k = batch.output_steps          # the steps that have outputs
+        self.rows.append((batch.times[k].copy(), batch.states[k].copy(),
+                          batch.outputs.copy(), batch.inputs[k].copy()))
 
     def get(self, i):
         return np.concatenate([r[i] for r in self.rows])

@@ -292,3 +292,12 @@ def test_ten_seconds_in_the_window_with_the_wheel_unplugged_every_second():
     # time stood still while unplugged and went on while plugged: about half
     assert 3.0 < res["t"] < 7.0, res
     assert res["paused"] > 10 and res["riding"] > 10
+
+
+def test_a_long_ridden_and_logged_run_holds_its_memory(tmp_path):
+    from bikesim.cli.bench import soak
+    rows = soak(240.0, every=60.0, out=tmp_path, say=lambda text: None)
+    assert len(rows) == 4 and rows[-1][0] == pytest.approx(240.0)
+    # the Python heap after the first minute stays where it was
+    assert rows[-1][3] - rows[0][3] < 0.5
+    assert (tmp_path / "soak.csv").stat().st_size > 1e6

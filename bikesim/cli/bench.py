@@ -19,10 +19,14 @@ from bikesim.physics import core
 from bikesim.physics.model import Inputs, Model
 
 
-@njit(cache=True)
+@njit(**core.HOT)
 def _rhs_loop(n, y, u, par, dy, out, want_out, work):
+    trig, wi, loads, red = work.trig, work.wi, work.loads, work.red
     for _ in range(n):
-        core.rhs(y, u, par, dy, out, want_out, work)
+        if want_out:
+            core.outputs(y, u, par, out, work)
+        else:
+            core.rhs(y, u, par, dy, trig, wi, loads, red)
 
 
 def _best(fn, repeats):
@@ -34,16 +38,20 @@ def _best(fn, repeats):
     return best
 
 
-def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4")):
+def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4"), output_every=0):
+    """Best time per step of a ride at 1 kHz for each integrator: the state
+    alone (output_every=0), or with the outputs (contact forces, energy,
+    torques) every output_every-th step."""
     n = int(round(seconds / dt))
+    every = output_every or n + 1
     rows = []
     for name in integrators:
         model = Model(integrator=name)
         inputs = np.tile(Inputs(steer_torque=0.1).as_array(), (n, 1))
-        model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs[:10], dt)
+        model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs[:10], dt, every)
 
         def ride():
-            model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs, dt)
+            model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs, dt, every)
         t = _best(ride, repeats)
         rows.append((name, t / n * 1e6, dt / (t / n)))
     model = Model()
@@ -119,6 +127,52 @@ def rider_benchmark(seconds=60.0, repeats=3):
             (("no rider", plain), ("balance rider", balance), ("path rider", path))]
 
 
+def soak(seconds=3600.0, every=300.0, out=None, say=print):
+    """Ride the figure eight with the path rider and a 100 Hz CSV log for
+    `seconds` of simulated time; the process's resident memory and the
+    Python heap (tracemalloc) every `every` simulated seconds. Returns the
+    rows (sim time, wall time, RSS MB, heap MB)."""
+    import pathlib
+    import resource
+    import tempfile
+    import tracemalloc
+
+    from bikesim.loop import config
+    from bikesim.loop.engine import Engine, ZeroSource
+    from bikesim.loop.log import open_log
+    from bikesim.rider.rider import from_config
+    from bikesim.world.path import load
+
+    def rss_mb():
+        for line in open("/proc/self/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+    eight = load("figure_eight")
+    cfg = config.load(sets=["initial.speed=5"])
+    cfg["initial"]["x"], cfg["initial"]["y"], cfg["initial"]["heading"] = eight.start
+    model = Model()
+    out = pathlib.Path(out or tempfile.mkdtemp()) / "soak.csv"
+    rider = from_config(model, cfg, "path", eight)
+    log = open_log(out, cfg, extras=rider.extras)
+    engine = Engine(model, cfg, ZeroSource(), [log], rider=rider)
+    tracemalloc.start()
+    rows = []
+    t0 = time.perf_counter()
+    while engine.t < seconds - 1e-9 and not engine.stopped:
+        engine.run(min(every, seconds - engine.t))
+        heap = tracemalloc.get_traced_memory()[0] / 1e6
+        rows.append((engine.t, time.perf_counter() - t0, rss_mb(), heap))
+        say(f"  t = {engine.t:7.0f} s  wall {rows[-1][1]:6.1f} s  RSS {rows[-1][2]:6.1f} MB  "
+            f"Python heap {heap:5.2f} MB")
+    engine.close()
+    tracemalloc.stop()
+    say(f"  log {out}: {out.stat().st_size / 1e6:.0f} MB; the ride "
+        f"{'stopped: ' + engine.stopped if engine.stopped else 'went on without a fall'}")
+    return rows
+
+
 def render_benchmark(size=(1280, 720), frames=60):
     """Per-frame cost of the default scene drawn offscreen (chase camera,
     HUD, tracks) with and without 4x MSAA, and the physics of one 60 Hz
@@ -170,17 +224,30 @@ def main(argv=None):
     ap.add_argument("--ride", action="store_true",
                     help="also time a 60 s headless ride through the engine "
                     "with logging")
+    ap.add_argument("--soak", type=float, metavar="SECONDS",
+                    help="only ride the figure eight with the path rider and a CSV "
+                    "log this long (simulated s), reporting memory as it goes")
     args = ap.parse_args(argv)
+    if args.soak:
+        print(f"soak: {args.soak:g} s on the figure eight, path rider, CSV log at 100 Hz")
+        rows = soak(args.soak)
+        if len(rows) > 1:
+            print(f"memory from the first report to the last: RSS "
+                  f"{rows[-1][2] - rows[0][2]:+.1f} MB, Python heap "
+                  f"{rows[-1][3] - rows[0][3]:+.2f} MB")
+        return 0
     t0 = time.perf_counter()
     Model()
     print(f"model ready in {time.perf_counter() - t0:.2f} s "
           "(compiles once, then numba's cache)")
     rows, rhs_cost = run(args.seconds, repeats=args.repeats)
+    sampled, _ = run(args.seconds, repeats=args.repeats, output_every=10)
     print(f"{args.seconds:g} s rides at 1 kHz, best of {args.repeats}:")
-    for name, us, factor in rows:
-        print(f"  {name}: {us:6.3f} us/step  {factor:7.0f} x real time")
+    for (name, us, factor), (_, us10, factor10) in zip(rows, sampled):
+        print(f"  {name}: {us:6.3f} us/step  {factor:7.0f} x real time; with the "
+              f"outputs at 100 Hz {us10:6.3f} us/step  {factor10:6.0f} x")
     print(f"  one RHS evaluation: {rhs_cost[False]:.3f} us "
-          f"({rhs_cost[True]:.3f} us with contact forces, torques, energy)")
+          f"(the outputs, contact forces, torques, energy: {rhs_cost[True]:.3f} us)")
     if args.render:
         renderer, rows = render_benchmark()
         print(f"scene at 1280x720 on {renderer} (median of 60 frames):")

@@ -228,7 +228,7 @@ class _Printer:
                 continue
             self._events_until(t)
             self.next += self.every
-            y, o = batch.states[k], batch.outputs[k]
+            y, o = batch.states[k], batch.output_at(k)
             print(f"{t:6.2f} {o[core.OUT_SPEED]:9.3f} "
                   f"{math.degrees(y[core.LEAN]):9.3f} "
                   f"{math.degrees(y[core.STEER]):9.3f} "

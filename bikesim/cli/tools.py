@@ -56,7 +56,8 @@ def cmd_bench(args) -> int:
     jit.prepare(say)
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
                   + (["--ride"] if args.ride else [])
-                  + (["--render"] if args.render else []))
+                  + (["--render"] if args.render else [])
+                  + (["--soak", str(args.soak)] if args.soak else []))
 
 
 def register(sub, common) -> None:
@@ -72,4 +73,7 @@ def register(sub, common) -> None:
                    "ride through the engine with logging")
     b.add_argument("--render", action="store_true", help="also the 3D scene's "
                    "frame time at 1280x720")
+    b.add_argument("--soak", type=number(0.0, 86400.0, lo_open=True, unit="s"),
+                   metavar="SECONDS", help="only a soak: the path rider on the figure "
+                   "eight with a CSV log this long, memory reported as it goes")
     b.set_defaults(func=cmd_bench)

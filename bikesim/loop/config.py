@@ -71,6 +71,7 @@ SCHEMA = {
     "events": {"fall_lean": _num(0.0, 1.5707963267948966, lo_open=True),
                "friction": _num(0.0, 10.0, lo_open=True),
                "lift_off_time": _num(0.0, 1.0, lo_open=True),
+               "check_rate": _num(1.0, 100000.0),
                "on_fall": _choice("stop", "reset")},
     "log": {"rate": _num(0.0, 100000.0, lo_open=True),
             "format": _choice("auto", "csv", "npz"),
@@ -116,6 +117,9 @@ def _check_together(cfg: dict, source: str) -> None:
     if rider["control_rate"] > cfg["physics"]["rate"]:
         raise ConfigError(f"{source}: rider.control_rate = {rider['control_rate']:g} Hz "
                           f"is above physics.rate = {cfg['physics']['rate']:g} Hz")
+    if cfg["events"]["check_rate"] > cfg["physics"]["rate"]:
+        raise ConfigError(f"{source}: events.check_rate = {cfg['events']['check_rate']:g} "
+                          f"Hz is above physics.rate = {cfg['physics']['rate']:g} Hz")
     if cfg["log"]["rate"] > cfg["physics"]["rate"]:
         raise ConfigError(
             f"{source}: log.rate = {cfg['log']['rate']:g} Hz is above "

@@ -41,13 +41,27 @@ class Event:
 @dataclass
 class Batch:
     """Consecutive steps: times (n), states at each step's start (n x
-    N_STATE), their inputs (n x N_INPUT) and outputs (n x N_OUT)."""
+    N_STATE), their inputs (n x N_INPUT); the outputs (m x N_OUT) of the
+    steps output_steps (m indices into the n: every engine.output_every-th
+    step, and the steps of events), which cost more than a step and are
+    computed only where they are used."""
     times: np.ndarray
     states: np.ndarray
     inputs: np.ndarray
     outputs: np.ndarray
     events: list
     extras: dict = field(default_factory=dict)   # a rider's logged values (n each)
+    output_steps: np.ndarray = None
+
+    def __post_init__(self):
+        if self.output_steps is None:             # outputs of every step
+            self.output_steps = np.arange(len(self.times))
+
+    def output_at(self, k) -> np.ndarray:
+        """The outputs of step k, or of the latest step before it that has
+        them."""
+        j = max(0, int(np.searchsorted(self.output_steps, k, side="right")) - 1)
+        return self.outputs[j]
 
 
 class Listener:
@@ -156,6 +170,16 @@ class RunResult:
     dropped_time: float = 0.0
 
 
+def output_cadence(cfg) -> int:
+    """Steps between outputs: the log's rows and the event checks
+    (events.check_rate: a lift-off or skid is caught within 1/check_rate s)
+    both fall on them."""
+    rate = cfg["physics"]["rate"]
+    log_every = max(1, int(round(rate / cfg["log"]["rate"])))
+    check_every = max(1, int(round(rate / cfg["events"]["check_rate"])))
+    return math.gcd(log_every, check_every)
+
+
 class Engine:
     """Steps a Model from an input source, publishing to listeners.
 
@@ -170,6 +194,7 @@ class Engine:
         self.source = source
         self.rider = rider
         self.finished = False            # the rider reached the end of its path
+        self.output_every = output_cadence(cfg)
         self.listeners = list(listeners)
         self.dt = 1.0 / cfg["physics"]["rate"]
         self.t = 0.0
@@ -294,23 +319,27 @@ class Engine:
         while n > 0 and not self.stopped and not self.finished:
             u = self._inputs(n)
             extras = {}
+            every = self.output_every
+            phase = self.steps % every
             if self.rider is None:
-                states, outs, done = self.model.simulate(self.state, u, self.dt)
+                states, outs, done = self.model.simulate(self.state, u, self.dt,
+                                                         every, phase)
             else:
                 targets = getattr(self.source, "targets", None)
                 states, outs, done, extras = self.rider.simulate(
                     self.model, self.state, u, self.dt,
-                    targets(self.t, self.dt, n) if targets else None)
+                    targets(self.t, self.dt, n) if targets else None, every, phase)
                 if self.rider.finished:
                     self.finished = True
-            events, keep, stop = self._detect(states, outs, done, u)
+            rows = np.arange((-phase) % every, done, every)
+            events, keep, stop, rows = self._detect(states, outs, done, u, rows)
             for e in events:           # first, so a batch's rows see them
                 self._emit(e)
                 found.append(e)
             if keep > 0:
                 times = self.t + self.dt * np.arange(keep)
-                batch = Batch(times, states[:keep], u[:keep], outs[:keep],
-                              events, {k: v[:keep] for k, v in extras.items()})
+                batch = Batch(times, states[:keep], u[:keep], outs[rows], events,
+                              {k: v[:keep] for k, v in extras.items()}, rows)
                 for listener in self.listeners:
                     listener.on_batch(batch)
             self.t += keep * self.dt
@@ -330,8 +359,11 @@ class Engine:
                 self.state = State(states[keep].copy(), self.t)
         return found
 
-    def _detect(self, states, outs, done, u):
-        """Events in a simulated batch: (events, steps to keep, stop).
+    def _detect(self, states, outs, done, u, rows):
+        """Events in a simulated batch: (events, steps to keep, stop, the
+        steps with outputs to publish). rows: the steps whose outputs were
+        computed; lift-off and skid are checked on them, falls on every
+        step (a fall's step gets its outputs computed here).
 
         A fall is a lean beyond events.fall_lean, a body part below the
         ground, or a wheel pulled off the ground (normal force < 0: the
@@ -359,11 +391,14 @@ class Engine:
                    "below the ground")
             fall = (k, why, {"lean": float(lean[k]),
                              "lowest_height": float(heights[k])})
+        o_all = outs[rows]
+        t_rows = times[rows]
         for wheel, n_idx in (("rear", core.OUT_REAR_NORMAL),
                              ("front", core.OUT_FRONT_NORMAL)):
-            k = self._lifted_too_long(wheel, outs[:n_ok, n_idx] < 0.0, times,
+            j = self._lifted_too_long(wheel, o_all[:, n_idx] < 0.0, t_rows,
                                       ev_cfg["lift_off_time"])
-            if k is not None and (fall is None or k < fall[0]):
+            if j is not None and (fall is None or rows[j] < fall[0]):
+                k = int(rows[j])
                 # braking lifts the rear wheel (over the bars), driving the
                 # front one (a wheelie); otherwise a wheel leaves the ground
                 # as the bicycle falls over
@@ -371,7 +406,7 @@ class Engine:
                 if wheel == "rear" and u[k, core.IN_BRAKE_FRONT] > hard \
                         and abs(lean[k]) < SIDEWAYS_LEAN:
                     what = "over the bars"
-                elif wheel == "front" and outs[k, core.OUT_DRIVE_TORQUE] > hard \
+                elif wheel == "front" and o_all[j, core.OUT_DRIVE_TORQUE] > hard \
                         and abs(lean[k]) < SIDEWAYS_LEAN:
                     what = "a wheelie"
                 elif abs(lean[k]) >= SIDEWAYS_LEAN:
@@ -380,15 +415,19 @@ class Engine:
                     what = f"lost a wheel (lean {math.degrees(lean[k]):.0f} degrees)"
                 fall = (k, f"{what}: the {wheel} wheel stayed off the ground for "
                            f"{1e3 * ev_cfg['lift_off_time']:.0f} ms (normal force "
-                           f"{outs[k, n_idx]:.0f} N)",
+                           f"{o_all[j, n_idx]:.0f} N)",
                         {"wheel": wheel, "lean": float(lean[k]),
-                         "normal": float(outs[k, n_idx])})
+                         "normal": float(o_all[j, n_idx])})
         if fall is not None:
             k, why, values = fall
             events.append(Event(times[k], "fall", why, values))
             keep = k + 1
             stop = "fall"
-        o = outs[:keep]
+            if not np.any(rows == k):       # the fall's step gets a log row
+                outs[k] = self.model.outputs_at(states[k], u[k])
+                rows = np.union1d(rows[rows < k], [k]).astype(np.int64)
+        rows = rows[rows < keep]
+        o = outs[rows]
         mu = ev_cfg["friction"]
         for wheel, n_idx, l_idx in (
                 ("rear", core.OUT_REAR_NORMAL, core.OUT_REAR_LATERAL),
@@ -406,12 +445,12 @@ class Engine:
                 key = (kind, wheel)
                 prev = self._conditions.get(key, False)
                 starts = np.flatnonzero(mask & ~np.concatenate(([prev], mask[:-1])))
-                for k in starts:
+                for j in starts:
                     events.append(Event(
-                        self.t + k * self.dt, kind,
-                        text.format(n=normal[k], r=ratio[k], mu=mu, w=wheel),
-                        {"wheel": wheel, "normal": float(normal[k]),
-                         "lateral": float(lateral[k])}))
+                        self.t + rows[j] * self.dt, kind,
+                        text.format(n=normal[j], r=ratio[j], mu=mu, w=wheel),
+                        {"wheel": wheel, "normal": float(normal[j]),
+                         "lateral": float(lateral[j])}))
                 if len(mask):
                     self._conditions[key] = bool(mask[-1])
         if done < len(u) and stop is None and not self.finished:
@@ -421,7 +460,7 @@ class Engine:
                                 {"status": status}))
             stop = "solve_failed"
         events.sort(key=lambda e: (e.time, e.kind == "fall"))
-        return events, keep, stop
+        return events, keep, stop, rows
 
     def _hard_torque(self) -> float:
         """A brake or drive torque that can lift a wheel: one decelerating

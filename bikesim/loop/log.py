@@ -58,11 +58,15 @@ _S = np.array([i for _, s, i in COLUMNS if s == "s"])
 def _table(batch, rows, extras=()):
     """The logged columns of the chosen step indices (rows x columns), a
     rider's extras last."""
-    parts = {"s": batch.states, "o": batch.outputs, "u": batch.inputs}
+    # the outputs exist at batch.output_steps, which the sampler's rows are
+    # among (log rows and event steps get outputs)
+    at = np.searchsorted(batch.output_steps, rows)
+    parts = {"s": (batch.states, rows), "o": (batch.outputs, at), "u": (batch.inputs, rows)}
     out = np.empty((len(rows), len(COLUMNS) + 1 + len(extras)))
     out[:, 0] = batch.times[rows]
     for j, (_, src, i) in enumerate(COLUMNS, start=1):
-        out[:, j] = parts[src][rows, i]
+        table, index = parts[src]
+        out[:, j] = table[index, i]
     for j, name in enumerate(extras, start=len(COLUMNS) + 1):
         out[:, j] = batch.extras[name][rows]
     return out

@@ -20,12 +20,21 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from generated_eom.whipple import (constraint_jacobian, contact, eom, points,
-                                   potential_energy, vertical_row)
+from generated_eom.whipple import (BRAKE_SLIP_RATE, constraint_jacobian, contact,
+                                   contact_of_trig, eom, points, potential_energy,
+                                   reduced, vertical_row)
+
+# The stepping path is compiled without numba's reference counting: it
+# allocates nothing and every array it touches is owned by its caller, and
+# the atomic count updates on the array views of a step cost more than a
+# third of it (measured 3.1 -> 1.9 us per RK4 step). `_nrt` is numba's own
+# switch for that (see numba/numba#2345); lowest_heights, which allocates,
+# keeps the counting.
+HOT = dict(cache=True, _nrt=False, error_model="numpy")
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "4dcd64ba56e56cd8"
+GENERATED_FINGERPRINT = "1bb186718e579a57"
 
 # --- state vector y
 X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
@@ -71,7 +80,7 @@ NEWTON_TOL = 1e-13      # m; residuals of the contact constraints
 # the step crossed a singular configuration and its result is not trusted.
 DRIFT_LIMIT = 1e-7      # rad
 NEWTON_MAX_ITER = 30
-BRAKE_SLIP_RATE = 0.5   # rad/s: brakes act as regularised Coulomb friction
+SETTLED_STEP = 1e-9     # rad: a Newton update this small leaves a round-off residual
 
 _P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
 P_RR = _P_RR
@@ -81,7 +90,7 @@ Work = namedtuple("Work", [
     "q", "w", "M", "F", "D", "gamma", "B", "ca", "M4", "F4",
     "acc", "vrow", "r", "lam", "wd", "loads", "sol", "A", "fidx", "c",
     "Df", "pf", "MB", "hist", "hist_info", "trig",
-    "scratch", "k", "yt", "ystart"])
+    "scratch", "k", "yt", "ystart", "wi", "red", "dyo", "trig0"])
 
 
 def make_work():
@@ -96,12 +105,13 @@ def make_work():
         loads=np.zeros(6), sol=np.zeros(3), A=np.zeros((3, 3)),
         fidx=np.zeros(3, np.int64), c=np.zeros(9), scratch=np.zeros(6),
         Df=np.zeros((4, 4)), pf=np.zeros(4, np.int64), MB=np.zeros((10, 4)),
-        hist=np.zeros((N_STATE, 3)), hist_info=np.zeros(4), trig=np.zeros(10),
+        hist=np.zeros((N_STATE, 3)), hist_info=np.zeros(9), trig=np.zeros(12),
         k=np.zeros((N_STATE, 4)), yt=np.zeros(N_STATE),
-        ystart=np.zeros(N_STATE))
+        ystart=np.zeros(N_STATE), wi=np.zeros(4), red=np.zeros(24),
+        dyo=np.zeros(N_STATE), trig0=np.zeros(12))
 
 
-@njit(cache=True)
+@njit(**HOT)
 def lu_factor(A, piv, n):
     """In-place LU with partial pivoting; returns False if singular."""
     for k in range(n):
@@ -129,7 +139,7 @@ def lu_factor(A, piv, n):
     return True
 
 
-@njit(cache=True)
+@njit(**HOT)
 def lu_solve(A, piv, b, n):
     """Solve A x = b in place (A from lu_factor)."""
     for k in range(n):
@@ -150,7 +160,7 @@ def lu_solve(A, piv, b, n):
         b[i] = s / A[i, i]
 
 
-@njit(cache=True)
+@njit(**HOT)
 def lu_solve_transposed(A, piv, b, n):
     """Solve A^T x = b in place (A from lu_factor, P A = L U)."""
     # U^T z = b
@@ -174,7 +184,7 @@ def lu_solve_transposed(A, piv, b, n):
             b[p] = tmp
 
 
-@njit(cache=True)
+@njit(**HOT)
 def solve_small(A, b, n):
     """Solve a small dense system in place by Gaussian elimination."""
     for k in range(n):
@@ -205,46 +215,95 @@ def solve_small(A, b, n):
     return True
 
 
-@njit(cache=True)
-def project(y, par, work, max_iter=NEWTON_MAX_ITER):
+@njit(inline="always", **HOT)
+def project(y, par, work, max_iter=NEWTON_MAX_ITER, drift_check=False):
+    """newton() with the Work tuple's arrays (inlined where it is called)."""
+    return newton(y, par, work.q, work.c, max_iter, drift_check)
+
+
+@njit(**HOT)
+def newton(y, par, q, c, max_iter, drift_check):
     """Newton on the holonomic contact constraints: pitch and xi from lean
-    and steer, to NEWTON_TOL. Returns the number of updates made, or -1 if
-    it did not converge within max_iter updates (max_iter=1: one update,
-    which must be smaller than DRIFT_LIMIT; convergence is checked by the
-    next call). work.c holds contact() at the returned configuration when it
-    converged."""
-    q = work.q
-    c = work.c
+    and steer. Once the residuals are below NEWTON_TOL one more update takes
+    them to round-off (the pitch acceleration then agrees with an
+    independent model to round-off, not to the tolerance); a configuration
+    already within the tolerance is left as it is, unless drift_check (the
+    end of a step: always at least one update, and a first update above
+    DRIFT_LIMIT means the step crossed a singular configuration, since the
+    integrated pitch and xi are within round-off of the solution). Returns
+    the number of updates, or -1 if it did not converge within max_iter.
+    c holds contact() before the last update (outputs() evaluates it
+    again); q is scratch (5)."""
     q[0] = y[LEAN]
     q[1] = y[PITCH]
     q[2] = y[STEER]
     q[3] = y[XI]
     q[4] = y[UPPER_LEAN]
-    for it in range(max_iter + 1):
+    converged = False
+    updates = 0
+    for it in range(max_iter + 2):
         contact(q, par, c)
-        if abs(c[0]) <= NEWTON_TOL and abs(c[1]) <= NEWTON_TOL:
-            y[PITCH] = q[1]
-            y[XI] = q[3]
-            return it
-        if it == max_iter:
-            break
         det = c[2] * c[5] - c[3] * c[4]
         if det == 0.0 or not np.isfinite(det):
             return -1
+        done = abs(c[0]) <= NEWTON_TOL and abs(c[1]) <= NEWTON_TOL
+        if done and updates == 0 and not drift_check:
+            return 0                # already solved: left exactly as it is
+        if not done and it >= max_iter:
+            break
         d_pitch = (-c[0] * c[5] + c[3] * c[1]) / det
         d_xi = (-c[2] * c[1] + c[4] * c[0]) / det
+        if drift_check and updates == 0 and (abs(d_pitch) > DRIFT_LIMIT
+                                             or abs(d_xi) > DRIFT_LIMIT):
+            return -1
         q[1] += d_pitch
         q[3] += d_xi
-        if max_iter == 1:
-            if abs(d_pitch) > DRIFT_LIMIT or abs(d_xi) > DRIFT_LIMIT:
-                return -1
-            y[PITCH] = q[1]
-            y[XI] = q[3]
-            return 1
+        updates += 1
+        # Newton converges quadratically: after an update this small the
+        # residual is about its square (1e-18 m), at round-off, so there is
+        # no need to evaluate it again (the end of a step takes one update)
+        if done or (abs(d_pitch) < SETTLED_STEP and abs(d_xi) < SETTLED_STEP):
+            converged = True
+            break
+    if not converged:
+        return -1
+    y[PITCH] = q[1]
+    y[XI] = q[3]
+    return updates
+
+
+@njit(**HOT)
+def settle(y, par, trig, c, drift_check):
+    """newton() for a stepping loop that has the trig of y (fill_trig):
+    the contact residuals from trig, the updates applied to y and rotated
+    into trig, so that trig is that of the returned state and the next
+    step needs no sines or cosines of its own to start. Returns the
+    updates, or -1 as newton()."""
+    updates = 0
+    for it in range(NEWTON_MAX_ITER + 2):
+        contact_of_trig(trig, par, c)
+        det = c[2] * c[5] - c[3] * c[4]
+        if det == 0.0 or not np.isfinite(det):
+            return -1
+        done = abs(c[0]) <= NEWTON_TOL and abs(c[1]) <= NEWTON_TOL
+        if not done and it >= NEWTON_MAX_ITER:
+            return -1
+        d_pitch = (-c[0] * c[5] + c[3] * c[1]) / det
+        d_xi = (-c[2] * c[1] + c[4] * c[0]) / det
+        if drift_check and updates == 0 and (abs(d_pitch) > DRIFT_LIMIT
+                                             or abs(d_xi) > DRIFT_LIMIT):
+            return -1
+        y[PITCH] += d_pitch
+        y[XI] += d_xi
+        trig[1], trig[6] = _rotate(trig[1], trig[6], d_pitch)
+        trig[3], trig[8] = _rotate(trig[3], trig[8], d_xi)
+        updates += 1
+        if done or (abs(d_pitch) < SETTLED_STEP and abs(d_xi) < SETTLED_STEP):
+            return updates
     return -1
 
 
-@njit(cache=True)
+@njit(**HOT)
 def _sat(x):
     if x > 1.0:
         return 1.0
@@ -253,9 +312,179 @@ def _sat(x):
     return x
 
 
-@njit(cache=True)
-def rhs(y, u, par, dy, out, want_out, work):
-    """Time derivative dy of the state y under inputs u.
+# the angles whose sines and cosines an RHS needs, in trig's order
+# (generated TRIG_NAMES, then the heading for the position rates)
+TRIG_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN])
+SMALL_SHIFT = 0.1       # rad: below it sin/cos of a shift come from their series
+TRIG_REFRESH = 64       # steps between fresh sines and cosines of the state
+
+
+@njit(**HOT)
+def fill_trig(y, trig):
+    """trig (12): sin then cos of lean, pitch, steer, xi, upper lean, then
+    sin and cos of the heading."""
+    for i in range(5):
+        a = y[TRIG_ANGLES[i]]
+        trig[i] = np.sin(a)
+        trig[5 + i] = np.cos(a)
+    trig[10] = np.sin(y[YAW])
+    trig[11] = np.cos(y[YAW])
+
+
+@njit(**HOT)
+def _rotate(s0, c0, d):
+    """(sin, cos) of a + d from those of a: the angle-addition formulas
+    with the series of sin d and cos d (to round-off for |d| < 0.1; a
+    larger d is rare and gets its own sin and cos)."""
+    if abs(d) >= SMALL_SHIFT:
+        sd, cd = np.sin(d), np.cos(d)
+    else:
+        d2 = d * d
+        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
+        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+
+
+@njit(**HOT)
+def shift_trig(base, y, yt, trig):
+    """trig of the state yt from base, the trig of y: within a step the
+    angles move little, and a rotation costs a fraction of a sin/cos."""
+    for i in range(5):
+        a = TRIG_ANGLES[i]
+        trig[i], trig[5 + i] = _rotate(base[i], base[5 + i], yt[a] - y[a])
+    trig[10], trig[11] = _rotate(base[10], base[11], yt[YAW] - y[YAW])
+
+
+@njit(**HOT)
+def rhs(y, u, par, dy, trig, wi, loads, red):
+    """Time derivative dy of the state y under inputs u: the hot path, on
+    the generated reduced equations. Scratch arrays: trig (12), wi (4),
+    loads (6), red (24). Returns a status code. For the outputs (contact
+    forces, torques, energy) see full_rhs."""
+    fill_trig(y, trig)
+    return rhs_of_trig(y, u, par, dy, trig, wi, loads, red)
+
+
+@njit(inline="always", **HOT)
+def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
+    """rhs() with trig already filled (fill_trig or shift_trig): one
+    straight-line function for the reduced equations, the small solve for
+    the free accelerations in scalars. (Arrays, not the Work tuple, and no
+    reference counting: at this size the bookkeeping would cost more than
+    the arithmetic.)"""
+    steer_imposed = u[IN_STEER_MODE] > 0.5
+    speed_imposed = u[IN_SPEED_MODE] > 0.5
+    wi[0] = y[LEAN_RATE]
+    wi[1] = y[STEER_RATE]
+    wi[2] = y[REAR_WHEEL_RATE]
+    wi[3] = y[UPPER_LEAN_RATE]
+    loads[0] = 0.0 if steer_imposed else u[IN_STEER_TORQUE]
+    loads[1] = u[IN_HANDLEBAR_TORQUE]
+    loads[2] = u[IN_ROLL_TORQUE]
+    loads[3] = u[IN_LATERAL_FORCE]
+    loads[4] = 0.0 if speed_imposed else (u[IN_DRIVE_TORQUE] - u[IN_BRAKE_REAR]
+                                          * _sat(wi[2] / BRAKE_SLIP_RATE))
+    loads[5] = u[IN_BRAKE_FRONT]          # a magnitude: reduced() applies it
+    reduced(trig, wi, loads, par, red)
+    # M4 (upper triangle, row by row) and F4: M4 a = F4 + imposed torques
+    m00, m01, m02, m03 = red[0], red[1], red[2], red[3]
+    m11, m12, m13 = red[4], red[5], red[6]
+    m22, m23 = red[7], red[8]
+    f0, f1, f2 = red[10], red[11], red[12]
+    a3 = u[IN_UPPER_LEAN_ACCEL]
+    a1 = u[IN_STEER_ACCEL] if steer_imposed else 0.0
+    a2 = u[IN_SPEED_RATE] / par[_P_RR] if speed_imposed else 0.0
+    r0 = f0 - m03 * a3 - m01 * a1 - m02 * a2
+    r1 = f1 - m13 * a3 - m12 * a2
+    r2 = f2 - m23 * a3 - m12 * a1
+    # the free ones (lean always, steer and rear wheel unless imposed; the
+    # upper lean is always imposed), by Cramer's rule on the symmetric block
+    if not steer_imposed and not speed_imposed:
+        c00 = m11 * m22 - m12 * m12
+        c01 = m02 * m12 - m01 * m22
+        c02 = m01 * m12 - m02 * m11
+        det = m00 * c00 + m01 * c01 + m02 * c02
+        c11 = m00 * m22 - m02 * m02
+        c12 = m01 * m02 - m00 * m12
+        c22 = m00 * m11 - m01 * m01
+        inv = 1.0 / det
+        a0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv
+        a1 = (c01 * r0 + c11 * r1 + c12 * r2) * inv
+        a2 = (c02 * r0 + c12 * r1 + c22 * r2) * inv
+    elif steer_imposed and not speed_imposed:
+        det = m00 * m22 - m02 * m02
+        inv = 1.0 / det
+        a0 = (m22 * r0 - m02 * r2) * inv
+        a2 = (m00 * r2 - m02 * r0) * inv
+    elif speed_imposed and not steer_imposed:
+        det = m00 * m11 - m01 * m01
+        inv = 1.0 / det
+        a0 = (m11 * r0 - m01 * r1) * inv
+        a1 = (m00 * r1 - m01 * r0) * inv
+    else:
+        det = m00
+        a0 = r0 / m00
+    sy, cy = trig[10], trig[11]
+    u1, u2 = red[14], red[15]
+    dy[X] = cy * u1 - sy * u2
+    dy[Y] = sy * u1 + cy * u2
+    dy[YAW] = red[16]
+    dy[LEAN] = wi[0]
+    dy[PITCH] = red[18]
+    dy[REAR_WHEEL] = wi[2]
+    dy[STEER] = wi[1]
+    dy[FRONT_WHEEL] = red[21]
+    dy[XI] = red[22]
+    dy[LEAN_RATE] = a0
+    dy[STEER_RATE] = a1
+    dy[REAR_WHEEL_RATE] = a2
+    dy[UPPER_LEAN] = wi[3]
+    dy[UPPER_LEAN_RATE] = a3
+    if det == 0.0 or not np.isfinite(det):
+        return STATUS_SINGULAR
+    return STATUS_OK
+
+
+@njit(**HOT)
+def _accelerations(u, par, M4, F4, acc, fidx, sol, A):
+    """Imposed accelerations, then M4 acc = F4 for the free ones (lean
+    always, steer and rear wheel unless imposed; upper lean is always
+    imposed): the outputs' path (rhs solves in scalars)."""
+    steer_imposed = u[IN_STEER_MODE] > 0.5
+    speed_imposed = u[IN_SPEED_MODE] > 0.5
+    acc[0] = 0.0
+    acc[1] = u[IN_STEER_ACCEL] if steer_imposed else 0.0
+    acc[2] = u[IN_SPEED_RATE] / par[_P_RR] if speed_imposed else 0.0
+    acc[3] = u[IN_UPPER_LEAN_ACCEL]
+    fidx[0] = 0
+    nf = 1
+    if not steer_imposed:
+        fidx[nf] = 1
+        nf += 1
+    if not speed_imposed:
+        fidx[nf] = 2
+        nf += 1
+    for a in range(nf):
+        fa = fidx[a]
+        s = F4[fa] - M4[fa, 3] * acc[3]
+        if steer_imposed:
+            s -= M4[fa, 1] * acc[1]
+        if speed_imposed:
+            s -= M4[fa, 2] * acc[2]
+        sol[a] = s
+        for b in range(nf):
+            A[a, b] = M4[fa, fidx[b]]
+    if not solve_small(A, sol, nf):
+        return STATUS_SINGULAR
+    for a in range(nf):
+        acc[fidx[a]] = sol[a]
+    return STATUS_OK
+
+
+@njit(**HOT)
+def full_rhs(y, u, par, dy, out, want_out, work):
+    """Time derivative dy of the state y under inputs u, through the full
+    mass matrix and a numerical partitioning: what the outputs need.
 
     With want_out, also fills out (torques, contact forces, energy...);
     that needs work.c from project() at this y. Returns a status code
@@ -377,36 +606,9 @@ def rhs(y, u, par, dy, out, want_out, work):
         F4[a] = s
     F4[3] = r[W_UL]
 
-    # Imposed accelerations, then solve for the free ones (lean always,
-    # steer and rear wheel unless imposed; upper lean is always imposed).
-    acc[0] = 0.0
-    acc[1] = u[IN_STEER_ACCEL] if steer_imposed else 0.0
-    acc[2] = u[IN_SPEED_RATE] / rR if speed_imposed else 0.0
-    acc[3] = u[IN_UPPER_LEAN_ACCEL]
-    fidx = work.fidx
-    fidx[0] = 0
-    nf = 1
-    if not steer_imposed:
-        fidx[nf] = 1
-        nf += 1
-    if not speed_imposed:
-        fidx[nf] = 2
-        nf += 1
-    sol, A = work.sol, work.A
-    for a in range(nf):
-        fa = fidx[a]
-        s = F4[fa] - M4[fa, 3] * acc[3]
-        if steer_imposed:
-            s -= M4[fa, 1] * acc[1]
-        if speed_imposed:
-            s -= M4[fa, 2] * acc[2]
-        sol[a] = s
-        for b in range(nf):
-            A[a, b] = M4[fa, fidx[b]]
-    if not solve_small(A, sol, nf):
-        return STATUS_SINGULAR
-    for a in range(nf):
-        acc[fidx[a]] = sol[a]
+    status = _accelerations(u, par, M4, F4, acc, work.fidx, work.sol, work.A)
+    if status != STATUS_OK:
+        return status
 
     # Derivatives of the state.
     cy = np.cos(y[YAW])
@@ -432,7 +634,7 @@ def rhs(y, u, par, dy, out, want_out, work):
     return STATUS_OK
 
 
-@njit(cache=True)
+@njit(**HOT)
 def _outputs(u, par, work, out):
     """Multipliers -> contact forces; torques of imposed coordinates;
     energy. Called once per step, from the first RK4 stage."""
@@ -525,7 +727,7 @@ def _outputs(u, par, work, out):
     out[OUT_REAR_WHEEL_ACCEL] = acc[2]
 
 
-@njit(cache=True)
+@njit(**HOT)
 def apply_rheonomic(y, u, par):
     """Imposed coordinates take their commanded values at a step's start."""
     y[UPPER_LEAN] = u[IN_UPPER_LEAN]
@@ -537,7 +739,7 @@ def apply_rheonomic(y, u, par):
         y[REAR_WHEEL_RATE] = u[IN_SPEED] / par[_P_RR]
 
 
-@njit(cache=True)
+@njit(**HOT)
 def _all_finite(y):
     for i in range(y.shape[0]):
         if not np.isfinite(y[i]):
@@ -548,35 +750,74 @@ def _all_finite(y):
 RK4 = 0
 AB4 = 1
 INTEGRATORS = {"rk4": RK4, "ab4": AB4}
-# hist_info: [valid history entries, dt, steer mode, speed mode]
+# hist_info: [valid history entries, dt, steer mode, speed mode, y is the
+# consistent state the last step left (1) or set from outside (0), the
+# Newton updates that made the present state consistent, the upper lean and
+# heading work.trig0 was computed with, steps since trig0 was fresh]
 
 
-@njit(cache=True)
+@njit(**HOT)
 def reset_history(work):
     work.hist_info[0] = 0.0
+    work.hist_info[4] = 0.0
 
 
-@njit(cache=True)
-def step(y, u, par, dt, out, work, method):
+@njit(inline="always", **HOT)
+def outputs(y, u, par, out, work):
+    """The outputs (contact forces, torques, energy, residuals, derived
+    speeds) of a consistent state y: through the full equations, so only
+    where they are asked for (log rows, event checks, frames)."""
+    q = work.q
+    q[0] = y[LEAN]
+    q[1] = y[PITCH]
+    q[2] = y[STEER]
+    q[3] = y[XI]
+    q[4] = y[UPPER_LEAN]
+    contact(q, par, work.c)             # the residuals as they are now
+    return full_rhs(y, u, par, work.dyo, out, True, work)
+
+
+@njit(inline="always", **HOT)
+def step(y, u, par, dt, out, work, method, want_out=True):
     """One step in place: classic RK4, or 4th-order Adams-Bashforth (one RHS
     per step; RK4 until three past derivatives with the same step size and
-    modes exist). out describes the state at the step's start (after the
-    imposed coordinates took their values). Returns a status."""
+    modes exist). With want_out, out describes the state at the step's
+    start (after the imposed coordinates took their values); out[OUT_STATUS]
+    is set either way. Returns a status.
+
+    The contact constraints are solved (to round-off) at the end of each
+    step; at the start only when the state is new (set from outside) or an
+    imposed steer angle moved the front frame."""
     k = work.k
     yt = work.yt
     hist = work.hist
     info = work.hist_info
     out[OUT_STATUS] = STATUS_OK
     apply_rheonomic(y, u, par)
-    it = project(y, par, work)
-    out[OUT_NEWTON_ITERATIONS] = it
+    # base (work.trig0) is the trig of y when the last step left y as it is
+    # (an imposed upper lean or steer moves an angle: then it is redone)
+    fresh = (info[4] > 0.5 and u[IN_STEER_MODE] < 0.5
+             and y[UPPER_LEAN] == info[6] and y[YAW] == info[7])
+    if info[4] < 0.5 or u[IN_STEER_MODE] > 0.5:
+        it = project(y, par, work)
+        if it < 0:
+            out[OUT_STATUS] = STATUS_NEWTON_FAILED
+            return STATUS_NEWTON_FAILED
+        if it > 0 or info[4] < 0.5:
+            info[5] = it
+    out[OUT_NEWTON_ITERATIONS] = info[5]
     n = y.shape[0]
     for i in range(n):
         work.ystart[i] = y[i]
-    if it < 0:
-        out[OUT_STATUS] = STATUS_NEWTON_FAILED
-        return STATUS_NEWTON_FAILED
-    status = rhs(y, u, par, k[:, 0], out, True, work)
+    if want_out:
+        status = outputs(y, u, par, out, work)
+        if status != STATUS_OK:
+            out[OUT_STATUS] = status
+            return status
+    trig, wi, loads, red, base = work.trig, work.wi, work.loads, work.red, work.trig0
+    if not fresh:       # else the last step left base as the trig of y
+        fill_trig(y, base)
+    status = rhs_of_trig(y, u, par, k[:, 0], base, wi, loads, red)
     if status != STATUS_OK:
         out[OUT_STATUS] = status
         return status
@@ -594,15 +835,18 @@ def step(y, u, par, dt, out, work, method):
     else:
         for i in range(n):
             yt[i] = y[i] + 0.5 * dt * k[i, 0]
-        status = rhs(yt, u, par, k[:, 1], out, False, work)
+        shift_trig(base, y, yt, trig)
+        status = rhs_of_trig(yt, u, par, k[:, 1], trig, wi, loads, red)
         if status == STATUS_OK:
             for i in range(n):
                 yt[i] = y[i] + 0.5 * dt * k[i, 1]
-            status = rhs(yt, u, par, k[:, 2], out, False, work)
+            shift_trig(base, y, yt, trig)
+            status = rhs_of_trig(yt, u, par, k[:, 2], trig, wi, loads, red)
         if status == STATUS_OK:
             for i in range(n):
                 yt[i] = y[i] + dt * k[i, 2]
-            status = rhs(yt, u, par, k[:, 3], out, False, work)
+            shift_trig(base, y, yt, trig)
+            status = rhs_of_trig(yt, u, par, k[:, 3], trig, wi, loads, red)
         if status != STATUS_OK:
             out[OUT_STATUS] = status
             return status
@@ -615,29 +859,47 @@ def step(y, u, par, dt, out, work, method):
             hist[i, 1] = hist[i, 0]
             hist[i, 0] = k[i, 0]
         info[0] = min(info[0] + 1.0, 3.0)
-    if not _all_finite(yt) or not _all_finite(out):
+    if not _all_finite(yt) or (want_out and not _all_finite(out)):
         out[OUT_STATUS] = STATUS_NOT_FINITE
         return STATUS_NOT_FINITE
-    # One Newton update now (the integrated pitch and xi are within round-off
-    # of the solution); the next step's start checks convergence.
-    if project(yt, par, work, 1) < 0:
+    # the integrated pitch and xi are within round-off of the solution:
+    # Newton finishes the job (a large first correction means the step
+    # crossed a singular configuration and is not trusted)
+    # the trig of the new state: rotated from the step's start (a fraction
+    # of the sines and cosines), fresh every TRIG_REFRESH steps so that
+    # rounding cannot build up
+    info[8] += 1.0
+    if info[8] >= TRIG_REFRESH:
+        info[8] = 0.0
+        fill_trig(yt, base)
+    else:
+        shift_trig(base, y, yt, base)
+    it = settle(yt, par, base, work.c, True)
+    if it < 0:
         out[OUT_STATUS] = STATUS_NEWTON_FAILED
         return STATUS_NEWTON_FAILED
     for i in range(n):
         y[i] = yt[i]
+    info[4] = 1.0
+    info[5] = it
+    info[6] = y[UPPER_LEAN]       # what base was computed with
+    info[7] = y[YAW]
     return STATUS_OK
 
 
-@njit(cache=True)
-def simulate(y, inputs, par, dt, states, outs, work, method):
+@njit(**HOT)
+def simulate(y, inputs, par, dt, states, outs, work, method, output_every=1, phase=0):
     """Step through inputs (n x N_INPUT) from y (updated in place).
 
     states[k] is the state at the start of step k (n+1 rows: the last is the
-    final state), outs[k] its outputs. Returns the number of completed steps
-    (less than n when a step failed; outs[k, OUT_STATUS] says why)."""
+    final state); outs[k] its outputs, computed only at the steps where
+    (phase + k) is a multiple of output_every (the others are left as they
+    are, and outs[k, OUT_STATUS] of a failed step is set). Returns the
+    number of completed steps (less than n when a step failed)."""
     n = inputs.shape[0]
     for k in range(n):
-        status = step(y, inputs[k], par, dt, outs[k], work, method)
+        want = (phase + k) % output_every == 0
+        status = step(y, inputs[k], par, dt, outs[k], work, method, want)
         for i in range(y.shape[0]):
             states[k, i] = work.ystart[i]
         if status != STATUS_OK:
@@ -647,7 +909,7 @@ def simulate(y, inputs, par, dt, states, outs, work, method):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True)    # allocates: reference counting on
 def lowest_heights(states, par, out):
     """Height above the ground (m) of the lowest body part (wheel centres,
     rear frame, upper body, front frame: rows 0-4 of the generated points),

@@ -97,6 +97,9 @@ SPEED_NAMES = (
     "steer_rate", "front_wheel_rate", "xi_rate", "upper_lean_rate",
 )
 CONFIG_NAMES = ("lean", "pitch", "steer", "xi", "upper_lean")
+# rad/s: brakes act as Coulomb friction regularised below this wheel rate
+# (so a braked wheel stops cleanly)
+BRAKE_SLIP_RATE = 0.5
 
 
 def Rx(a):
@@ -240,7 +243,7 @@ class Derivation:
 
 def _emit(name, doc, args, unpack, assignments, outputs, indent="    "):
     """Straight-line function: CSE'd temporaries then output stores."""
-    lines = ["", "", "@njit(cache=True)", f"def {name}({', '.join(args)}):",
+    lines = ["", "", "@njit(cache=True, _nrt=False, error_model=\"numpy\")", f"def {name}({', '.join(args)}):",
              f'{indent}"""{doc}"""']
     lines += [indent + u for u in unpack]
     for sym, expr in assignments:
@@ -426,6 +429,11 @@ def generate(d: Derivation) -> list:
         trig_unpack + w_unpack + load_unpack + par_unpack,
         stage2, lower))
 
+    reduced_loads = [f"{'front_brake' if n_ == 'front_wheel_torque' else n_} = loads[{i}]"
+                     for i, n_ in enumerate(LOAD_NAMES)]
+    funcs.append(_reduced(d, trig, body_terms, kin, Qload, Dm, gamma_exprs(d, rows),
+                          trig_unpack + reduced_loads + par_unpack))
+
     u3i = len(speeds_all) - 1
     funcs.append(two_stage(
         "vertical_row",
@@ -456,6 +464,16 @@ def generate(d: Derivation) -> list:
          ("out[4]", sp.diff(f2, theta)), ("out[5]", sp.diff(f2, xi)),
          ("out[6]", e2[0]), ("out[7]", e2[1]), ("out[8]", e2[2])],
         sub=tilt_only))
+    funcs.append(_cse_function(
+        "contact_of_trig",
+        "contact() from the sines and cosines of the configuration (trig, "
+        "as TRIG_NAMES), for a stepping loop that has them: f1, f2 and their "
+        "derivatives in (pitch, xi).",
+        ["trig", "par", "out"], trig_unpack + par_unpack,
+        [("out[0]", f1), ("out[1]", f2),
+         ("out[2]", sp.diff(f1, theta)), ("out[3]", sp.diff(f1, xi)),
+         ("out[4]", sp.diff(f2, theta)), ("out[5]", sp.diff(f2, xi))],
+        sub=trig))
 
     funcs.append(_cse_function(
         "potential_energy",
@@ -481,6 +499,323 @@ def generate(d: Derivation) -> list:
     return funcs
 
 
+def gamma_exprs(d, rows):
+    """The constraint rows' bias: (dD/dt) w, from their q-dependence."""
+    return [sum(sp.diff(r, qk) * dqk for qk, dqk in zip(d.q, d.dq)) for r in rows]
+
+
+# Independent speeds of the reduced equations, in this order (the columns
+# of B), and where they sit among the speeds.
+INDEPENDENT_NAMES = ("lean_rate", "steer_rate", "rear_wheel_rate", "upper_lean_rate")
+
+
+def _chain_biases(d, W, trig):
+    """The translational acceleration biases of the bodies and the
+    constraint biases, by rigid-body recursion rather than by differentiating
+    their velocities: every point is a chain of vectors fixed in the rear
+    frame's or front frame's parts, so with each part's angular velocity w
+    and angular acceleration bias a (relative to the heading frame A) a
+    vector rho fixed in it has rate w x rho and acceleration bias
+    a x rho + w x (w x rho). Returns (configuration-only values, values of
+    the speeds): lists of (symbol, expression), the latter ending with the
+    bv_<body>_<i> and gam_<i> the rest of the reduced equations use.
+
+    The same quantities as the differentiated forms (a test compares the
+    two), in far fewer operations: the differentiated ones are quadratic
+    forms in the rates with a trigonometric polynomial per coefficient."""
+    P = d.P
+    phi, theta, delta, xi, alpha = d.q
+    S = lambda n: sp.Symbol(n, real=True)          # noqa: E731
+    rR, rF, lam = P["rR"], P["rF"], P["steer_tilt"]
+    R_B = Rx(phi)
+    R_C = R_B * Ry(theta)
+    R_S = Ry(lam) * Rz(delta) * Ry(-lam)
+    R_E = R_C * R_S
+    R_U = R_C * Rx(alpha)
+    s0 = vec(P["wheelbase"] + P["trail"], 0, rR)
+    q_only = []
+
+    def named(label, v):
+        """A configuration-only vector as symbols (zero components stay 0)."""
+        out = []
+        for i in range(3):
+            e = v[i]
+            if e == 0:
+                out.append(sp.Integer(0))
+            else:
+                sym = S(f"{label}_{i}")
+                q_only.append((sym, trig(e)))
+                out.append(sym)
+        return sp.Matrix(out)
+
+    def local(x, z):
+        return vec(x, 0, z + rR)
+    b2 = named("ax_b2", R_B[:, 1])
+    s_axis = named("ax_steer", R_C * vec(sp.sin(lam), 0, sp.cos(lam)))
+    c1 = named("ax_c1", R_C[:, 0])
+    e2 = named("ax_e2", R_E[:, 1])
+    O_R = named("sg_axle", R_B * vec(0, 0, -rR))
+    d_E = rF * vec(sp.sin(xi), 0, sp.cos(xi))
+    seg = {
+        "rf": [("C", named("sg_rf", R_C * local(P["x_rf"], P["z_rf"])))],
+        "hip": [("C", named("sg_hip", R_C * local(P["x_hip"], P["z_hip"])))],
+        "ub": [("U", named("sg_ub", R_U * vec(P["x_ub"] - P["x_hip"], 0,
+                                              P["z_ub"] - P["z_hip"])))],
+        "s0": [("C", named("sg_s0", R_C * s0))],
+        "ff": [("E", named("sg_ff", R_E * (local(P["x_ff"], P["z_ff"]) - s0)))],
+        "fw": [("E", named("sg_fw", R_E * (local(P["wheelbase"], -rF) - s0)))],
+    }
+    rho_P = named("sg_p", R_E * d_E)
+    t1 = named("sg_p1", R_E * sp.diff(d_E, xi))
+    t2 = named("sg_p2", R_E * sp.diff(d_E, xi, 2))
+    t3 = named("sg_p3", R_E * sp.diff(d_E, xi, 3))
+    # positions relative to the rear contact (for the heading frame's turn)
+    chains = {
+        "rw": [("B", O_R)],
+        "rf": [("B", O_R)] + seg["rf"],
+        "ub": [("B", O_R)] + seg["hip"] + seg["ub"],
+        "ff": [("B", O_R)] + seg["s0"] + seg["ff"],
+        "fw": [("B", O_R)] + seg["s0"] + seg["fw"],
+    }
+
+    dphi, dth, ddel, dxi, dal = (W["lean_rate"], W["pitch_rate"], W["steer_rate"],
+                                 W["xi_rate"], W["upper_lean_rate"])
+    dpsi, dbF = W["yaw_rate"], W["front_wheel_rate"]
+    a1 = vec(1, 0, 0)
+    w = {"B": dphi * a1}
+    w["C"] = w["B"] + dth * b2
+    w["E"] = w["C"] + ddel * s_axis
+    w["U"] = w["C"] + dal * c1
+    acc = {"B": sp.zeros(3, 1)}
+    acc["C"] = dth * w["B"].cross(b2)
+    acc["E"] = acc["C"] + ddel * w["C"].cross(s_axis)
+    acc["U"] = acc["C"] + dal * w["C"].cross(c1)
+
+    def rates(chain):
+        """(position, rate, acceleration bias), relative to the heading frame."""
+        r = sp.zeros(3, 1)
+        v = sp.zeros(3, 1)
+        a = sp.zeros(3, 1)
+        for frame, rho in chain:
+            r += rho
+            wr = w[frame].cross(rho)
+            v += wr
+            a += acc[frame].cross(rho) + w[frame].cross(wr)
+        return r, v, a
+    Om = vec(0, 0, dpsi)
+    u = vec(W["u1"], 0, 0)                          # u2 = 0; u3 is virtual (0)
+    speed_vals = []
+    for name, *_ in d.bodies:
+        r, v_rel, a_rel = rates(chains[name])
+        v = u + Om.cross(r) + v_rel
+        bias = a_rel + Om.cross(v_rel) + Om.cross(v)
+        for i in range(3):
+            speed_vals.append((S(f"bv_{name}_{i}"), bias[i]))
+    # the constraint rows' biases: the holonomic rates (rows 4, 5), then the
+    # front contact's material point (rows 2, 3)
+    r_F, v_F, a_F = rates(chains["fw"])
+    v_P = v_F + w["E"].cross(rho_P) + dxi * t1
+    a_P = a_F + acc["E"].cross(rho_P) + w["E"].cross(w["E"].cross(rho_P)) \
+        + 2 * dxi * w["E"].cross(t1) + dxi * dxi * t2
+    g5 = acc["E"].cross(t1) + w["E"].cross(w["E"].cross(t1)) \
+        + 2 * dxi * w["E"].cross(t2) + dxi * dxi * t3
+    w_fw = w["E"] - dbF * e2
+    acc_fw = acc["E"] - dbF * w["E"].cross(e2)
+    Wt = Om + w_fw
+    g23 = Om.cross(v_F) + a_F + acc_fw.cross(rho_P) + Wt.cross(w["E"].cross(rho_P) + dxi * t1)
+    speed_vals += [(S("gam_2"), g23[0]), (S("gam_3"), g23[1]),
+                   (S("gam_4"), a_P[2]), (S("gam_5"), g5[2])]
+    del v_P
+    return q_only, speed_vals
+
+
+def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
+    """``reduced``: the partitioned equations in the independent speeds,
+    M4 wi' = F4 (plus the torque an imposed speed takes), as one
+    straight-line function, so that an RHS needs neither the 10x10 mass
+    matrix nor any array.
+
+    The constraint structure makes the partitioning explicit: the rear
+    rolling rows give u2 = 0 and u1 = rR (rear_wheel' - pitch'); the two
+    holonomic rate rows involve only lean', pitch', steer' and xi' (a 2x2
+    system in pitch' and xi', the Newton Jacobian of the contact); the two
+    front rolling rows then give yaw' and front_wheel' (another 2x2). So B
+    (w = B wi) and the dependent accelerations' offset ca (w' = B wi' + ca)
+    come from two 2x2 solves each, and with every body's partial
+    velocities projected on the independent speeds (Kane's method) the
+    reduced mass matrix and forces are sums over the bodies:
+    M4 = sum m vt' vt + wt' I wt, F4 = B' Q - sum m vt' (Jv ca + a_bias - g)
+    + wt' (I (Jw ca + alpha_bias) + w_axes x I w)."""
+    W = dict(zip(SPEED_NAMES, d.w))
+    S = lambda n: sp.Symbol(n, real=True)          # noqa: E731
+    kin_of = dict(kin)
+    n = len(d.w)
+    ind = [SPEED_NAMES.index(n_) for n_ in INDEPENDENT_NAMES]
+    iu1, iu2, ipsi, iphi, ith, irw, idel, ifw, ixi, iul = (
+        SPEED_NAMES.index(k) for k in SPEED_NAMES)
+
+    def dsym(i, k):
+        e = Dm[i, k]
+        return sp.Integer(0) if e == 0 else S(f"d_{i}_{k}")
+    # stage 1 (configuration only): the constraint entries, the bodies'
+    # Jacobians and the loads' generalised forces
+    stage1 = [(S(f"d_{i}_{k}"), trig(Dm[i, k])) for i in range(2, 6) for k in range(n)
+              if Dm[i, k] != 0]
+    jac = [e for m, I, Jv, Jw, *_ in body_terms for e in list(Jv) + list(Jw)]
+    for s_ in sorted({x for e in jac for x in sp.sympify(e).free_symbols
+                      if x in kin_of}, key=str):
+        stage1.append((s_, trig(kin_of[s_])))
+    q_sym = [S(f"q_{k}") for k in range(n)]
+
+    # stage 2: B. Rows 4, 5 in (pitch', xi'); rows 2, 3 in (yaw', front wheel')
+    # once u1 = rR (rear_wheel' - pitch') is in.
+    rR = d.P["rR"]
+    stage2 = []
+    det1, det2 = S("det_contact"), S("det_front")
+    inv1, inv2 = S("inv_det_contact"), S("inv_det_front")
+    stage2.append((det1, dsym(4, ith) * dsym(5, ixi) - dsym(4, ixi) * dsym(5, ith)))
+    stage2.append((det2, dsym(2, ipsi) * dsym(3, ifw) - dsym(2, ifw) * dsym(3, ipsi)))
+    stage2 += [(inv1, 1 / det1), (inv2, 1 / det2)]
+    B = {}            # (speed index, column) -> expr or symbol
+
+    def solve2(a, b, c, e, r1, r2):
+        """[a b; c e] x = [r1; r2] by Cramer (det precomputed)."""
+        return (r1 * e - b * r2), (a * r2 - c * r1)
+    for j, col in enumerate(ind[:3]):
+        # pitch', xi' from the holonomic rows
+        r4 = -dsym(4, col) if col != irw else sp.Integer(0)
+        r5 = -dsym(5, col) if col != irw else sp.Integer(0)
+        nt, nx = solve2(dsym(4, ith), dsym(4, ixi), dsym(5, ith), dsym(5, ixi), r4, r5)
+        th, xi_ = S(f"b_pitch_{j}"), S(f"b_xi_{j}")
+        stage2 += [(th, nt * inv1), (xi_, nx * inv1)]
+        u1 = S(f"b_u1_{j}")
+        stage2.append((u1, rR * ((1 if col == irw else 0) - th)))
+        own2 = dsym(2, col) if col not in (irw,) else sp.Integer(0)
+        own3 = dsym(3, col) if col not in (irw,) else sp.Integer(0)
+        r2 = -(dsym(2, iu1) * u1 + dsym(2, ith) * th + own2)
+        r3 = -(dsym(3, iu1) * u1 + dsym(3, ith) * th + own3)
+        npsi, nfw = solve2(dsym(2, ipsi), dsym(2, ifw), dsym(3, ipsi), dsym(3, ifw), r2, r3)
+        ps, fw = S(f"b_yaw_{j}"), S(f"b_fw_{j}")
+        stage2 += [(ps, npsi * inv2), (fw, nfw * inv2)]
+        B.update({(col, j): sp.Integer(1), (ith, j): th, (ixi, j): xi_, (iu1, j): u1,
+                  (ipsi, j): ps, (ifw, j): fw})
+    B[(iul, 3)] = sp.Integer(1)
+    wi = [W[k] for k in INDEPENDENT_NAMES]
+    # stage 3: the dependent speeds
+    stage3 = []
+    for k, name in ((ith, "pitch_rate"), (ixi, "xi_rate"), (iu1, "u1"), (ipsi, "yaw_rate"),
+                    (ifw, "front_wheel_rate")):
+        stage3.append((W[name], sum(B.get((k, j), 0) * wi[j] for j in range(3))))
+    stage3.append((W["u2"], sp.Integer(0)))
+    # the front brake's torque follows the front wheel's rate (a dependent
+    # speed, known only here): regularised Coulomb friction
+    T_fw = d.loads[LOAD_NAMES.index("front_wheel_torque")]
+    one = sp.Float(1.0)
+    stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
+        -one, W["front_wheel_rate"] / sp.Float(BRAKE_SLIP_RATE)))))
+
+    # stage 4 (speeds): constraint biases, the bodies' bias accelerations
+    # and angular velocities
+    # (the loads' generalised forces here: the front brake's torque is known
+    # only once the speeds are)
+    # u2 is zero (the rear contact does not slide sideways): put it in now,
+    # since a product with a variable holding 0.0 still costs its operations
+    no_u2 = {W["u2"]: 0}
+    stage4 = [(q_sym[k], trig(Qload[k]).xreplace(no_u2)) for k in range(n) if Qload[k] != 0]
+    # the translational and constraint biases by recursion (_chain_biases),
+    # the angular ones (small) as differentiated
+    chain_q, chain_w = _chain_biases(d, W, trig)
+    stage1 += chain_q
+    used = {x for m, I, Jv, Jw, bv, bw, om, oa in body_terms for x in bv if x != 0}
+    stage4 += [(s_, e) for s_, e in chain_w
+               if s_ in used or s_.name.startswith("gam_")]
+    bias_syms = [x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
+                 for x in list(bw) + list(om) + list(oa) if x != 0]
+    for s_ in bias_syms:
+        if s_ in kin_of:
+            stage4.append((s_, trig(kin_of[s_]).xreplace(no_u2)))
+    g_ = lambda i: S(f"gam_{i}") if gamma[i] != 0 else sp.Integer(0)  # noqa: E731
+
+    # stage 5: ca, then the projection on the independent speeds
+    stage5 = []
+    nt, nx = solve2(dsym(4, ith), dsym(4, ixi), dsym(5, ith), dsym(5, ixi), -g_(4), -g_(5))
+    ca = {ith: S("ca_pitch"), ixi: S("ca_xi"), iu1: S("ca_u1"), ipsi: S("ca_yaw"),
+          ifw: S("ca_fw")}
+    stage_ca = [(ca[ith], nt * inv1), (ca[ixi], nx * inv1), (ca[iu1], -rR * ca[ith])]
+    r2 = -(g_(2) + dsym(2, iu1) * ca[iu1] + dsym(2, ith) * ca[ith])
+    r3 = -(g_(3) + dsym(3, iu1) * ca[iu1] + dsym(3, ith) * ca[ith])
+    npsi, nfw = solve2(dsym(2, ipsi), dsym(2, ifw), dsym(3, ipsi), dsym(3, ifw), r2, r3)
+    stage_ca += [(ca[ipsi], npsi * inv2), (ca[ifw], nfw * inv2)]
+    g = d.P["g"]
+    M4 = [[sp.Integer(0)] * 4 for _ in range(4)]
+    F4 = [sp.Integer(0)] * 4
+    for j in range(4):
+        F4[j] = sum(B.get((k, j), 0) * (q_sym[k] if Qload[k] != 0 else 0) for k in range(n))
+    for b_, (m, I, Jv, Jw, bv, bw, om, oa) in enumerate(body_terms):
+        vt, wt = [], []
+        for j in range(4):
+            vt.append(sp.Matrix(3, 1, lambda i, _: sum(Jv[i, k] * B.get((k, j), 0)
+                                                      for k in range(n))))
+            wt.append(sp.Matrix(3, 1, lambda i, _: sum(Jw[i, k] * B.get((k, j), 0)
+                                                      for k in range(n))))
+        a0 = sp.Matrix(3, 1, lambda i, _: bv[i] + sum(Jv[i, k] * ca.get(k, 0)
+                                                      for k in range(n)))
+        al0 = sp.Matrix(3, 1, lambda i, _: bw[i] + sum(Jw[i, k] * ca.get(k, 0)
+                                                       for k in range(n)))
+        # name the projected partial velocities: each is used many times
+        for j in range(4):
+            for i in range(3):
+                if vt[j][i] != 0:
+                    sym = S(f"vt_{b_}_{j}_{i}")
+                    stage5.append((sym, vt[j][i]))
+                    vt[j][i] = sym
+                if wt[j][i] != 0:
+                    sym = S(f"wt_{b_}_{j}_{i}")
+                    stage5.append((sym, wt[j][i]))
+                    wt[j][i] = sym
+        Iw = [I * wt[j] for j in range(4)]
+        for j in range(4):
+            for l in range(j, 4):
+                M4[j][l] += m * vt[j].dot(vt[l]) + wt[j].dot(Iw[l])
+        gvec = vec(0, 0, g)
+        for j in range(4):
+            F4[j] -= m * vt[j].dot(a0 - gvec) + wt[j].dot(I * al0 + oa.cross(I * om))
+    # The upper lean is always imposed: its own row (M4[3, 3], F4[3]: the
+    # hip torque) matters only to the outputs, which take the full path
+    outputs = ([(f"out[{k}]", M4[j][l]) for k, (j, l) in enumerate(
+        (j, l) for j in range(4) for l in range(j, 4)) if (j, l) != (3, 3)]
+        + [(f"out[{10 + j}]", F4[j]) for j in range(3)]
+        + [(f"out[{14 + k}]", d.w[k]) for k in range(n)])
+
+    def cse(pairs, prefix):
+        """A stage as straight-line code: CSE'd temporaries, then the
+        stage's named values."""
+        names = [s_ for s_, _ in pairs]
+        temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
+                            order="canonical")
+        return temps + list(zip(names, red))
+    # the small stages whose values build on each other go in order as they
+    # are; the large ones of independent values get a CSE each
+    assigns = (cse(stage1, "p") + stage2 + stage3 + cse(stage4, "k") + stage_ca
+               + cse(stage5, "c"))
+    temps, red = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("o"),
+                        order="canonical")
+    wi_unpack = [f"{name} = wi[{k}]" for k, name in enumerate(INDEPENDENT_NAMES)]
+    return _emit(
+        "reduced",
+        "The equations in the independent speeds wi = (lean', steer', rear "
+        "wheel', upper lean'): out[0:10] the reduced mass matrix M4 (upper "
+        "triangle, row by row), out[10:14] the forces F4 (M4 wi' = F4 + the "
+        "torques of imposed speeds), out[14:24] all 10 speeds; the upper "
+        "lean's own row (out[9], out[13]) is left out: it is always imposed, "
+        "and only the outputs need its torque. loads[5] is "
+        "the front brake's magnitude (its torque follows the front wheel's "
+        "rate, computed here). A singular configuration (det_contact or "
+        "det_front zero) gives infinities, which the caller checks.",
+        ["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
+        assigns + temps, list(zip([t for t, _ in outputs], red)))
+
+
 def render(funcs, fingerprint: str) -> str:
     head = [
         '"""Generated by bikesim/physics/derive.py: do not edit; run '
@@ -500,6 +835,8 @@ def render(funcs, fingerprint: str) -> str:
         f"SPEED_NAMES = {SPEED_NAMES!r}",
         f"CONFIG_NAMES = {CONFIG_NAMES!r}",
         f"TRIG_NAMES = {TRIG_NAMES!r}",
+        f"INDEPENDENT_NAMES = {INDEPENDENT_NAMES!r}",
+        f"BRAKE_SLIP_RATE = {BRAKE_SLIP_RATE!r}",
     ]
     body = []
     for f in funcs:

@@ -240,21 +240,26 @@ class Model:
         state.t += dt
         return out
 
-    def simulate(self, state: State, inputs: np.ndarray, dt: float):
+    def simulate(self, state: State, inputs: np.ndarray, dt: float,
+                 output_every: int = 1, phase: int = 0):
         """Run len(inputs) steps (inputs: rows of Inputs.as_array()), in
         numba. Returns (states, outputs, completed): states[k] is the state
-        at the start of step k and states[n] the final one; completed <
-        len(inputs) if a step failed (its status is in
-        outputs[completed, OUT_STATUS]). Continues the multistep history
-        when called again on the state it left."""
-        return self.simulate_with(core.simulate, state, inputs, dt)
+        at the start of step k and states[n] the final one; outputs[k] its
+        outputs where (phase + k) is a multiple of output_every, NaN
+        elsewhere (the outputs cost more than the step: ask for them where
+        they are used); completed < len(inputs) if a step failed (its
+        status is in outputs[completed, OUT_STATUS]). Continues the
+        multistep history when called again on the state it left."""
+        return self.simulate_with(core.simulate, state, inputs, dt,
+                                  output_every=output_every, phase=phase)
 
     def simulate_with(self, loop, state: State, inputs: np.ndarray, dt: float,
-                      *extra):
+                      *extra, output_every: int = 1, phase: int = 0):
         """simulate() through another compiled stepping loop that takes the
         same first arguments, ``loop(y, inputs, par, dt, states, outs, work,
-        method, *extra)`` and returns the steps completed: a controller in
-        the loop (``bikesim.rider``). inputs may be changed by it in place."""
+        method, output_every, phase, *extra)`` and returns the steps
+        completed: a controller in the loop (``bikesim.rider``). inputs may
+        be changed by it in place."""
         inputs = np.ascontiguousarray(inputs, dtype=np.float64)
         n = inputs.shape[0]
         states = np.full((n + 1, core.N_STATE), np.nan)
@@ -262,10 +267,22 @@ class Model:
         if self._last is None or not np.array_equal(self._last, state.vector):
             core.reset_history(self._work)
         done = loop(state.vector, inputs, self.par, dt, states, outs,
-                    self._work, self._method, *extra)
+                    self._work, self._method, int(output_every), int(phase), *extra)
         self._last = state.vector.copy() if done == n else None
         state.t += done * dt
         return states, outs, done
+
+    def outputs_at(self, vector: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """The outputs of a consistent state vector under an input row
+        (where a stepping loop did not compute them)."""
+        y = np.array(vector, dtype=np.float64)
+        out = np.full(core.N_OUT, np.nan)
+        if core.project(y, self.par, self._work) < 0:
+            return out
+        out[core.OUT_STATUS] = core.outputs(y, np.ascontiguousarray(inputs, float),
+                                            self.par, out, self._work)
+        core.reset_history(self._work)
+        return out
 
     def evaluate(self, state: State, inputs: Inputs | None = None):
         """Derivatives at a state without stepping: returns (dy, outputs,
@@ -276,7 +293,7 @@ class Model:
         y = state.vector.copy()
         if core.project(y, self.par, self._work) < 0:
             raise SolveError(STATUS_TEXT[core.STATUS_NEWTON_FAILED])
-        status = core.rhs(y, u, self.par, dy, out, True, self._work)
+        status = core.full_rhs(y, u, self.par, dy, out, True, self._work)
         if status != core.STATUS_OK:
             raise SolveError(STATUS_TEXT[status])
         return dy, out, self._work.w.copy(), self._work.wd.copy()

@@ -46,7 +46,8 @@ class _Latest(Listener):
         else:
             self.prev = self.cur
         self.cur = batch.states[-1].copy()
-        self.out = batch.outputs[-1].copy()
+        if len(batch.outputs):          # every few steps (engine.output_every)
+            self.out = batch.outputs[-1].copy()
         self.inputs = batch.inputs[-1].copy()
 
     def on_event(self, event):

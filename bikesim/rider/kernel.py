@@ -277,7 +277,7 @@ def _turn_residual(par, work, v, x, res):
     u[core.IN_SPEED] = v
     dy = np.zeros(core.N_STATE)
     out = np.zeros(core.N_OUT)
-    if core.rhs(y, u, par, dy, out, True, work) != core.STATUS_OK:
+    if core.full_rhs(y, u, par, dy, out, True, work) != core.STATUS_OK:
         return False
     res[0] = dy[core.LEAN_RATE]
     res[1] = dy[core.STEER_RATE]
@@ -336,7 +336,7 @@ def steady_turns(par, work, speeds, kmax, turns):
 
 
 @njit(cache=True)
-def simulate_ridden(y, inputs, par, dt, states, outs, work, method,
+def simulate_ridden(y, inputs, par, dt, states, outs, work, method, output_every, phase,
                     targets, rp, rs, ring, balance, kmax, turns, path, preview,
                     px, py, pth, pk, extras):
     """core.simulate with the rider in the loop; inputs[k] is changed to
@@ -380,7 +380,8 @@ def simulate_ridden(y, inputs, par, dt, states, outs, work, method,
         extras[k, X_PATH_PROGRESS] = rs[S_PROGRESS]
         extras[k, X_TARGET_LEAN] = rs[S_TARGET_LEAN]
         extras[k, X_TARGET_SPEED] = rs[S_TARGET_SPEED]
-        status = core.step(y, u, par, dt, outs[k], work, method)
+        status = core.step(y, u, par, dt, outs[k], work, method,
+                           (phase + k) % output_every == 0)
         for i in range(y.shape[0]):
             states[k, i] = work.ystart[i]
         if status != core.STATUS_OK:
@@ -400,7 +401,7 @@ def _compile_sample():
     table = np.zeros((3, 4))
     z = np.zeros(1)
     kmax, turns = np.full(3, 0.1), np.zeros((3, 5, 3))
-    simulate_ridden(y, inputs, par, 1e-3, states, outs, work, core.RK4,
+    simulate_ridden(y, inputs, par, 1e-3, states, outs, work, core.RK4, 1, 0,
                     np.full((1, N_TARGETS), np.nan), rp, rs, np.zeros((1, 3)),
                     table, kmax, turns, np.zeros((3, 7)), np.zeros((3, 2)),
                     z, z, z, z, np.zeros((1, N_EXTRAS)))

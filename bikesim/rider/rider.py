@@ -116,9 +116,10 @@ class Rider:
         self._started = True
 
     # --- the engine's side
-    def simulate(self, model, state, inputs, dt, targets=None):
+    def simulate(self, model, state, inputs, dt, targets=None, output_every=1, phase=0):
         """(states, outputs, completed, extras) for the steps of inputs
-        (which are changed to what was applied)."""
+        (which are changed to what was applied); outputs as
+        Model.simulate's."""
         if not self._started:
             self._start(state, dt)
         n = inputs.shape[0]
@@ -129,7 +130,8 @@ class Rider:
         states, outs, done = model.simulate_with(
             K.simulate_ridden, state, inputs, dt,
             np.ascontiguousarray(targets, dtype=np.float64), self.rp, self.rs, self.ring,
-            g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras)
+            g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras,
+            output_every=output_every, phase=phase)
         self.finished = bool(self.rs[K.S_FINISHED])
         return states, outs, done, {name: extras[:, col] for name, col
                                     in zip(self.extras, self._columns)}

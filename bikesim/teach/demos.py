@@ -193,13 +193,16 @@ def caption_at(demo: Demo, t: float):
 
 
 class Recorder(Listener):
-    """Collects every published step."""
+    """Collects the published steps that have outputs."""
 
     def __init__(self):
         self.parts = []
 
     def on_batch(self, batch):
-        self.parts.append((batch.times.copy(), batch.states.copy(), batch.outputs.copy()))
+        # the steps that have outputs (every few milliseconds)
+        k = batch.output_steps
+        self.parts.append((batch.times[k].copy(), batch.states[k].copy(),
+                           batch.outputs.copy()))
 
     def arrays(self):
         if not self.parts:
