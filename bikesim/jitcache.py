@@ -9,10 +9,18 @@ that coming and points numba at a writable temporary folder instead (a
 ``NUMBA_CACHE_DIR`` the user set always wins). It must run before the first
 ``@njit(cache=True)`` decorator: ``bikesim.physics`` and ``generated_eom``
 call it when they load. Imports nothing of the project.
+
+numba checks a cached function only against its own file, not against the
+functions it calls and inlines from other files: after core.py changes, the
+batch stepper in batch.py (which inlines core.step) would load its old
+machine code. So ``choose()`` also keeps a digest of every source file that
+holds numba functions beside each cache folder and empties the folder when
+the digest differs (one recompile, about 20 s, after an update).
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import pathlib
 import tempfile
@@ -20,10 +28,12 @@ import tempfile
 _PACKAGE = pathlib.Path(__file__).resolve().parent
 # the folders whose modules hold cached numba functions
 SOURCE_DIRS = (_PACKAGE / "physics", _PACKAGE / "loop", _PACKAGE / "cli",
-               _PACKAGE.parent / "generated_eom")
+               _PACKAGE / "rider", _PACKAGE.parent / "generated_eom")
+DIGEST_FILE = "bikesim-sources.sha1"     # beside numba's index files
 
 chosen: str | None = None     # the fallback folder, when one was needed
 reason: str = ""
+_ready = False                # choose() has run
 
 
 class CacheUnavailable(RuntimeError):
@@ -48,8 +58,73 @@ def user_cache_dir() -> pathlib.Path:
     return pathlib.Path(base) / "numba"
 
 
+def sources_digest(dirs=SOURCE_DIRS) -> str:
+    """SHA-1 over every source file in dirs that defines numba functions
+    (names and contents, in a fixed order)."""
+    h = hashlib.sha1()
+    for d in dirs:
+        for f in sorted(pathlib.Path(d).glob("*.py")):
+            text = f.read_bytes()
+            if b"njit" in text:
+                h.update(f"{pathlib.Path(d).name}/{f.name}\0".encode())
+                h.update(text)
+    return h.hexdigest()
+
+
+def cache_folders(dirs=SOURCE_DIRS) -> list:
+    """The folder numba caches each source folder's functions in, as its
+    locators choose: NUMBA_CACHE_DIR, else __pycache__ beside the source
+    when writable, else the user-wide cache."""
+    from numba.core.caching import UserProvidedCacheLocator
+    found = []
+    base = os.environ.get("NUMBA_CACHE_DIR")
+    for d in dirs:
+        sub = UserProvidedCacheLocator.get_suitable_cache_subpath(str(pathlib.Path(d) / "x.py"))
+        if base:
+            found.append(pathlib.Path(base) / sub)
+        elif _writable(pathlib.Path(d) / "__pycache__"):
+            found.append(pathlib.Path(d) / "__pycache__")
+        else:
+            found.append(user_cache_dir() / sub)
+    return found
+
+
+def drop_stale(dirs=SOURCE_DIRS) -> int:
+    """Empty the numba cache of dirs if any of their numba sources changed
+    since it was written (see the module docstring). Returns the number of
+    cache files removed. A folder that cannot be written is left alone."""
+    digest = sources_digest(dirs)
+    removed = 0
+    for folder in cache_folders(dirs):
+        stamp = folder / DIGEST_FILE
+        try:
+            if stamp.read_text() == digest:
+                continue
+        except OSError:
+            pass
+        try:
+            for f in list(folder.glob("*.nbi")) + list(folder.glob("*.nbc")):
+                f.unlink(missing_ok=True)
+                removed += 1
+            folder.mkdir(parents=True, exist_ok=True)
+            stamp.write_text(digest)
+        except OSError:
+            continue
+    return removed
+
+
 def choose() -> None:
-    """Make sure numba has somewhere to write its cache (idempotent)."""
+    """Make sure numba has somewhere to write its cache, and that nothing
+    stale is in it (idempotent)."""
+    global _ready
+    if _ready:
+        return
+    _choose()
+    drop_stale()
+    _ready = True
+
+
+def _choose() -> None:
     global chosen, reason
     if chosen is not None or os.environ.get("NUMBA_CACHE_DIR"):
         return

@@ -127,7 +127,9 @@ def test_a_signal_while_a_trace_loads_is_handled(tmp_path, sig, code):
          "from bikesim.cli import main\n"
          f"sys.exit(main(['run', {str(trace)!r}, '--out', {str(tmp_path / 'o.csv')!r}]))"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
-    assert proc.stdout.readline().strip() == "loading"
+    if proc.stdout.readline().strip() != "loading":
+        proc.kill()
+        pytest.fail(f"the run ended before loading its trace: {proc.communicate()[1]}")
     time.sleep(0.3)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)

@@ -2,21 +2,28 @@
 
 Prints microseconds per physics step and the real-time factor at the default
 1 kHz step for each integrator (full model: rider, constraint solve, Newton
-projection and per-step outputs included), and the cost of one right-hand
-side evaluation. Best of several repeats, since machines are noisy; compare
-numbers only within one run.
+projection; the state alone, and with the outputs at 100 Hz as a log asks),
+and the cost of one right-hand side evaluation. Best of several repeats,
+since machines are noisy; compare numbers only within one run. Options add a
+work-precision table (--accuracy), many bicycles per call (--batch), the
+arithmetic one RHS does (--ops), a ride through the engine (--ride), the
+renderer (--render) and a long memory soak (--soak).
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import collections
+import inspect
+import pathlib
 import time
 
 import numpy as np
 from numba import njit
 
 from bikesim.physics import core
-from bikesim.physics.model import Inputs, Model
+from bikesim.physics.model import STATUS_TEXT, Inputs, Model
 
 
 @njit(**core.HOT)
@@ -173,6 +180,123 @@ def soak(seconds=3600.0, every=300.0, out=None, say=print):
     return rows
 
 
+ACCURACY_STEPS_MS = (0.25, 0.5, 1.0, 2.0, 5.0)
+
+
+def accuracy_table(seconds=10.0, reference_ms=0.05, repeats=3):
+    """Work and precision: for each integrator and step, the largest
+    departure of lean, steer and heading (rad) and of the rear contact (m)
+    from the model's own tight solution (RK4 at reference_ms) over a
+    perturbed ride (5 m/s, a lean-rate kick, a 0.5 N m steer-torque pulse
+    from 1 to 1.5 s, held between steps as every input is), sampled every
+    10 ms; and the wall time of the ride. Rows (integrator, step ms, angle
+    error, position error, wall s, None or the time (s) and status of a ride
+    that stopped)."""
+    def ride(integrator, dt):
+        model = Model(integrator=integrator)
+        n = int(round(seconds / dt))
+        u = np.zeros((n, core.N_INPUT))
+        t = dt * np.arange(n)
+        u[:, core.IN_STEER_TORQUE] = np.where((t >= 1.0) & (t < 1.5), 0.5, 0.0)
+        state = model.state(speed=5.0, lean_rate=0.4)
+        every = int(round(0.01 / dt))
+        best, states = float("inf"), None
+        for _ in range(repeats):
+            st = state.copy()
+            t0 = time.perf_counter()
+            states, outs, done = model.simulate(st, u, dt, n + 1)
+            best = min(best, time.perf_counter() - t0)
+        stopped = None
+        if done < n:
+            stopped = (done * dt, STATUS_TEXT.get(int(outs[done, core.OUT_STATUS]),
+                                                  "stopped"))
+        return states[: done + 1: every], best, stopped
+    ref, _, _ = ride("rk4", reference_ms * 1e-3)
+    rows = []
+    a = [core.LEAN, core.STEER, core.YAW]
+    for integrator in ("rk4", "ab4"):
+        for ms in ACCURACY_STEPS_MS:
+            states, wall, stopped = ride(integrator, ms * 1e-3)
+            n = min(len(states), len(ref))
+            angle = float(np.abs(states[:n, a] - ref[:n, a]).max())
+            pos = float(np.abs(states[:n, [core.X, core.Y]] - ref[:n, [core.X, core.Y]]).max())
+            rows.append((integrator, ms, angle, pos, wall, stopped))
+    return rows
+
+
+ARITHMETIC = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)
+
+
+def operation_counts(source: str, names) -> dict:
+    """Arithmetic operations (+ - * / ** and unary minus, each one) and
+    function calls in each named function of Python source, counted on its
+    syntax tree: every line is run once, so for straight-line generated code
+    this is the work of one call. {name: (operations, Counter of calls)}."""
+    found = {}
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.FunctionDef) and node.name in names:
+            ops, calls = 0, collections.Counter()
+            for sub in ast.walk(node):
+                if isinstance(sub, ast.BinOp) and isinstance(sub.op, ARITHMETIC):
+                    ops += 1
+                elif isinstance(sub, ast.UnaryOp) and isinstance(sub.op, ast.USub):
+                    ops += 1
+                elif isinstance(sub, ast.Call):
+                    calls[ast.unparse(sub.func)] += 1
+            found[node.name] = (ops, calls)
+    return found
+
+
+def rhs_operations() -> list:
+    """What one RHS evaluates: the generated reduced equations and the
+    scalar code around them (core.rhs_of_trig, all four mode branches
+    counted, so a bound), and for comparison the full path the outputs
+    take. Rows (what, operations)."""
+    import generated_eom.whipple as whipple
+    generated = operation_counts(pathlib.Path(whipple.__file__).read_text(),
+                                 ("reduced", "eom", "constraint_jacobian"))
+    scalar = operation_counts(inspect.getsource(core), ("rhs_of_trig",))["rhs_of_trig"][0]
+    return [("reduced equations (generated)", generated["reduced"][0]),
+            ("free accelerations, state derivative (core.rhs_of_trig)", scalar),
+            ("one RHS in all", generated["reduced"][0] + scalar),
+            ("the outputs' path: mass matrix and forcing (generated eom)", generated["eom"][0]),
+            ("the outputs' path: constraint Jacobian (generated)",
+             generated["constraint_jacobian"][0])]
+
+
+def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
+    """Bicycle-steps per second of simulate_batch (RK4, 1 kHz, each bicycle
+    its own parameters and push) for each N, on all cores and on one
+    thread: rows (N, steps/s all threads, steps/s one thread, threads)."""
+    import dataclasses
+
+    import numba
+
+    from bikesim.physics.batch import simulate_batch
+    from bikesim.physics.parameters import Bicycle, ModelParameters
+    rows = []
+    threads = numba.config.NUMBA_NUM_THREADS
+    for n_bikes in sizes:
+        steps = max(100, bike_steps // n_bikes)
+        models = [Model(ModelParameters(bicycle=dataclasses.replace(
+            Bicycle(), c=0.06 + 0.04 * k / max(1, n_bikes - 1)))) for k in range(min(n_bikes, 16))]
+        pars = np.array([models[k % len(models)].par for k in range(n_bikes)])
+        y0 = np.array([models[k % len(models)].state(speed=4.0 + 2.0 * (k % 7) / 7,
+                                                      lean_rate=0.2).vector
+                       for k in range(n_bikes)])
+        u = np.zeros((n_bikes, core.N_INPUT))
+        u[:, core.IN_STEER_TORQUE] = np.linspace(-0.1, 0.1, n_bikes)
+        simulate_batch(y0.copy(), u, pars, 1e-3, 10)
+        per = {}
+        for t in (threads, 1):
+            numba.set_num_threads(t)
+            best = _best(lambda: simulate_batch(y0.copy(), u, pars, 1e-3, steps), repeats)
+            per[t] = n_bikes * steps / best
+        numba.set_num_threads(threads)
+        rows.append((n_bikes, per[threads], per[1], threads))
+    return rows
+
+
 def render_benchmark(size=(1280, 720), frames=60):
     """Per-frame cost of the default scene drawn offscreen (chase camera,
     HUD, tracks) with and without 4x MSAA, and the physics of one 60 Hz
@@ -224,10 +348,36 @@ def main(argv=None):
     ap.add_argument("--ride", action="store_true",
                     help="also time a 60 s headless ride through the engine "
                     "with logging")
+    ap.add_argument("--accuracy", action="store_true",
+                    help="only the work-precision table: error against the model's own "
+                         "tight solution and wall time, for rk4 and ab4 at 0.25 to 5 ms")
+    ap.add_argument("--batch", action="store_true",
+                    help="also simulate_batch: bicycle-steps per second for N = 1, 64, "
+                    "1024 on all cores and on one")
+    ap.add_argument("--ops", action="store_true",
+                    help="only the arithmetic operations one RHS evaluates, counted in the source")
     ap.add_argument("--soak", type=float, metavar="SECONDS",
                     help="only ride the figure eight with the path rider and a CSV "
                     "log this long (simulated s), reporting memory as it goes")
     args = ap.parse_args(argv)
+    if args.accuracy:
+        print("work and precision over a 10 s perturbed ride at 5 m/s (reference: rk4 "
+              "at 0.05 ms; errors sampled every 10 ms):")
+        print(f"  {'integrator':10s} {'step ms':>8s} {'lean/steer/yaw rad':>19s} "
+              f"{'position m':>11s} {'wall s':>8s} {'x real time':>11s}")
+        for integrator, ms, angle, pos, wall, stopped in accuracy_table(repeats=args.repeats):
+            line = (f"  {integrator:10s} {ms:8.2f} {angle:19.2e} {pos:11.2e} {wall:8.4f} "
+                    f"{10.0 / wall:11.0f}")
+            if stopped:
+                line += f"  (stopped at {stopped[0]:.3f} s: {stopped[1]})"
+            print(line)
+        print("  (ab4 restarts its history, with rk4 steps, whenever an input changes)")
+        return 0
+    if args.ops:
+        print("arithmetic operations (+ - * / and negation) in the source, per call:")
+        for what, ops in rhs_operations():
+            print(f"  {ops:6d}  {what}")
+        return 0
     if args.soak:
         print(f"soak: {args.soak:g} s on the figure eight, path rider, CSV log at 100 Hz")
         rows = soak(args.soak)
@@ -248,6 +398,11 @@ def main(argv=None):
               f"outputs at 100 Hz {us10:6.3f} us/step  {factor10:6.0f} x")
     print(f"  one RHS evaluation: {rhs_cost[False]:.3f} us "
           f"(the outputs, contact forces, torques, energy: {rhs_cost[True]:.3f} us)")
+    if args.batch:
+        print("simulate_batch, RK4 at 1 kHz, each bicycle its own parameters:")
+        for n_bikes, fast, one, threads in batch_benchmark(repeats=args.repeats):
+            print(f"  N = {n_bikes:4d}: {fast / 1e6:5.2f} M bicycle-steps/s on {threads} "
+                  f"threads, {one / 1e6:5.2f} M on one ({fast / one:.2f}x)")
     if args.render:
         renderer, rows = render_benchmark()
         print(f"scene at 1280x720 on {renderer} (median of 60 frames):")

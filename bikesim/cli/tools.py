@@ -57,6 +57,9 @@ def cmd_bench(args) -> int:
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
                   + (["--ride"] if args.ride else [])
                   + (["--render"] if args.render else [])
+                  + (["--batch"] if args.batch else [])
+                  + (["--accuracy"] if args.accuracy else [])
+                  + (["--ops"] if args.ops else [])
                   + (["--soak", str(args.soak)] if args.soak else []))
 
 
@@ -73,6 +76,12 @@ def register(sub, common) -> None:
                    "ride through the engine with logging")
     b.add_argument("--render", action="store_true", help="also the 3D scene's "
                    "frame time at 1280x720")
+    b.add_argument("--accuracy", action="store_true", help="only the work-precision "
+                   "table: rk4 and ab4 at 0.25 to 5 ms against a tight solution")
+    b.add_argument("--batch", action="store_true", help="also many bicycles per call "
+                   "(simulate_batch) for N = 1, 64, 1024")
+    b.add_argument("--ops", action="store_true", help="only the arithmetic one RHS "
+                   "evaluates, counted in the source")
     b.add_argument("--soak", type=number(0.0, 86400.0, lo_open=True, unit="s"),
                    metavar="SECONDS", help="only a soak: the path rider on the figure "
                    "eight with a CSV log this long, memory reported as it goes")

@@ -34,7 +34,7 @@ HOT = dict(cache=True, _nrt=False, error_model="numpy")
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "1bb186718e579a57"
+GENERATED_FINGERPRINT = "2cb0a5db892a9660"
 
 # --- state vector y
 X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
@@ -90,25 +90,25 @@ Work = namedtuple("Work", [
     "q", "w", "M", "F", "D", "gamma", "B", "ca", "M4", "F4",
     "acc", "vrow", "r", "lam", "wd", "loads", "sol", "A", "fidx", "c",
     "Df", "pf", "MB", "hist", "hist_info", "trig",
-    "scratch", "k", "yt", "ystart", "wi", "red", "dyo", "trig0"])
+    "scratch", "k", "yt", "ystart", "wi", "red", "dyo", "trig0", "u_last"])
 
 
+@njit(cache=True)
 def make_work():
-    """Scratch arrays for one stepping context (allocated once, outside the
-    hot loop)."""
+    """Scratch arrays for one stepping context, allocated once outside the
+    hot loop (compiled, so that batch.py can make one per bicycle inside a
+    parallel loop). Positional, in the order of the Work fields."""
     return Work(
-        q=np.zeros(5), w=np.zeros(10), M=np.zeros((10, 10)), F=np.zeros(10),
-        D=np.zeros((6, 10)), gamma=np.zeros(6), B=np.zeros((10, 4)),
-        ca=np.zeros(10),
-        M4=np.zeros((4, 4)), F4=np.zeros(4), acc=np.zeros(4),
-        vrow=np.zeros(11), r=np.zeros(10), lam=np.zeros(6), wd=np.zeros(10),
-        loads=np.zeros(6), sol=np.zeros(3), A=np.zeros((3, 3)),
-        fidx=np.zeros(3, np.int64), c=np.zeros(9), scratch=np.zeros(6),
-        Df=np.zeros((4, 4)), pf=np.zeros(4, np.int64), MB=np.zeros((10, 4)),
-        hist=np.zeros((N_STATE, 3)), hist_info=np.zeros(9), trig=np.zeros(12),
-        k=np.zeros((N_STATE, 4)), yt=np.zeros(N_STATE),
-        ystart=np.zeros(N_STATE), wi=np.zeros(4), red=np.zeros(24),
-        dyo=np.zeros(N_STATE), trig0=np.zeros(12))
+        np.zeros(5), np.zeros(10), np.zeros((10, 10)), np.zeros(10),   # q w M F
+        np.zeros((6, 10)), np.zeros(6), np.zeros((10, 4)), np.zeros(10),  # D gamma B ca
+        np.zeros((4, 4)), np.zeros(4), np.zeros(4), np.zeros(11),      # M4 F4 acc vrow
+        np.zeros(10), np.zeros(6), np.zeros(10), np.zeros(6),          # r lam wd loads
+        np.zeros(3), np.zeros((3, 3)), np.zeros(3, np.int64), np.zeros(9),  # sol A fidx c
+        np.zeros((4, 4)), np.zeros(4, np.int64), np.zeros((10, 4)),    # Df pf MB
+        np.zeros((N_STATE, 3)), np.zeros(9), np.zeros(12),             # hist hist_info trig
+        np.zeros(6), np.zeros((N_STATE, 4)), np.zeros(N_STATE),        # scratch k yt
+        np.zeros(N_STATE), np.zeros(4), np.zeros(24), np.zeros(N_STATE),  # ystart wi red dyo
+        np.zeros(12), np.full(N_INPUT, np.nan))                        # trig0 u_last
 
 
 @njit(**HOT)
@@ -750,7 +750,7 @@ def _all_finite(y):
 RK4 = 0
 AB4 = 1
 INTEGRATORS = {"rk4": RK4, "ab4": AB4}
-# hist_info: [valid history entries, dt, steer mode, speed mode, y is the
+# hist_info: [valid history entries, dt, (unused), (unused), y is the
 # consistent state the last step left (1) or set from outside (0), the
 # Newton updates that made the present state consistent, the upper lean and
 # heading work.trig0 was computed with, steps since trig0 was fresh]
@@ -781,7 +781,7 @@ def outputs(y, u, par, out, work):
 def step(y, u, par, dt, out, work, method, want_out=True):
     """One step in place: classic RK4, or 4th-order Adams-Bashforth (one RHS
     per step; RK4 until three past derivatives with the same step size and
-    modes exist). With want_out, out describes the state at the step's
+    the same inputs exist, so AB4 pays off on stretches of held input). With want_out, out describes the state at the step's
     start (after the imposed coordinates took their values); out[OUT_STATUS]
     is set either way. Returns a status.
 
@@ -821,12 +821,18 @@ def step(y, u, par, dt, out, work, method, want_out=True):
     if status != STATUS_OK:
         out[OUT_STATUS] = status
         return status
-    if (info[1] != dt or info[2] != u[IN_STEER_MODE]
-            or info[3] != u[IN_SPEED_MODE]):
-        info[0] = 0.0
-        info[1] = dt
-        info[2] = u[IN_STEER_MODE]
-        info[3] = u[IN_SPEED_MODE]
+    if method == AB4:
+        # the history extrapolates derivatives: it holds only while the
+        # step and every input are as they were (a jump in a torque would
+        # otherwise leak into the next three steps, a first-order error)
+        if info[1] != dt:
+            info[0] = 0.0
+            info[1] = dt
+        u_last = work.u_last
+        for j in range(u.shape[0]):
+            if u[j] != u_last[j]:
+                info[0] = 0.0
+                u_last[j] = u[j]
     if method == AB4 and info[0] >= 3.0:
         c = dt / 24.0
         for i in range(n):

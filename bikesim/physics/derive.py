@@ -729,8 +729,9 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     used = {x for m, I, Jv, Jw, bv, bw, om, oa in body_terms for x in bv if x != 0}
     stage4 += [(s_, e) for s_, e in chain_w
                if s_ in used or s_.name.startswith("gam_")]
-    bias_syms = [x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
-                 for x in list(bw) + list(om) + list(oa) if x != 0]
+    # (a body whose axes turn with it has oa = om: each symbol once)
+    bias_syms = list(dict.fromkeys(x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
+                                   for x in list(bw) + list(om) + list(oa) if x != 0))
     for s_ in bias_syms:
         if s_ in kin_of:
             stage4.append((s_, trig(kin_of[s_]).xreplace(no_u2)))

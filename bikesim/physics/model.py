@@ -277,8 +277,10 @@ class Model:
         (where a stepping loop did not compute them)."""
         y = np.array(vector, dtype=np.float64)
         out = np.full(core.N_OUT, np.nan)
-        if core.project(y, self.par, self._work) < 0:
+        iterations = core.project(y, self.par, self._work)
+        if iterations < 0:
             return out
+        out[core.OUT_NEWTON_ITERATIONS] = iterations
         out[core.OUT_STATUS] = core.outputs(y, np.ascontiguousarray(inputs, float),
                                             self.par, out, self._work)
         core.reset_history(self._work)
