@@ -54,3 +54,17 @@ def test_bad_config_on_the_command_line_is_exit_2(capsys, tmp_path):
     assert "physics.rate = -5" in err and "Traceback" not in err
     assert main(["info", "--set", "model.bicycle=nosuch"]) == 2
     assert "unknown bicycle 'nosuch'" in capsys.readouterr().err
+
+
+def test_a_slower_physics_rate_takes_the_per_step_rates_down_with_it():
+    cfg = config.load(sets=["physics.rate=100"])
+    assert cfg["events"]["check_rate"] == 100.0 and cfg["log"]["rate"] == 100.0
+    assert cfg["rider"]["control_rate"] <= 100.0
+
+
+def test_a_per_step_rate_set_above_physics_is_refused_naming_only_what_clashes():
+    with pytest.raises(config.ConfigError) as e:
+        config.load(sets=["initial.speed=3", "physics.rate=100", "log.rate=200"])
+    text = str(e.value)
+    assert text.startswith("--set log.rate=200 and --set physics.rate=100: log.rate = 200 Hz")
+    assert "initial.speed" not in text

@@ -69,7 +69,8 @@ def main(argv=None) -> int:
         return e.code if isinstance(e.code, int) else EXIT_USAGE
     except Exception as e:
         from bikesim.jitcache import CacheUnavailable
-        if isinstance(e, CacheUnavailable):
+        from bikesim.loop.config import ConfigError
+        if isinstance(e, (CacheUnavailable, ConfigError)):   # found late, still the user's
             print(f"bikesim: {e}", file=sys.stderr)
             return EXIT_USAGE
         traceback.print_exc()

@@ -150,8 +150,12 @@ def setup(args):
     compiled = jit.prepare(say)
     try:
         model = Model(params, integrator=cfg["physics"]["integrator"])
+        model.check_step(1.0 / cfg["physics"]["rate"])
     except ParameterError as e:
         raise UserError(f"{cfg['model']['bicycle']}: {e}") from None
+    except ValueError as e:          # a physics rate too slow for the bicycle
+        raise UserError(f"{cfg['model']['bicycle']} at physics.rate = "
+                        f"{cfg['physics']['rate']:g} Hz: {e}") from None
     return cfg, model, compiled
 
 

@@ -107,24 +107,36 @@ SCHEMA = {
 }
 
 
-def _check_together(cfg: dict, source: str) -> None:
-    """Keys that must agree with each other."""
+# rates that can be at most once per physics step: one the user did not
+# set follows a slower physics.rate down (every step), one they did set
+# above it is refused
+PER_STEP_RATES = (("rider", "control_rate"), ("events", "check_rate"), ("log", "rate"))
+
+
+def _check_together(cfg: dict, given: dict) -> None:
+    """Keys that must agree with each other. given: "section.key" -> the
+    file or --set that set it (the defaults are not in it)."""
+    def source(*keys):
+        named = list(dict.fromkeys(given[k] for k in keys if k in given))
+        return " and ".join(named) or str(DEFAULT_FILE)
     rider = cfg["rider"]
     if rider["min_speed"] + 2 * rider["speed_step"] > rider["max_speed"]:
-        raise ConfigError(f"{source}: rider.min_speed = {rider['min_speed']:g} and "
+        raise ConfigError(f"{source('rider.min_speed', 'rider.max_speed', 'rider.speed_step')}: "
+                          f"rider.min_speed = {rider['min_speed']:g} and "
                           f"rider.max_speed = {rider['max_speed']:g} m/s: the gain table "
                           "needs at least three speeds (see rider.speed_step)")
-    if rider["control_rate"] > cfg["physics"]["rate"]:
-        raise ConfigError(f"{source}: rider.control_rate = {rider['control_rate']:g} Hz "
-                          f"is above physics.rate = {cfg['physics']['rate']:g} Hz")
-    if cfg["events"]["check_rate"] > cfg["physics"]["rate"]:
-        raise ConfigError(f"{source}: events.check_rate = {cfg['events']['check_rate']:g} "
-                          f"Hz is above physics.rate = {cfg['physics']['rate']:g} Hz")
-    if cfg["log"]["rate"] > cfg["physics"]["rate"]:
-        raise ConfigError(
-            f"{source}: log.rate = {cfg['log']['rate']:g} Hz is above "
-            f"physics.rate = {cfg['physics']['rate']:g} Hz: a log cannot "
-            "sample more often than the physics steps")
+    physics_rate = cfg["physics"]["rate"]
+    for section, key in PER_STEP_RATES:
+        name = f"{section}.{key}"
+        if cfg[section][key] <= physics_rate:
+            continue
+        if name not in given:
+            cfg[section][key] = physics_rate
+            continue
+        why = (": a log cannot sample more often than the physics steps" if section == "log"
+               else ": it acts at most once per physics step")
+        raise ConfigError(f"{source(name, 'physics.rate')}: {name} = {cfg[section][key]:g} Hz "
+                          f"is above physics.rate = {physics_rate:g} Hz{why}")
 
 
 def _read(path: pathlib.Path) -> dict:
@@ -178,15 +190,16 @@ def load(config_files=(), sets=()) -> dict:
                if k not in cfg[s] and s != "bicycle"]
     if missing:
         raise ConfigError(f"{DEFAULT_FILE}: missing {', '.join(missing)}")
-    sources = [str(DEFAULT_FILE)]
+    given = {}
     for f in config_files:
-        _merge(cfg, _read(pathlib.Path(f)), str(f))
-        sources.append(str(f))
+        data = _read(pathlib.Path(f))
+        _merge(cfg, data, str(f))
+        given.update({f"{s}.{k}": str(f) for s, t in data.items() for k in t})
     for item in sets:
         section, key, value = _parse_set(item)
         _merge(cfg, {section: {key: value}}, f"--set {shown(item)}")
-        sources.append(f"--set {shown(item)}")
-    _check_together(cfg, " and ".join(sources[1:]) or sources[0])
+        given[f"{section}.{key}"] = f"--set {shown(item)}"
+    _check_together(cfg, given)
     return copy.deepcopy(cfg)
 
 

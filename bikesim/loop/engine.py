@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikesim.loop.config import ConfigError
 from bikesim.physics import core
 from bikesim.physics.model import STATUS_TEXT, Model, State
 
@@ -197,6 +198,10 @@ class Engine:
         self.output_every = output_cadence(cfg)
         self.listeners = list(listeners)
         self.dt = 1.0 / cfg["physics"]["rate"]
+        try:
+            model.check_step(self.dt)
+        except ValueError as e:
+            raise ConfigError(f"physics.rate = {cfg['physics']['rate']:g} Hz: {e}") from None
         self.t = 0.0
         self.steps = 0
         self.paused = False

@@ -11,7 +11,7 @@ import tomllib
 
 from bikesim.files import read_text
 from bikesim.physics.parameters import (BENCHMARK_NAMES, NO_RIDER, Bicycle,
-                                        ModelParameters, ParameterError, Rider)
+                                        ModelParameters, ParameterError, Rider, SteerStop)
 from bikesim.resources import config_file
 
 BICYCLE_DIR = config_file("bicycles")
@@ -95,9 +95,9 @@ def load(name_or_path: str = "benchmark", tolerance: float = 0.0) -> ModelParame
     except tomllib.TOMLDecodeError as e:
         raise BicycleFileError(f"{path}: not valid TOML: {e}") from None
     for key, value in data.items():
-        if key not in ("name", "bicycle", "rider", "push"):
+        if key not in ("name", "bicycle", "rider", "push", "steer_stop"):
             raise BicycleFileError(f"{path}: unknown key {key!r}: expected "
-                                   "name, [bicycle], [rider], [push]")
+                                   "name, [bicycle], [rider], [push], [steer_stop]")
         if key != "name" and not isinstance(value, dict):
             raise BicycleFileError(f"{path}: {key} = {value!r}: expected a table [{key}]")
     if "bicycle" not in data:
@@ -109,11 +109,14 @@ def load(name_or_path: str = "benchmark", tolerance: float = 0.0) -> ModelParame
     rider_keys = [f.name for f in dataclasses.fields(Rider)]
     r = _numbers(path, "rider", data.get("rider", {}), rider_keys)
     push = _numbers(path, "push", data.get("push", {}), ("x", "z"))
+    stop = _numbers(path, "steer_stop", data.get("steer_stop", {}),
+                    [f.name for f in dataclasses.fields(SteerStop)])
     try:
         rider = Rider(**r) if r else NO_RIDER
         return ModelParameters(bicycle=Bicycle.from_benchmark(b), rider=rider,
                                push_x=push.get("x", 0.3),
                                push_z=push.get("z", -0.9),
+                               steer_stop=SteerStop(**stop),
                                inertia_tolerance=tolerance)
     except ParameterError as e:
         raise BicycleFileError(f"{path}: {e}") from None

@@ -20,6 +20,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from generated_eom.whipple import PARAMETER_NAMES as _GENERATED_PARAMETERS
 from generated_eom.whipple import (BRAKE_SLIP_RATE, constraint_jacobian, contact,
                                    contact_of_trig, eom, points, potential_energy,
                                    reduced, vertical_row)
@@ -84,6 +85,9 @@ SETTLED_STEP = 1e-9     # rad: a Newton update this small leaves a round-off res
 
 _P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
 P_RR = _P_RR
+# after the generated parameters (parameters.EXTRA_PARAMETER_NAMES): the
+# steer stop's angle (rad), stiffness (N m/rad) and damping (N m s/rad)
+P_STEER_STOP = len(_GENERATED_PARAMETERS)
 
 
 Work = namedtuple("Work", [
@@ -303,6 +307,18 @@ def settle(y, par, trig, c, drift_check):
     return -1
 
 
+@njit(inline="always", **HOT)
+def steer_stop_torque(steer, steer_rate, par):
+    """The steer stop's torque on the steer axis (parameters.SteerStop):
+    past +-angle a spring-damper that only pushes back."""
+    over = abs(steer) - par[P_STEER_STOP]
+    if over <= 0.0:
+        return 0.0
+    side = 1.0 if steer > 0.0 else -1.0
+    push = par[P_STEER_STOP + 1] * over + par[P_STEER_STOP + 2] * steer_rate * side
+    return -side * push if push > 0.0 else 0.0
+
+
 @njit(**HOT)
 def _sat(x):
     if x > 1.0:
@@ -378,7 +394,8 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     wi[1] = y[STEER_RATE]
     wi[2] = y[REAR_WHEEL_RATE]
     wi[3] = y[UPPER_LEAN_RATE]
-    loads[0] = 0.0 if steer_imposed else u[IN_STEER_TORQUE]
+    loads[0] = 0.0 if steer_imposed else (u[IN_STEER_TORQUE] + steer_stop_torque(
+        y[STEER], wi[1], par))
     loads[1] = u[IN_HANDLEBAR_TORQUE]
     loads[2] = u[IN_ROLL_TORQUE]
     loads[3] = u[IN_LATERAL_FORCE]
@@ -547,7 +564,8 @@ def full_rhs(y, u, par, dy, out, want_out, work):
 
     # Loads (generalised-force inputs). Imposed coordinates take the torque
     # they need instead of the rider's.
-    loads[0] = 0.0 if steer_imposed else u[IN_STEER_TORQUE]
+    loads[0] = 0.0 if steer_imposed else (u[IN_STEER_TORQUE] + steer_stop_torque(
+        y[STEER], y[STEER_RATE], par))
     loads[1] = u[IN_HANDLEBAR_TORQUE]
     loads[2] = u[IN_ROLL_TORQUE]
     loads[3] = u[IN_LATERAL_FORCE]

@@ -34,6 +34,7 @@ import numpy as np
 
 from bikesim.physics import core
 from bikesim.physics.parameters import ModelParameters, ParameterError
+from generated_eom.whipple import reduced
 
 STATE_NAMES = (
     "x", "y", "yaw", "lean", "pitch", "rear_wheel", "steer", "front_wheel",
@@ -191,6 +192,7 @@ class Model:
         self.rR = self.params.bicycle.rR
         self._work = core.make_work()
         self._last = None      # state vector after the last step()
+        self._stable_step = None   # longest_stable_step(), once asked
         self._check_geometry()
 
     def _check_geometry(self):
@@ -202,6 +204,52 @@ class Model:
                     "front wheel geometry (w, c, lambda, rF): the contact "
                     f"constraints have no solution at a lean of {lean} rad: "
                     "the front wheel cannot touch the ground")
+
+    # the largest |eigenvalue| * step each integrator takes with a margin
+    # (RK4's stability interval reaches 2.8 on the real axis, AB4's 0.3)
+    STIFF_STEP = {"rk4": 1.0, "ab4": 0.2}
+
+    def longest_stable_step(self) -> float:
+        """The longest step (s) the integrator takes stably while the steer
+        is in its stop (parameters.SteerStop): the stop's spring and damper
+        on the effective steer inertia there (every other speed free), whose
+        rates sqrt(k / I) and c / I must stay within the integrator's
+        stability region. inf without a stop."""
+        stop = self.params.steer_stop
+        if stop.stiffness == 0.0 and stop.damping == 0.0:
+            return float("inf")
+        inertias = []
+        for steer in (stop.angle, 0.0):     # the stop may be past where Newton can go
+            try:
+                y = self.state(steer=steer).vector
+            except SolveError:
+                continue
+            trig, red = np.zeros(12), np.zeros(24)
+            core.fill_trig(y, trig)
+            reduced(trig, np.zeros(4), np.zeros(6), self.par, red)
+            m = np.array([[red[0], red[1], red[2]], [red[1], red[4], red[5]],
+                          [red[2], red[5], red[7]]])
+            inertias.append(1.0 / np.linalg.inv(m)[1, 1])
+            break
+        inertia = inertias[0]
+        rate = max(math.sqrt(stop.stiffness / inertia), stop.damping / inertia)
+        return self.STIFF_STEP[self.integrator] / rate
+
+    def check_step(self, dt: float) -> None:
+        """ValueError if dt is longer than longest_stable_step(). The
+        engine refuses such a physics rate (a ride ends in the stop when
+        it falls); step() and simulate() leave it to their caller (a short
+        upright run never reaches the stop)."""
+        if self._stable_step is None:
+            self._stable_step = self.longest_stable_step()
+        if dt > self._stable_step:
+            raise ValueError(
+                f"a step of {dt * 1e3:g} ms is too long for the steer stop "
+                f"(stiffness {self.params.steer_stop.stiffness:g} N m/rad, damping "
+                f"{self.params.steer_stop.damping:g} N m s/rad) with {self.integrator}: "
+                f"at most {self._stable_step * 1e3:.3g} ms, a physics rate of at least "
+                f"{math.ceil(1.0 / self._stable_step):d} Hz (or a softer [steer_stop] "
+                "in the bicycle file)")
 
     # --- states
     def state(self, speed=0.0, lean=0.0, steer=0.0, yaw=0.0, x=0.0, y=0.0,

@@ -20,6 +20,10 @@ import numpy as np
 from generated_eom.whipple import PARAMETER_NAMES
 
 
+# after the generated ones in ModelParameters.as_array() (core.P_STEER_STOP)
+EXTRA_PARAMETER_NAMES = ("steer_stop_angle", "steer_stop_stiffness", "steer_stop_damping")
+
+
 class ParameterError(ValueError):
     """A parameter set that does not describe a physical bicycle."""
 
@@ -102,6 +106,24 @@ class Rider:
 
 
 NO_RIDER = Rider(mass=0.0, Ixx=0.0, Iyy=0.0, Izz=0.0, Ixz=0.0)
+
+
+@dataclass(frozen=True)
+class SteerStop:
+    """The steering's mechanical limit: beyond +-angle (rad, relative to
+    straight ahead) a stiff one-sided spring-damper on the steer axis,
+    torque -(stiffness * (|steer| - angle) + damping * steer rate away from
+    straight) when that is resisting, else 0, so the fork never spins round.
+    It only pushes back (never pulls the steer into the stop) and acts in
+    steer-torque mode (an imposed steer angle is kinematic). stiffness = 0
+    turns it off. The spring's energy is not in the model's energy output."""
+    angle: float = math.radians(60.0)     # rad
+    stiffness: float = 5000.0             # N m/rad
+    damping: float = 30.0                 # N m s/rad
+
+
+STEER_STOP_BOUNDS = {"angle": (0.1, math.pi, "rad"), "stiffness": (0.0, 1e5, "N m/rad"),
+                     "damping": (0.0, 1e4, "N m s/rad")}
 
 
 def _tensor(xx, yy, zz, xz):
@@ -277,6 +299,7 @@ class ModelParameters:
     rider: Rider = field(default_factory=Rider)
     push_x: float = 0.3
     push_z: float = -0.9
+    steer_stop: SteerStop = field(default_factory=SteerStop)
     inertia_tolerance: float = field(default=0.0, compare=False)
     warnings: tuple = field(default=(), init=False, compare=False)
 
@@ -288,10 +311,17 @@ class ModelParameters:
         for name, (lo, hi) in PUSH_BOUNDS.items():
             _within(name, getattr(self, name), lo, hi,
                     "push point" + (" (above the ground)" if name == "push_z" else ""))
+        for name, (lo, hi, unit) in STEER_STOP_BOUNDS.items():
+            value = getattr(self.steer_stop, name)
+            _finite("steer_stop." + name, value)
+            if not lo <= value <= hi:
+                raise ParameterError(f"steer_stop.{name} = {value:g} {unit}: out of range: "
+                                     f"expected {lo:g} to {hi:g} {unit}")
         object.__setattr__(self, "warnings", tuple(warnings))
 
     def as_array(self) -> np.ndarray:
-        """Flat array in generated_eom.whipple.PARAMETER_NAMES order."""
+        """Flat array: generated_eom.whipple.PARAMETER_NAMES in order, then
+        EXTRA_PARAMETER_NAMES (what only the numeric core uses)."""
         b, u = self.bicycle, self.rider
         if u.mass > 0:
             m_rf, x_rf, z_rf, I = _carve(b, u)
@@ -310,6 +340,10 @@ class ModelParameters:
             m_fw=b.mF, Ixx_fw=b.IFxx, Iyy_fw=b.IFyy,
             x_push=self.push_x, z_push=self.push_z,
             sin_tilt=math.sin(b.lam), cos_tilt=math.cos(b.lam))
-        arr = np.array([v[n] for n in PARAMETER_NAMES], dtype=np.float64)
+        stop = self.steer_stop
+        v.update(steer_stop_angle=stop.angle, steer_stop_stiffness=stop.stiffness,
+                 steer_stop_damping=stop.damping)
+        arr = np.array([v[n] for n in PARAMETER_NAMES + EXTRA_PARAMETER_NAMES],
+                       dtype=np.float64)
         arr.flags.writeable = False
         return arr
