@@ -633,3 +633,37 @@ def test_hats_trigger_actions_and_a_joystick_imu_leans_the_rider(joy, tmp_path):
     bad.write_text("[hats]\ncamera = [0, 'north']\n")
     with pytest.raises(ProfileError, match="bad.toml: hats.camera"):
         load_profile(bad)
+
+
+def test_a_wheel_in_the_heading_assist_commands_the_turn(joy):
+    """heading assist with a device: the wheel's angle turns the commanded
+    heading (half a rad/s at full lock) and the controller steers there."""
+    import math
+
+    from bikesim.devices import CombinedSource, KeyboardSource
+    from bikesim.rider.rider import assist
+    pygame, _ = joy
+    model = Model()
+    v, js = attach(joy, "Logitech G29 Driving Force Racing Wheel")
+    try:
+        wheel = DeviceSource(js, choose_profile(js.get_name(), 6))
+        for a in (2, 3):
+            v.axis(a, 1.0)                      # pedals released
+        kb = KeyboardSource(speed=4.0)
+        src = CombinedSource([wheel, kb])
+        for s in (wheel, kb):
+            s.assist = "heading"
+        cfg = config.load(sets=["initial.speed=4.0"])
+        rec = Steps()
+        eng = Engine(model, cfg, src, [rec], rider=assist(model, cfg, "heading"))
+        lock = wheel.profile.axes["steer_angle"]
+
+        def turn(f):                            # half lock for 2 s: 0.5 rad
+            v.axis(0, 0.5 / (1.0 if not lock.invert else -1.0) if 10 <= f < 210 else 0.0)
+            pygame.event.pump()
+        ride(pygame, src, eng, 1000, on_frame=turn)
+        yaw = rec.get(1)[:, core.YAW]
+        assert np.all(rec.get(3)[:, core.IN_STEER_MODE] == 0)   # the controller steers
+        assert yaw[-1] == pytest.approx(0.5 * wheel.TURN_RATE * 2.0, abs=math.radians(3))
+    finally:
+        v.unplug()

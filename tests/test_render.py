@@ -198,7 +198,7 @@ from bikesim.loop import config
 from bikesim.physics import core
 from bikesim.physics.model import Model
 from bikesim.render.app import App
-app = App(Model(), config.load(), size=(480, 270))
+app = App(Model(), config.load(), size=(480, 270), assist="off")
 key = lambda t, k: pygame.event.Event(t, key=k, mod=0, unicode="", scancode=0)
 script = [(20, key(pygame.KEYDOWN, pygame.K_RIGHT)), (60, key(pygame.KEYUP, pygame.K_RIGHT)),
           (80, key(pygame.KEYDOWN, pygame.K_c)), (90, key(pygame.KEYDOWN, pygame.K_h))]

@@ -263,10 +263,13 @@ def cmd_ride(args) -> int:
         start_on(args, path)
     cfg, model, _ = setup(args)
     rider = make_rider(args, cfg, model, path)
+    if rider is not None and args.assist not in (None, "off"):
+        raise UserError(f"--assist {args.assist} with --rider/--path: the rider "
+                        "controller already steers; drop one of them")
     try:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
                   device=args.device, profile=args.profile, imu=args.imu,
-                  force_feedback=args.force_feedback, rider=rider)
+                  force_feedback=args.force_feedback, rider=rider, assist=args.assist)
     except ValueError as e:
         raise UserError(f"ride: {e}") from None
     except (NoDisplayError, RenderError) as e:
@@ -390,6 +393,11 @@ def register(sub, common) -> None:
                    "accelerometer lean the upper body")
     d.add_argument("--force-feedback", action="store_true", help="send the steer "
                    "torque to the device as rumble")
+    d.add_argument("--assist", choices=("off", "balance", "heading"),
+                   help="help from a controller (B cycles it while riding): off, raw "
+                   "physics; balance, it keeps the bicycle up and your steer torque "
+                   "adds to it; heading, Left/Right (or the stick) turn the heading "
+                   "and it steers (default: balance on the keyboard, off with --device)")
     d.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"),
                    help="m/s (default: initial.speed, 5)")
     d.add_argument("--imposed-speed", action="store_true", help="hold the speed")

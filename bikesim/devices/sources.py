@@ -43,6 +43,7 @@ class DeviceSource:
     inputs; it resumes when a device matching the profile returns."""
 
     FOLLOW_OMEGA = 40.0    # rad/s: the steer angle follows the wheel in ~50 ms
+    TURN_RATE = 0.5        # rad/s of commanded heading at full lock (heading assist)
 
     def __init__(self, joystick, profile: Profile, actions=None):
         profile.check_device(joystick.get_numaxes(), joystick.get_numbuttons())
@@ -63,6 +64,28 @@ class DeviceSource:
         self.paused = False
         self.message = ""
         self.instance_id = joystick.get_instance_id()
+        # heading assist: the steer axis commands a heading instead of steering
+        self.assist = "off"
+        self.heading = 0.0
+        self._targets = None
+
+    def observe(self, speed, heading=None):
+        """As KeyboardSource.observe: a heading assist starts from here."""
+        if heading is not None:
+            self.heading = heading
+
+    def targets(self, t0, dt, n):
+        """The heading commanded for the steps of the last inputs()."""
+        if self._targets is None or len(self._targets) != n:
+            return None
+        return self._targets
+
+    def _steer_fraction(self):
+        """The steer axis as a fraction of its full travel (-1..1), or None."""
+        for name in ("steer_angle", "steer_torque"):
+            if name in self.values and self.profile.axes[name].range:
+                return self.values[name] / self.profile.axes[name].range
+        return None
 
     def poll(self, dt):
         if self.paused:
@@ -108,11 +131,18 @@ class DeviceSource:
             u[:, core.IN_STEER_MODE] = steer_mode
             u[:, core.IN_SPEED_MODE] = speed_mode
             return u
+        heading = self.assist == "heading" and self._steer_fraction() is not None
+        self._targets = None
+        if heading:
+            self._targets = np.full((n, 4), np.nan)
+            rate = self.TURN_RATE * self._steer_fraction()
+            self._targets[:, 0] = self.heading + rate * dt * np.arange(1, n + 1)
+            self.heading = float(self._targets[-1, 0])
         for target, v in self.values.items():
-            if target != "steer_angle":
+            if target != "steer_angle" and not (heading and target == "steer_torque"):
                 u[:, TARGETS[target]] = v
         u[:, core.IN_SPEED_MODE] = 1.0 if "speed" in self.values else speed_mode
-        if "steer_angle" in self.values:
+        if "steer_angle" in self.values and not heading:
             u[:, core.IN_STEER_MODE] = 1.0
             target = self.values["steer_angle"]
             for k in range(n):
@@ -144,6 +174,26 @@ class CombinedSource:
         results = [s.handle_event(ev, pygame) for s in self.sources
                    if hasattr(s, "handle_event")]
         return next((r for r in results if r), None)
+
+    def observe(self, speed, heading=None):
+        for s in self.sources:
+            if hasattr(s, "observe"):
+                s.observe(speed, heading)
+
+    def targets(self, t0, dt, n):
+        """Each target from the first source (not unplugged) commanding it."""
+        found = None
+        for s in self.sources:
+            if getattr(s, "paused", False) or not hasattr(s, "targets"):
+                continue
+            t = s.targets(t0, dt, n)
+            if t is None:
+                continue
+            if found is None:
+                found = t.copy()
+            else:
+                found = np.where(np.isnan(found), t, found)
+        return found
 
     def inputs(self, t0, dt, n, steer_mode=0.0, speed_mode=0.0):
         u = np.zeros((n, core.N_INPUT))

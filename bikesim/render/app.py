@@ -116,14 +116,17 @@ class App:
     def __init__(self, model, cfg, size=(1280, 720), samples=None,
                  camera="chase", fullscreen=False, markers=(), source=None,
                  captions=None, device=None, profile=None, imu=None,
-                 force_feedback=False, rider=None):
+                 force_feedback=False, rider=None, assist=None, clock=time.monotonic):
         """source: an input source to ride from instead of the keyboard (a
         demo's trace); captions: a bikesim.teach.demos.Demo whose captions show;
         device (index or name) and profile (file): a wheel/joystick/pad in
         front of the keyboard; imu: a game controller whose motion sensors
         lean the upper body; force_feedback: rumble the steer torque;
         rider: a bikesim.rider Rider in the loop (what the keys give adds to
-        what it gives)."""
+        what it gives); assist: off, balance or heading (B cycles them; None:
+        balance riding the keyboard alone, else off; no assist with a
+        rider); clock: what paces the physics (a test passes a frame clock,
+        so that a minute's ride takes less)."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -152,9 +155,17 @@ class App:
         if getattr(source, "markers", None):
             self.renderer.markers = [np.asarray(m, float) for m in source.markers]
         self.engine = Engine(model, cfg, self.source, rider=rider)
+        self.fixed_rider = rider is not None
+        self._assists = {}              # name -> its controller (built once)
+        if assist is None:
+            assist = "balance" if self.keyboard and device is None and not self.fixed_rider \
+                else "off"
+        self.assist = "off"
+        if not self.fixed_rider:
+            self.set_assist(assist)
         self.latest = _Latest(self.engine.state.vector)
         self.engine.listeners.append(self.latest)
-        self.pacer = Pacer(self.engine.dt, time.monotonic,
+        self.pacer = Pacer(self.engine.dt, clock,
                            cfg["run"]["time_scale"], cfg["run"]["max_catch_up"])
         self.clock = pygame.time.Clock()
         self.fps = 0.0
@@ -256,6 +267,32 @@ class App:
             self.pacer.paused = False
             self.engine.resume()
 
+    # --- assists
+    def set_assist(self, name):
+        """Put an assist's controller in the loop (bikesim.rider.rider.assist),
+        starting from the bicycle as it is now."""
+        from bikesim.rider.rider import assist
+        if self.fixed_rider:
+            return
+        if name not in self._assists:
+            self._assists[name] = assist(self.model, self.cfg, name)
+        controller = self._assists[name]
+        if controller is not None:
+            controller.reset()
+        self.engine.rider = controller
+        self.assist = name
+        state = self.engine.state
+        for src in self._input_sources():
+            src.assist = name
+            src.observe(state.rear_wheel_rate * self.model.rR, state.yaw)
+
+    def cycle_assist(self):
+        from bikesim.rider.rider import ASSISTS
+        self.set_assist(ASSISTS[(ASSISTS.index(self.assist) + 1) % len(ASSISTS)])
+
+    def _input_sources(self):
+        return [s for s in (self.kb, self.device) if s is not None]
+
     def _toggle_pause(self):
         self.pacer.paused = not self.pacer.paused
         (self.engine.pause if self.pacer.paused else self.engine.resume)()
@@ -321,6 +358,8 @@ class App:
                     self.kb.speed_mode = "free"
             elif ev.key == pg.K_c:
                 self.camera.cycle()
+            elif ev.key == pg.K_b:
+                self.cycle_assist()
             elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
                 i = min(range(len(TIME_SCALES)),
                         key=lambda k: abs(TIME_SCALES[k] - self.pacer.time_scale))
@@ -358,6 +397,9 @@ class App:
         self.engine.model = self.model
         if self.engine.rider is not None:
             self.engine.rider.retune(self.model)     # gains for the new bicycle
+        for controller in self._assists.values():
+            if controller is not None and controller is not self.engine.rider:
+                controller.retune(self.model)
         self.renderer = Renderer(self.ctx, params, self.size, self._samples,
                                  self._markers or self.renderer.markers)
         from bikesim.render.camera import Camera
@@ -367,7 +409,9 @@ class App:
     def reset(self):
         self.engine.reset()
         if self.kb:
-            self.kb.reset(self.cfg["initial"]["speed"])
+            self.kb.reset(self.cfg["initial"]["speed"], heading=self.cfg["initial"]["heading"])
+        for src in self._input_sources():
+            src.observe(self.cfg["initial"]["speed"], self.engine.state.yaw)
         self.latest.prev = self.latest.cur = self.engine.state.vector.copy()
         self.renderer.clear_tracks()
 
@@ -376,6 +420,8 @@ class App:
         t0 = time.perf_counter()
         if hasattr(self.source, "poll"):
             self.source.poll(real_dt)          # devices: read once per frame
+        if hasattr(self.source, "observe"):    # the keys' gain follows the speed
+            self.source.observe(float(self.latest.cur[core.REAR_WHEEL_RATE]) * self.model.rR)
         self.engine.advance(self.pacer.frame())
         if self.ff is not None:      # the torque to feel: angle mode's required one
             angle_mode = self.latest.inputs[core.IN_STEER_MODE] > 0.5
@@ -400,6 +446,8 @@ class App:
                     speed_mode="imposed" if u_mode[core.IN_SPEED_MODE] > 0.5 else "free",
                     t=self.engine.t, time_scale=self.pacer.time_scale, fps=self.fps,
                     paused=self.pacer.paused, camera=self.camera.mode.replace("_", " "),
+                    assist=("rider " + self.engine.rider.mode) if self.fixed_rider
+                    else self.assist,
                     warnings=warnings_for(self.latest.out, ev["friction"], ev["fall_lean"],
                                           y, self.latest.fallen))
         if self.device is not None and self.device.paused:
@@ -423,7 +471,11 @@ class App:
                 overlays.append(self.hud.caption(text, self.size))
         self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
 
-    def run(self, script=(), max_frames=None, seconds=None, sim_seconds=None):
+    def run(self, script=(), max_frames=None, seconds=None, sim_seconds=None,
+            each_frame=None):
+        """The ride until Esc or a limit. script: (frame, pygame event) to post;
+        each_frame(app), called before each frame's events are read, may post
+        more (a scripted rider that looks at the state)."""
         pg = self.pg
         script = sorted(script, key=lambda s: s[0])
         last = time.perf_counter()
@@ -432,6 +484,8 @@ class App:
         while self.running:
             while script and script[0][0] <= self.frames:
                 pg.event.post(script.pop(0)[1])
+            if each_frame is not None:
+                each_frame(self)
             for ev in pg.event.get():
                 self.handle(ev)
             now = time.perf_counter()

@@ -16,7 +16,8 @@ import math
 from bikesim.physics import core
 
 KEYS = (
-    ("Left / Right", "steer torque (angle mode: steer angle)"),
+    ("Left / Right", "steer torque (angle mode: angle; heading assist: turn)"),
+    ("B", "assist: off, balance (keeps you up), heading (turns for you)"),
     ("Up / Down", "faster / slower (pedal, brake, or target speed)"),
     ("A / D", "lean the upper body left / right"),
     ("Space", "pause / resume"),
@@ -76,7 +77,8 @@ class Hud:
             f"steer {math.degrees(y[core.STEER]):6.1f} deg",
             f"steer torque {torque:6.2f} N m "
             f"({'required' if info['steer_mode'] == 'angle' else 'applied'})",
-            f"modes  steer {info['steer_mode']}, speed {info['speed_mode']}",
+            f"modes  steer {info['steer_mode']}, speed {info['speed_mode']}, "
+            f"assist {info.get('assist', 'off')}",
             f"t {info['t']:7.2f} s   time x{info['time_scale']:.1f}"
             f"{'   PAUSED' if info.get('paused') else ''}",
             f"{info.get('fps', 0):4.0f} fps   camera {info.get('camera', '')}",

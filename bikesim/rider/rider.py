@@ -157,3 +157,27 @@ def from_config(model, cfg, mode, path=None, speed=None):
         speed = cfg["initial"]["speed"] if aim == "initial" else (
             None if aim == "none" else float(aim))
     return Rider(model, mode, Tuning.from_config(table), path, speed)
+
+
+ASSISTS = ("off", "balance", "heading")
+# an assist is a machine, not a person: no delay, and gentler than the
+# stiff default balance (r_torque 0.1) so that the rider's own torque still
+# turns the bicycle (balance) and turns are smooth (heading)
+ASSIST_R_TORQUE = 1.0
+
+
+def assist(model, cfg, name):
+    """The controller an assist puts in the loop (None for "off"):
+    "balance" keeps the bicycle up while the rider's torque adds to it;
+    "heading" steers to the heading the keys or stick command. Gains from
+    the [rider] section, but with r_torque = ASSIST_R_TORQUE, no reaction
+    delay or lag, and no speed held (the rider pedals and brakes)."""
+    if name not in ASSISTS:
+        raise RiderError(f"assist {name!r}: expected one of {', '.join(ASSISTS)}")
+    if name == "off":
+        return None
+    import dataclasses
+    tuning = dataclasses.replace(Tuning.from_config(cfg["rider"]), r_torque=ASSIST_R_TORQUE,
+                                 reaction_delay=0.0, neuromuscular_lag=0.0)
+    return Rider(model, name, tuning, speed=None)
+
