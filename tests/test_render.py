@@ -138,7 +138,14 @@ def test_larger_wheels_render_larger(gl, bike):
     assert heights["big"] / heights["benchmark"] == pytest.approx(0.45 / 0.3, rel=0.08)
 
 
-def test_hud_text_area_is_not_empty(gl, bike):
+def _hud_info(**kw):
+    info = dict(steer_mode="torque", speed_mode="free", t=1.0, time_scale=1.0, fps=60.0,
+                warnings=["rear wheel lifting off!"], camera="chase", assist="balance")
+    info.update(kw)
+    return info
+
+
+def test_hud_panels_are_drawn_where_the_layout_says(gl, bike):
     from bikesim.render.hud import Hud
     ctx, target = gl
     r = Renderer(ctx, bike.params, SIZE)
@@ -148,18 +155,90 @@ def test_hud_text_area_is_not_empty(gl, bike):
     r.render(st.vector, cam, target, tracks=False)
     plain = read_pixels(target, SIZE).astype(int)
     hud = Hud()
-    info = dict(steer_mode="torque", speed_mode="free", t=1.0, time_scale=1.0,
-                fps=60.0, warnings=["rear wheel lifting off!"], camera="chase")
-    r.render(st.vector, cam, target, hud=hud.overlays(st.vector, out, info, SIZE),
+    for k in range(20):
+        hud.record(0.1 * k, 0.05 * math.sin(k), 0.02)
+    r.render(st.vector, cam, target, hud=hud.overlays(st.vector, out, _hud_info(), SIZE),
              tracks=False)
     with_hud = read_pixels(target, SIZE).astype(int)
-    panel = (slice(10, 10 + 180), slice(10, 10 + 400))
-    bright = (with_hud[panel].min(axis=2) > 220).sum()     # white text
-    red = ((with_hud[panel][..., 0] > 200) & (with_hud[panel][..., 1] < 120)).sum()
-    assert bright > 300 and red > 30                      # text and a warning
-    assert np.abs(with_hud - plain)[panel].mean() > 5
-    outside = (slice(250, 350), slice(450, 630))
-    assert np.array_equal(with_hud[outside], plain[outside])
+    assert {"readout", "hint", "chart", "speedometer", "lean_gauge", "warnings"} <= set(hud.layout)
+    covered = np.zeros(SIZE[::-1], bool)
+    for name, (x, y, w, h) in hud.layout.items():
+        region = (slice(y, y + h), slice(x, x + w))
+        covered[region] = True
+        assert np.abs(with_hud - plain)[region].mean() > 3, name
+    readout = hud.layout["readout"]
+    text = with_hud[readout[1]:readout[1] + readout[3], readout[0]:readout[0] + readout[2]]
+    assert (text.min(axis=2) > 200).sum() > 100                     # white text
+    wx, wy, ww, wh = hud.layout["warnings"]
+    warn = with_hud[wy:wy + wh, wx:wx + ww]
+    assert ((warn[..., 0] > 200) & (warn[..., 1] < 120)).sum() > 20   # red text
+    assert np.array_equal(with_hud[~covered], plain[~covered])      # the rest untouched
+
+
+def _rects_overlap(a, b):
+    ax, ay, aw, ah = a
+    bx, by, bw, bh = b
+    return ax < bx + bw and bx < ax + aw and ay < by + bh and by < ay + ah
+
+
+@pytest.mark.parametrize("size", [(800, 600), (960, 540), (1280, 720), (1920, 1080),
+                                  (2560, 1440), (3840, 2160), (1024, 768)])
+def test_the_hud_fits_every_window_from_800x600_to_4k(bike, size):
+    """Every panel (help, parameter panel, banners, warnings, captions
+    included) inside the window; warnings, banners, the panel and captions
+    never on the chart or the gauges; text sized from the window height."""
+    import pygame
+
+    from bikesim.render.hud import Hud
+    from bikesim.render.panel import ParamPanel
+    pygame.font.init()
+    st = bike.state(speed=5.0, lean=0.2)
+    _, out, _, _ = bike.evaluate(st)
+    hud = Hud()
+    for k in range(50):
+        hud.record(0.1 * k, 0.4 * math.sin(k / 5), 0.1)
+    warnings = ["rear wheel lifting off!", "front wheel: skid risk (0.93)",
+                "Logitech G29: device unplugged - paused, keyboard takes over"]
+    cases = [(dict(paused=True), True), (dict(paused=True), False)] + [
+        (dict(stopped="FALLEN: over the bars: the rear wheel stayed off the ground "
+                      "for 20 ms"), open_panel) for open_panel in (True, False)]
+    for extra, open_panel in cases:
+        hud.show_help = True
+        if open_panel:
+            panel = ParamPanel(bike.params).overlay(hud, size, 5.0)      # as the app does
+            extra = dict(extra, keep_clear=hud.layout["panel"])
+        overlays = hud.overlays(st.vector, out, _hud_info(warnings=warnings, **extra), size)
+        if open_panel:
+            hud.layout["panel"] = extra["keep_clear"]
+            overlays.append(panel)
+        overlays.append(hud.caption("The bicycle steers into the fall and recovers by "
+                                    "itself: self-stability", size))
+        layout = dict(hud.layout)
+        assert len(overlays) == len(layout)
+        for name, (x, y, w, h) in layout.items():
+            assert x >= 0 and y >= 0 and x + w <= size[0] and y + h <= size[1], (name, size)
+        for top in ("warnings", "banner", "panel", "caption", "readout", "hint"):
+            for bottom in ("chart", "speedometer", "lean_gauge"):
+                if top in layout:
+                    assert not _rects_overlap(layout[top], layout[bottom]), (top, bottom, size)
+        assert not _rects_overlap(layout["warnings"], layout["readout"])
+        for top in ("warnings", "readout", "hint"):
+            assert not _rects_overlap(layout["banner"], layout[top]), (top, size)
+        if open_panel:
+            assert not _rects_overlap(layout["panel"], layout["hint"])
+            assert not _rects_overlap(layout["panel"], layout["banner"]), size
+            assert not _rects_overlap(layout["panel"], layout["warnings"]), size
+    # sizes follow the window's height
+    assert layout["readout"][3] >= 0.08 * size[1]
+
+
+def test_the_strip_chart_range_grows_with_what_it_shows():
+    from bikesim.render.hud import Hud
+    hud = Hud()
+    hud.record(0.0, math.radians(3), 0.0)
+    assert hud.chart_range() == 5.0
+    hud.record(0.1, math.radians(25), math.radians(-40))
+    assert hud.chart_range() == 45.0
 
 
 def test_frames_are_pngs_of_the_requested_size_and_count(tmp_path, capsys):
@@ -306,7 +385,7 @@ script = [(3, key(pygame.K_p)), (5, key(pygame.K_DOWN)), (7, key(pygame.K_RIGHT)
 app.run(script, max_frames=150)
 print(json.dumps(dict(c=app.model.params.bicycle.c, lam=app.model.params.bicycle.lam,
                       same=app.engine.model is app.model,
-                      change=float(np.abs(app.panel.table - before).max()),
+                      change=float(np.nanmax(np.abs(app.panel.table - before))),
                       message=app.panel.message, open=app.panel.open)))
 """
 

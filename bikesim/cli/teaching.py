@@ -163,7 +163,7 @@ def cmd_modes(args) -> int:
     show = sys.stderr.isatty()
     try:
         for k, y in enumerate(states):
-            img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size)],
+            img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size, alone=True)],
                                    dt=1.0 / args.fps, tracks=False)
             writer._write(img)
             writer.count += 1
@@ -202,7 +202,7 @@ def _animate_window(model, states, caption, args):
             elif ev.type == pygame.KEYDOWN and ev.key == pygame.K_c:
                 camera.cycle()
         renderer.render(states[k % len(states)], camera, ctx.screen,
-                        hud=[hud.caption(caption + "  (C camera, Esc quit)", size)],
+                        hud=[hud.caption(caption + "  (C camera, Esc quit)", size, alone=True)],
                         tracks=False)
         pygame.display.flip()
         _time.sleep(1.0 / args.fps)

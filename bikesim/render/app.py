@@ -449,10 +449,18 @@ class App:
                     assist=("rider " + self.engine.rider.mode) if self.fixed_rider
                     else self.assist,
                     warnings=warnings_for(self.latest.out, ev["friction"], ev["fall_lean"],
-                                          y, self.latest.fallen))
+                                          y, self.latest.fallen),
+                    stopped=self.stop_text())
         if self.device is not None and self.device.paused:
             info["warnings"] = info["warnings"] + [self.device.message]
+        panel = None
+        if self.panel.open:       # laid out first: the banner keeps clear of it
+            panel = self.panel.overlay(self.hud, self.size,
+                                       float(self.latest.out[core.OUT_SPEED]))
+            info["keep_clear"] = self.hud.layout["panel"]
         overlays = self.hud.overlays(y, self.latest.out, info, self.size)
+        if panel is not None:
+            self.hud.layout["panel"] = info["keep_clear"]
         if self.device_message and not (self.device and self.device.paused):
             overlays.append(self.hud.caption(self.device_message, self.size)
                             if self.frames < 180 else None)
@@ -461,15 +469,25 @@ class App:
             overlays.append(self.hud.caption(
                 f"calibration {self.calibration.step + 1}/{len(self.calibration.steps)}: "
                 f"{self.calibration.prompt} (Esc cancels)", self.size))
-        if self.panel.open:
-            overlays.append(self.panel.overlay(self.hud, self.size,
-                                               float(self.latest.out[core.OUT_SPEED])))
+        if panel is not None:
+            overlays.append(panel)
         if self.captions is not None:
             from bikesim.teach.demos import caption_at
             text = caption_at(self.captions, self.engine.t)
             if text:
                 overlays.append(self.hud.caption(text, self.size))
         self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
+
+    def stop_text(self):
+        """What ended the ride, for the banner (None while it goes on)."""
+        if not (self.latest.fallen or self.engine.stopped):
+            return None
+        last = next((e for e in reversed(self.latest.events)
+                     if e.kind in ("fall", "solve_failed")), None)
+        if last is None:
+            return "STOPPED"
+        what = "FALLEN" if last.kind == "fall" else "THE SOLVE FAILED"
+        return f"{what}: {last.message}"
 
     def run(self, script=(), max_frames=None, seconds=None, sim_seconds=None,
             each_frame=None):

@@ -117,7 +117,7 @@ class FrameWriter(Listener):
                 text = caption_at(self.captions, t)
                 if text:
                     self._hud = self._hud or Hud()
-                    hud = [self._hud.caption(text, self.off.size)]
+                    hud = [self._hud.caption(text, self.off.size, alone=True)]
             img = self.off.image(batch.states[k], hud=hud, dt=dt)
             self._write(img)
             self.count += 1
