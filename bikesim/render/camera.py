@@ -1,5 +1,5 @@
-"""Cameras: chase (behind and above, smoothed, follows the heading but not
-the lean), first person (the rider's eyes, leaning with the rider), orbit
+"""Cameras: chase (behind and above at a fixed distance, its heading
+smoothed, not leaning), first person (the rider's eyes, leaning with the rider), orbit
 (mouse drag and scroll, for the classroom) and top-down. World frame of
 kinematics.py (Y up); matrices from pyglm, returned as numpy arrays."""
 
@@ -53,10 +53,13 @@ class Camera:
         if self.heading is None or dt <= 0:
             self.heading, self.target = heading, centre
             return
+        # only the heading is smoothed (the view swings round gently in a
+        # turn and ignores the weave); the position is the bicycle's own, so
+        # the chase camera stays at the same distance at any speed
         k = 1.0 - math.exp(-dt / self.smoothing)
         d = (heading - self.heading + math.pi) % (2 * math.pi) - math.pi
         self.heading += k * d
-        self.target = self.target + k * (centre - self.target)
+        self.target = centre
 
     def orbit(self, d_azimuth=0.0, d_elevation=0.0, zoom=1.0):
         self.azimuth += d_azimuth
@@ -80,8 +83,10 @@ class Camera:
             eye = (T @ np.append(self._head, 1.0))[:3]
             fwd = T[:3, 0]                       # the upper body's forward
             up = -T[:3, 2]                       # and up (local z is down)
-            target = eye + fwd - 0.45 * up       # down enough to see the bar
-            return _look(eye, target, up, 70.0, aspect)
+            # looking 33 degrees down, a wide view: the bar and the hands at
+            # the bottom, the road ahead to the horizon at the top
+            target = eye + fwd - 0.65 * up
+            return _look(eye, target, up, 80.0, aspect)
         if self.mode == "orbit":
             ce, se = math.cos(self.elevation), math.sin(self.elevation)
             off = self.distance * np.array([ce * math.cos(self.azimuth), se,

@@ -141,9 +141,9 @@ def wheel(radius, tyre=0.022, spokes=16):
     return np.vstack(rows)
 
 
-def bicycle_meshes(params) -> dict:
-    """Body name -> vertex rows (float32), for rear_frame, upper_body,
-    front_frame, rear_wheel, front_wheel."""
+def _layout(params):
+    """Where the frame's tubes and the rider's joints go (local coordinates
+    of the body each belongs to, see kinematics.py)."""
     b, r = params.bicycle, params.rider
     rR, rF, lam = b.rR, b.rF, b.lam
 
@@ -154,10 +154,40 @@ def bicycle_meshes(params) -> dict:
         return P(b.w + b.c - h * math.tan(lam), -h)
 
     crown_h = 2 * rF + 0.04
-    head_bottom, head_top = on_axis(crown_h), on_axis(crown_h + 0.16)
-    bar_point = on_axis(crown_h + 0.26)
-    bb = P(0.4 * b.w, -0.9 * rR)
-    hip = P(r.hip_x, r.hip_z) if r.mass > 0 else P(0.3 * b.w, -0.9)
+    L = dict(P=P, head_bottom=on_axis(crown_h), head_top=on_axis(crown_h + 0.16),
+             bar_point=on_axis(crown_h + 0.26), bb=P(0.4 * b.w, -0.9 * rR),
+             front_axle=P(b.w, -rF))
+    L["hip"] = P(r.hip_x, r.hip_z) if r.mass > 0 else P(0.3 * b.w, -0.9)
+    L["grips"] = [L["bar_point"] + np.array([-0.05, s, 0.0]) for s in (-0.28, 0.28)]
+    if r.mass > 0:
+        up = P(r.x, r.z) - L["hip"]
+        L["shoulder"] = L["hip"] + 2.0 * up
+        L["up"] = up / np.linalg.norm(up)
+    return L
+
+
+def rider_points(params) -> dict:
+    """The rider's joints where the limbs attach (limbs.py): shoulders
+    (upper-body local), grips (front-frame local), hips and the bottom
+    bracket (rear-frame local)."""
+    L = _layout(params)
+    pts = {"grip_left": L["grips"][0], "grip_right": L["grips"][1],
+           "bottom_bracket": L["bb"],
+           "hip_left": L["hip"] + np.array([0.0, -0.10, 0.0]),
+           "hip_right": L["hip"] + np.array([0.0, 0.10, 0.0])}
+    if "shoulder" in L:
+        for name, side in (("left", -0.19), ("right", 0.19)):
+            pts[f"shoulder_{name}"] = L["shoulder"] + np.array([0.0, side, 0.0])
+    return pts
+
+
+def bicycle_meshes(params) -> dict:
+    """Body name -> vertex rows (float32), for rear_frame, upper_body,
+    front_frame, rear_wheel, front_wheel. The arms and legs, which join
+    two bodies, are posed every frame (limbs.py)."""
+    b, r = params.bicycle, params.rider
+    L = _layout(params)
+    bb, hip, head_bottom, head_top = L["bb"], L["hip"], L["head_bottom"], L["head_top"]
     saddle = hip + np.array([0.0, 0.0, 0.04])
     seat_join = bb + 0.8 * (saddle - bb)
     axle = np.zeros(3)
@@ -165,53 +195,52 @@ def bicycle_meshes(params) -> dict:
         tube(bb, saddle, 0.017, FRAME), tube(seat_join, head_top, 0.016, FRAME),
         tube(bb, head_bottom, 0.02, FRAME), tube(head_bottom, head_top, 0.022, FRAME),
         box(saddle + np.array([-0.02, 0, -0.015]), [0.12, 0.07, 0.02], SADDLE),
+        tube(bb + [0, -0.06, 0], bb + [0, 0.06, 0], 0.022, FRAME),      # bottom bracket
     ]
     for side in (-0.06, 0.06):
         frame.append(tube(bb + [0, side / 2, 0], axle + [0, side, 0], 0.011, FRAME))
         frame.append(tube(seat_join + [0, side / 3, 0], axle + [0, side, 0], 0.010, FRAME))
-    # the rider's legs ride with the rear frame (they are in its mass)
-    if r.mass > 0:
-        for side in (-0.1, 0.1):
-            knee = P(bb[0] + 0.18, -(0.5 * (-hip[2] + rR) + 0.5 * (-bb[2] + rR)) - 0.08, side)
-            foot = bb + np.array([0.02, side, 0.1])
-            frame.append(capsule(hip + [0, side, 0], knee, 0.06, LEGS))
-            frame.append(capsule(knee, foot, 0.045, LEGS))
     meshes = {"rear_frame": np.vstack(frame)}
 
-    front_axle = P(b.w, -rF)
+    bar_point, front_axle, grips = L["bar_point"], L["front_axle"], L["grips"]
     fork = [tube(head_bottom, bar_point, 0.014, FORK)]
     for side in (-0.055, 0.055):
         fork.append(tube(head_bottom + [0, side, 0], front_axle + [0, side, 0], 0.012, FORK))
     fork.append(tube(head_bottom + [0, -0.06, 0], head_bottom + [0, 0.06, 0], 0.015, FORK))
-    grips = [bar_point + np.array([-0.05, s, 0.0]) for s in (-0.28, 0.28)]
     fork.append(tube(grips[0], grips[1], 0.012, BAR))
     meshes["front_frame"] = np.vstack(fork)
 
     if r.mass > 0:
-        com = P(r.x, r.z)
-        up = com - hip
-        shoulder = hip + 2.0 * up
-        head = shoulder + 0.28 * up / np.linalg.norm(up)
-        upper = [capsule(hip, shoulder, 0.13, TORSO), sphere(head, 0.11, SKIN)]
-        for s in (-0.19, 0.19):
-            upper.append(capsule(shoulder + [0, s, 0], grips[0 if s < 0 else 1],
-                                 0.04, TORSO))
+        shoulder, up = L["shoulder"], L["up"]
+        head = head_centre(params)
+        upper = [capsule(hip, shoulder, 0.13, TORSO),
+                 capsule(shoulder + 0.06 * up, head - 0.05 * up, 0.05, SKIN),     # neck
+                 sphere(head, 0.11, SKIN)]
+        for s in (-0.19, 0.19):                  # shoulder joints, under the sleeves
+            upper.append(sphere(shoulder + np.array([0.0, s, 0.0]), 0.05, TORSO))
         meshes["upper_body"] = np.vstack(upper)
     else:
         meshes["upper_body"] = np.zeros((0, 9))
-    meshes["rear_wheel"] = wheel(rR)
-    meshes["front_wheel"] = wheel(rF)
+    meshes["rear_wheel"] = wheel(b.rR)
+    meshes["front_wheel"] = wheel(b.rF)
     return {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in meshes.items()}
+
+
+def head_centre(params) -> np.ndarray:
+    """The centre of the rider's head, upper-body local: on the neck, its
+    sphere (0.11 m) just touching the torso's top (0.13 m past the
+    shoulders)."""
+    L = _layout(params)
+    return L["shoulder"] + (0.13 + 0.11 - 0.01) * L["up"]
 
 
 def head_position(params) -> np.ndarray:
     """The rider's eyes in upper-body local coordinates (first person)."""
     b, r = params.bicycle, params.rider
-    hip = np.array([r.hip_x, 0.0, r.hip_z + b.rR])
     if r.mass <= 0:
+        hip = np.array([r.hip_x, 0.0, r.hip_z + b.rR])
         return hip + np.array([0.1, 0.0, -0.75])
-    up = np.array([r.x, 0.0, r.z + b.rR]) - hip
-    return hip + 2.0 * up + 0.3 * up / np.linalg.norm(up) + np.array([0.09, 0, 0])
+    return head_centre(params) + np.array([0.09, 0.0, -0.02])
 
 
 def cone(height=0.45, radius=0.14, segments=16):

@@ -93,6 +93,19 @@ def ground_texture(size=256, tiles=2):
     return (np.clip(img, 0, 1) * 255).astype(np.uint8)
 
 
+def sky_grid(columns=24, rows=32):
+    """Triangles covering the screen (NDC), fine enough that the sky's
+    gradient, computed at the vertices, looks smooth at any camera roll."""
+    xs, ys = np.linspace(-1, 1, columns + 1), np.linspace(-1, 1, rows + 1)
+    tris = []
+    for i in range(columns):
+        for j in range(rows):
+            a, b = (xs[i], ys[j]), (xs[i + 1], ys[j])
+            c, d = (xs[i + 1], ys[j + 1]), (xs[i], ys[j + 1])
+            tris += [a, b, c, a, c, d]
+    return np.array(tris, "f4")
+
+
 class Renderer:
     """Draws states of one bicycle into a framebuffer of a given size."""
 
@@ -126,6 +139,18 @@ class Renderer:
             vao = ctx.vertex_array(self.prog, [(vbo, "3f 3f 3f", "in_pos",
                                                 "in_normal", "in_colour")])
             self.bodies[name] = (vao, len(rows))
+        # the limbs (limbs.py): a unit cylinder and sphere, placed on the CPU
+        # every frame into one buffer drawn at once (a draw call per piece
+        # cost llvmpipe 3 to 4 ms a frame)
+        from bikesim.render.limbs import RiderRig
+        self.rig = RiderRig(params)
+        tube = fix_winding(meshes.tube([0, 0, 0], [1, 0, 0], 1.0, meshes.RIM, segments=12))
+        ball = fix_winding(meshes.sphere([0, 0, 0], 1.0, meshes.RIM, rings=6, segments=10))
+        self.unit_tube, self.unit_ball = tube[:, :6].copy(), ball[:, :6].copy()
+        most = 12 * len(tube) + 10 * len(ball)     # 12 tubes, 10 balls: limb_pieces
+        self.limb_vbo = ctx.buffer(reserve=most * 9 * 4)
+        self.limb_vao = ctx.vertex_array(self.prog, [(self.limb_vbo, "3f 3f 3f", "in_pos",
+                                                      "in_normal", "in_colour")])
         cone_rows = fix_winding(meshes.cone())
         self.cone_vao = ctx.vertex_array(self.prog, [(ctx.buffer(cone_rows.tobytes()),
                                                       "3f 3f 3f", "in_pos",
@@ -145,8 +170,7 @@ class Renderer:
         # software at a cost of seconds per frame
         self.ground_tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         self.ground_tex.repeat_x = self.ground_tex.repeat_y = True
-        tri = np.array([[-1, -1], [3, -1], [-1, 3]], "f4")
-        self.sky_vao = ctx.vertex_array(self.sky_prog, [(ctx.buffer(tri.tobytes()),
+        self.sky_vao = ctx.vertex_array(self.sky_prog, [(ctx.buffer(sky_grid().tobytes()),
                                                          "2f", "in_pos")])
         # shadow blob and tyre tracks (flat shader: position + rgba)
         self.shadow_vbo = ctx.buffer(reserve=6 * 7 * 4)
@@ -223,6 +247,8 @@ class Renderer:
             self.prog["model"].write(_mat(T))
             self.prog["mvp"].write(_mat(vp @ T))
             vao.render(mgl.TRIANGLES)
+        if only is None or "limbs" in only:
+            self._limbs(vp, y, poses)
         if not mask:
             for m in self.markers:
                 T = np.eye(4)
@@ -253,6 +279,71 @@ class Renderer:
             ctx.copy_framebuffer(target, fbo)
         return poses
 
+    def limb_pieces(self, y, poses):
+        """The arms, legs, cranks and pedals as pieces: ("tube", colour, p0,
+        p1, radius) and ("ball", colour, centre, radius), world coordinates."""
+        pieces = []
+        if not self.rig.present:
+            return pieces
+        for bb, pedal in self.rig.cranks(y, poses):
+            pieces.append(("tube", meshes.RIM, bb, pedal, 0.012))
+            side = poses.rear_frame[:3, :3] @ np.array([0.0, 0.05, 0.0]) * np.sign(
+                np.dot(pedal - bb, poses.rear_frame[:3, 1]) + 1e-9)
+            pieces.append(("tube", meshes.BAR, pedal - side, pedal + side, 0.016))
+        for limb in self.rig.limbs(y, poses):
+            r0, r1 = limb.radii
+            pieces += [("tube", limb.colour, limb.root, limb.joint, r0),
+                       ("tube", limb.colour, limb.joint, limb.end, r1),
+                       ("ball", limb.colour, limb.joint, max(r0, r1) * 1.02)]
+            if limb.colour == meshes.TORSO:          # a hand round the grip
+                pieces.append(("ball", meshes.SKIN, limb.end, 0.042))
+            else:                                    # a shoe on the pedal
+                pieces += [("ball", meshes.LEGS, limb.end, 0.05),
+                           ("ball", limb.colour, limb.root, r0)]
+        return pieces
+
+    def _limb_rows(self, pieces):
+        """Vertex rows (position, normal, colour) of the pieces, placed all
+        at once (numpy per piece cost 2 ms a frame)."""
+        tubes = [q for q in pieces if q[0] == "tube" and np.linalg.norm(q[3] - q[2]) > 1e-6]
+        balls = [q for q in pieces if q[0] == "ball"]
+        parts = []
+        if tubes:
+            p0 = np.array([q[2] for q in tubes])
+            d = np.array([q[3] for q in tubes]) - p0
+            radius = np.array([q[4] for q in tubes])
+            axis = d / np.linalg.norm(d, axis=1)[:, None]
+            helper = np.where(np.abs(axis[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+            e1 = np.cross(axis, helper)
+            e1 /= np.linalg.norm(e1, axis=1)[:, None]
+            e2 = np.cross(axis, e1)
+            unit = self.unit_tube        # local x along the tube, y and z across
+            pos = (p0[:, None] + unit[None, :, 0:1] * d[:, None]
+                   + radius[:, None, None] * (unit[None, :, 1:2] * e1[:, None]
+                                              + unit[None, :, 2:3] * e2[:, None]))
+            nrm = unit[None, :, 4:5] * e1[:, None] + unit[None, :, 5:6] * e2[:, None]
+            colour = np.broadcast_to(np.array([q[1] for q in tubes])[:, None], pos.shape)
+            parts.append(np.concatenate([pos, nrm, colour], axis=2).reshape(-1, 9))
+        if balls:
+            centre = np.array([q[2] for q in balls])
+            radius = np.array([q[3] for q in balls])
+            unit = self.unit_ball
+            pos = centre[:, None] + radius[:, None, None] * unit[None, :, :3]
+            nrm = np.broadcast_to(unit[None, :, 3:6], pos.shape)
+            colour = np.broadcast_to(np.array([q[1] for q in balls])[:, None], pos.shape)
+            parts.append(np.concatenate([pos, nrm, colour], axis=2).reshape(-1, 9))
+        return np.vstack(parts).astype("f4") if parts else np.zeros((0, 9), "f4")
+
+    def _limbs(self, vp, y, poses):
+        """Arms to the grips, legs to the pedals, cranks and pedals: one draw."""
+        rows = self._limb_rows(self.limb_pieces(y, poses))
+        if len(rows) == 0:
+            return
+        self.limb_vbo.write(rows.tobytes())
+        self.prog["model"].write(_mat(np.eye(4)))
+        self.prog["mvp"].write(_mat(vp))
+        self.limb_vao.render(self.mgl.TRIANGLES, vertices=len(rows))
+
     def _ground(self, vp, poses, eye):
         mgl = self.mgl
         T = np.eye(4)
@@ -266,14 +357,30 @@ class Renderer:
         self.ground_prog["tex"].value = 0
         self.ground_vao.render(mgl.TRIANGLES)
 
+    def shadow_centre(self, poses):
+        """Where the shadow blob sits: under the bicycle and rider's mass
+        centre (rear frame with the whole rider, front frame, wheels),
+        which moves sideways as they lean."""
+        b = self.params.bicycle
+        parts = ((b.mB, poses.rear_frame, (b.xB, 0.0, b.zB + b.rR)),
+                 (b.mH, poses.front_frame, (b.xH, 0.0, b.zH + b.rR)))
+        total = b.mB + b.mH + b.mR + b.mF
+        c = (b.mR * poses.rear_wheel[:3, 3] + b.mF * poses.front_wheel[:3, 3])
+        for m, T, p in parts:
+            c = c + m * (T @ np.array([*p, 1.0]))[:3]
+        c = c / total
+        return np.array([c[0], 0.0, c[2]])
+
     def _shadow(self, vp, poses):
         mgl, ctx = self.mgl, self.ctx
-        c = 0.5 * (poses.rear_contact + poses.front_contact)
+        c = self.shadow_centre(poses)
         fwd = poses.front_contact - poses.rear_contact
         length = np.linalg.norm(fwd)
         fwd = fwd / length if length > 0 else np.array([1.0, 0, 0])
         side = np.cross(fwd, [0.0, 1.0, 0.0])
-        a, b = 0.5 * length + 0.35, 0.35
+        # wider as the bicycle leans over (its shadow lies across the ground)
+        lean_out = abs(np.dot(c - 0.5 * (poses.rear_contact + poses.front_contact), side))
+        a, b = 0.5 * length + 0.35, 0.35 + lean_out
         lift = np.array([0.0, 0.003, 0.0])
         corners = [c - a * fwd - b * side, c + a * fwd - b * side,
                    c + a * fwd + b * side, c - a * fwd + b * side]
