@@ -93,6 +93,8 @@ def workdir(tmp_path_factory):
     d = tmp_path_factory.mktemp("readme")
     (d / "config").symlink_to(ROOT / "config")
     (d / "frames").mkdir()
+    # what a window ride (--help only here) would have recorded
+    (d / "ride.csv").write_text((ROOT / "config" / "traces" / "coast_push.csv").read_text())
     return d
 
 

@@ -76,6 +76,9 @@ def cmd_run(args) -> int:
             trace = Trace.load(args.trace, trace_progress(args.trace))
         except TraceError as e:
             raise UserError(str(e)) from None
+        # a recorded ride carries the configuration it ran with; the
+        # command line's own --set still wins
+        args.set[:0] = trace.settings
     else:
         trace = ZeroSource()
     if args.trace and (args.rider or path) and "steer_angle" in trace.provides:
@@ -241,7 +244,45 @@ class _Printer:
         self._events_until(float("inf"))
 
 
+def _ride_outputs(args):
+    """--record and --log, checked before the ride (one must not overwrite
+    the other, or a file the ride reads)."""
+    inputs = _inputs_of(args, getattr(args, "path", None))
+    if args.record:
+        output(args.record, "recording", inputs, suffixes=(".csv",))
+    if args.log:
+        output(args.log, "log", inputs + ([args.record] if args.record else []))
+        if args.record and pathlib.Path(args.log).resolve() == pathlib.Path(args.record).resolve():
+            raise UserError(f"--log {args.log} and --record {args.record}: the same file")
+        from bikesim.loop.log import LogError, log_format
+        try:
+            log_format(args.log, "auto", "--log")
+        except LogError as e:
+            raise UserError(str(e)) from None
+
+
+def _ride_listeners(args, cfg, model):
+    """The recorder and log a ride writes to (the log without a rider's
+    extra columns, so that a replay of the recording, which needs no rider,
+    gives the same file)."""
+    from bikesim.loop.log import open_log
+    from bikesim.loop.record import TraceRecorder
+    listeners = []
+    try:
+        if args.record:
+            listeners.append(TraceRecorder(args.record, cfg, 1.0 / cfg["physics"]["rate"]))
+        if args.log:
+            listeners.append(open_log(args.log, cfg))
+    except OSError as e:
+        for listener in listeners:
+            listener.close()
+        raise UserError(files.write_error(args.record if not listeners else args.log,
+                                          "recording" if not listeners else "log", e)) from None
+    return listeners
+
+
 def cmd_ride(args) -> int:
+    _ride_outputs(args)
     if args.speed is not None:
         args.set.append(f"initial.speed={args.speed}")
     if args.imposed_speed:
@@ -279,14 +320,25 @@ def cmd_ride(args) -> int:
               "ride.csv --frames frames/ renders a ride to pictures).\n",
               file=sys.stderr, flush=True)
         return _ride_headless(args, cfg, model)
-    print("riding: arrow keys steer and pedal, A/D lean, H for all keys, Esc quits")
+    listeners = _ride_listeners(args, cfg, model)
+    app.engine.listeners += listeners
+    print("riding: arrow keys steer and pedal, A/D lean, B assist, H for all keys, Esc quits")
     try:
         app.run()
     except KeyboardInterrupt as e:
         return interrupted_code(e)
     finally:
+        for listener in listeners:
+            listener.close()
         app.close()
+        _said_saved(args)
     return 0
+
+
+def _said_saved(args):
+    for what, path in (("recording", args.record), ("log", args.log)):
+        if path:
+            print(f"{what}: {path}", file=sys.stderr)
 
 
 def _ride_headless(args, cfg, model) -> int:
@@ -294,7 +346,8 @@ def _ride_headless(args, cfg, model) -> int:
     source = ZeroSource(args.push, args.push_at, args.push_duration)
     printer = _Printer(args.print_every)
     rider = make_rider(args, cfg, model, load_path(args))
-    engine = Engine(model, cfg, source, [printer], rider=rider)
+    listeners = _ride_listeners(args, cfg, model)
+    engine = Engine(model, cfg, source, [printer] + listeners, rider=rider)
     who = f"the {rider.mode} rider" if rider else "hands free"
     print(f"bicycle {cfg['model']['bicycle']!r}, "
           f"{cfg['initial']['speed']:g} m/s ({cfg['modes']['speed']} speed), "
@@ -311,6 +364,9 @@ def _ride_headless(args, cfg, model) -> int:
         return interrupted_code(e)
     finally:
         printer.close()
+        for listener in listeners:
+            listener.close()
+        _said_saved(args)
     if result.stopped:
         print(stop_summary(result))
         return EXIT_STOPPED
@@ -319,6 +375,41 @@ def _ride_headless(args, cfg, model) -> int:
                 "rider") if abs(lean) < 1.0 else
                "still leaning" if abs(lean) < 30 else "falling")
     print(f"{verdict}: lean {lean:.2f} deg after {args.seconds:g} s")
+    return 0
+
+
+def cmd_replay(args) -> int:
+    """A logged ride played back in the window (no physics runs)."""
+    from bikesim.loop.log import LogReadError, read_log
+    from bikesim.render.app import NoDisplayError
+    from bikesim.render.offscreen import parse_size
+    from bikesim.render.replay import LogPlayer
+    from bikesim.render.scene import RenderError
+    try:
+        size = parse_size(args.size)
+    except ValueError as e:
+        raise UserError(f"--size: {e}") from None
+    try:
+        log = read_log(args.log)
+    except LogReadError as e:
+        raise UserError(str(e)) from None
+    _, model, _ = setup(args)
+    try:
+        player = LogPlayer(log, model.params, size, args.msaa, args.camera,
+                           args.fullscreen)
+    except (NoDisplayError, RenderError) as e:
+        raise UserError(f"replay: no display to open the window on ({e}); "
+                        "bikesim run RIDE.csv --out LOG.csv --video ride.mp4 renders "
+                        "a recorded ride to a video instead") from None
+    print(f"replaying {args.log}: {log.times[0]:.2f} to {log.times[-1]:.2f} s, "
+          f"{len(log.times)} rows; Space pauses, Left/Right scrub, [ ] speed, "
+          "C camera, H for all keys, Esc quits")
+    try:
+        player.run()
+    except KeyboardInterrupt as e:
+        return interrupted_code(e)
+    finally:
+        player.close()
     return 0
 
 
@@ -393,6 +484,10 @@ def register(sub, common) -> None:
                    "accelerometer lean the upper body")
     d.add_argument("--force-feedback", action="store_true", help="send the steer "
                    "torque to the device as rumble")
+    d.add_argument("--record", metavar="RIDE.csv", help="write what the bicycle was "
+                   "given, step by step, as a trace: bikesim run RIDE.csv --out LOG2.csv "
+                   "replays it to the same log")
+    d.add_argument("--log", metavar="LOG.csv", help="log the ride (.csv or .npz)")
     d.add_argument("--assist", choices=("off", "balance", "heading"),
                    help="help from a controller (B cycles it while riding): off, raw "
                    "physics; balance, it keeps the bicycle up and your steer torque "
@@ -412,6 +507,19 @@ def register(sub, common) -> None:
                    "possible, not in real time")
     add_rider_options(d)
     d.set_defaults(func=cmd_ride)
+
+    rp = sub.add_parser("replay", parents=[common], help="play a logged ride in "
+                        "the 3D window", description="Play a ride's log (from ride "
+                        "--log or run --out) in the 3D window: pause, scrub, slow "
+                        "motion, cameras. Give the bicycle it was ridden on with "
+                        "--bike (default: the configured one). H shows the keys.")
+    rp.add_argument("log", help="a bikesim log, .csv or .npz")
+    rp.add_argument("--size", default="1280x720", help="window size")
+    rp.add_argument("--msaa", type=int, choices=(0, 2, 4, 8, 16), help="MSAA "
+                    "samples (default: 4 on a GPU, none on a software renderer)")
+    rp.add_argument("--camera", default="chase", choices=CAMERAS)
+    rp.add_argument("--fullscreen", action="store_true")
+    rp.set_defaults(func=cmd_replay)
 
     sn = sub.add_parser("snapshot", parents=[common], help="one PNG of a state",
                         description="Render the configured initial state "

@@ -214,6 +214,7 @@ class Engine:
         self._conditions = {}           # edge detection of lift-off/skid
         self._lift_since = {}           # wheel -> time its lift-off began
         self._heights = np.zeros(0)
+        self._last_reset = None         # the step a scheduled reset was done at
         self.pacer: Pacer | None = None   # while a paced run goes on
         self.state = self._initial_state()
 
@@ -318,8 +319,36 @@ class Engine:
     def advance(self, n: int, force=False) -> list:
         """Run up to n physics steps (fewer if the run stops); returns the
         events found."""
+        self._due_resets()
         if self.stopped or n <= 0 or (self.paused and not force):
             return []
+        found = []
+        while n > 0 and not self.stopped and not self.finished:
+            n_now = n
+            upcoming = self._next_reset()
+            if upcoming is not None and upcoming > self.steps:
+                n_now = min(n, upcoming - self.steps)     # a reset falls in here
+            found += self._advance(n_now)
+            n -= n_now
+            self._due_resets()
+        return found
+
+    def _next_reset(self):
+        """The step of the source's next scheduled reset (a recorded ride's
+        R presses: ``source.reset_steps(dt)``), or None."""
+        fn = getattr(self.source, "reset_steps", None)
+        if fn is None:
+            return None
+        steps = fn(self.dt)
+        k = int(np.searchsorted(steps, self.steps, side="left"))
+        return int(steps[k]) if k < len(steps) else None
+
+    def _due_resets(self):
+        if self._next_reset() == self.steps and self._last_reset != self.steps:
+            self._last_reset = self.steps
+            self.reset()
+
+    def _advance(self, n: int) -> list:
         found = []
         while n > 0 and not self.stopped and not self.finished:
             u = self._inputs(n)
@@ -342,13 +371,16 @@ class Engine:
                 self._emit(e)
                 found.append(e)
             if keep > 0:
-                times = self.t + self.dt * np.arange(keep)
+                times = self.dt * (self.steps + np.arange(keep))
                 batch = Batch(times, states[:keep], u[:keep], outs[rows], events,
                               {k: v[:keep] for k, v in extras.items()}, rows)
                 for listener in self.listeners:
                     listener.on_batch(batch)
-            self.t += keep * self.dt
             self.steps += keep
+            # step count times step, not a running sum: the same times
+            # however the steps were cut into batches (a replay's are not
+            # the ride's frames)
+            self.t = self.steps * self.dt
             n -= keep
             if stop == "fall" and self.cfg["events"]["on_fall"] == "reset":
                 self.reset()
@@ -379,7 +411,7 @@ class Engine:
         events = []
         stop = None
         keep = n_ok
-        times = self.t + self.dt * np.arange(n_ok)
+        times = self.dt * (self.steps + np.arange(n_ok))
         lean = states[:n_ok, core.LEAN]
         if len(self._heights) < n_ok:
             self._heights = np.zeros(n_ok)
@@ -519,7 +551,8 @@ class Engine:
             pacer.frame()
         per_chunk = max(1, int(round(chunk / self.dt)))
         target = self.steps + total
-        while self.steps < target and not self.stopped and not self.finished:
+        while self.steps < target and not self.finished and (
+                not self.stopped or self._next_reset() == self.steps):
             if pacer is None:
                 self.advance(min(per_chunk, target - self.steps))
             else:

@@ -18,6 +18,7 @@ import io
 import pathlib
 import time
 import zipfile
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -211,3 +212,106 @@ def open_log(path, cfg, fmt: str | None = None, extras=()):
     cls = NpzLog if fmt == "npz" else CsvLog
     return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
                cfg["log"]["flush_interval"], extras)
+
+
+class LogReadError(ValueError):
+    """A log file that cannot be read back: the message names the file, and
+    the line and column where it can."""
+
+
+@dataclass
+class LoadedLog:
+    """A log read back: columns (name -> array, rows with numbers only: an
+    event-only last row is left out) and events [(time, kind)]."""
+    path: pathlib.Path
+    columns: dict
+    events: list
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.columns["time"]
+
+    def states(self) -> np.ndarray:
+        """(rows x N_STATE) state vectors."""
+        return np.column_stack([self.columns[n] for n in STATE_NAMES])
+
+    def outputs(self) -> np.ndarray:
+        """(rows x N_OUT) outputs where the log has them (NaN elsewhere)."""
+        out = np.full((len(self.times), core.N_OUT), np.nan)
+        for name, src, i in COLUMNS:
+            if src == "o":
+                out[:, i] = self.columns[name]
+        out[:, core.OUT_STATUS] = core.STATUS_OK
+        return out
+
+    def inputs(self) -> np.ndarray:
+        u = np.zeros((len(self.times), core.N_INPUT))
+        for name, src, i in COLUMNS:
+            if src == "u":
+                u[:, i] = self.columns[name]
+        return u
+
+
+def read_log(path) -> LoadedLog:
+    """A CSV or NPZ log written by bikesim (LogReadError if it is not one)."""
+    from bikesim.files import number, text_lines
+    path = pathlib.Path(path)
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise LogReadError(f"{path}: a log ends in .csv or .npz (got "
+                           f"{path.suffix or 'no suffix'!r})")
+    needed = ["time"] + list(STATE_NAMES)
+    if fmt == "npz":
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                columns = {k: np.asarray(z[k], float) for k in z.files
+                           if not k.startswith("event_")}
+                events = list(zip(z["event_time"].tolist(), z["event_kind"].tolist())) \
+                    if "event_time" in z.files else []
+        except FileNotFoundError:
+            raise LogReadError(f"{path}: no such log file") from None
+        except (OSError, ValueError, zipfile.BadZipFile) as e:
+            raise LogReadError(f"{path}: not a bikesim .npz log ({e})") from None
+        missing = [n for n in needed if n not in columns]
+        if missing:
+            raise LogReadError(f"{path}: not a bikesim log: no {', '.join(missing[:3])} "
+                               "arrays")
+        keep = np.isfinite(columns["time"]) & np.isfinite(columns[STATE_NAMES[0]])
+        return LoadedLog(path, {k: v[keep] for k, v in columns.items()}, events)
+    header, rows, events = None, [], []
+    for line_no, line in text_lines(path, "log", LogReadError):
+        cells = line.rstrip("\r\n").split(",")
+        if header is None:
+            header = cells
+            missing = [n for n in needed + ["events"] if n not in header]
+            if missing:
+                raise LogReadError(f"{path}:{line_no}: not a bikesim log: the header "
+                                   f"has no {', '.join(missing[:3])} column")
+            width = len(header)
+            continue
+        if not line.strip():
+            continue
+        if len(cells) != width:
+            raise LogReadError(f"{path}:{line_no}: {len(cells)} fields, expected {width} "
+                               "(as in the header)")
+        t = number(cells[0])
+        if t is None:
+            raise LogReadError(f"{path}:{line_no}: time {cells[0]!r}: expected a number")
+        for kind in filter(None, cells[-1].split(";")):
+            events.append((t, kind))
+        if cells[1] == "":          # an event-only row: no state past it
+            continue
+        values = []
+        for col, cell in enumerate(cells[:-1]):
+            try:
+                values.append(float(cell))
+            except ValueError:
+                raise LogReadError(f"{path}:{line_no}: column {header[col]!r}: {cell!r} "
+                                   "is not a number") from None
+        rows.append(values)
+    if header is None:
+        raise LogReadError(f"{path}: empty: expected a bikesim log's header line")
+    if not rows:
+        raise LogReadError(f"{path}: a header but no rows: nothing to replay")
+    table = np.array(rows)
+    return LoadedLog(path, {name: table[:, j] for j, name in enumerate(header[:-1])}, events)

@@ -19,7 +19,13 @@ increasing) and one column per input channel (README: "Input traces"):
   ``steer_angle`` column means steer-angle mode and a ``speed`` column means
   imposed speed throughout; otherwise the configuration's modes apply.
 * Lines starting with ``#`` and blank lines are ignored, except
-  ``# cones: x,y x,y ...``: course markers (m, ground frame) for the scene.
+  ``# cones: x,y x,y ...``: course markers (m, ground frame) for the scene;
+  ``# set: section.key=value``: a configuration key the trace was recorded
+  with (``bikesim run`` applies these before its own ``--set``); and
+  ``# reset: t``: the ride was reset (R) at t s, and a replay is too.
+* ``steer_angle_rate``/``_accel``, ``lean_angle_rate``/``_accel`` and
+  ``speed_rate`` give an imposed channel's rates outright (a recorded ride
+  holds every value per step); otherwise they come from the interpolant.
 * Numbers are plain decimals (``1e-3``, not ``1_000``, ``nan`` or ``inf``);
   times run from 0 to MAX_TIME; each channel has a range (CHANNELS) beyond
   which a value is a mistake, not a ride. UTF-8 text (a BOM is skipped),
@@ -57,7 +63,20 @@ CHANNELS = {
                     (-10000.0, 10000.0)),
     "lateral_force": (core.IN_LATERAL_FORCE, "N", "external push to the right",
                       (-100000.0, 100000.0)),
+    # the rates of the imposed channels, given outright (a recorded ride):
+    # they replace the ones taken from the interpolant
+    "steer_angle_rate": (core.IN_STEER_RATE, "rad/s", "imposed steer rate", (-100.0, 100.0)),
+    "steer_angle_accel": (core.IN_STEER_ACCEL, "rad/s^2", "imposed steer acceleration",
+                          (-1e5, 1e5)),
+    "lean_angle_rate": (core.IN_UPPER_LEAN_RATE, "rad/s", "upper-body lean rate",
+                        (-100.0, 100.0)),
+    "lean_angle_accel": (core.IN_UPPER_LEAN_ACCEL, "rad/s^2", "upper-body lean acceleration",
+                         (-1e5, 1e5)),
+    "speed_rate": (core.IN_SPEED_RATE, "m/s^2", "imposed speed's rate", (-1000.0, 1000.0)),
 }
+# the explicit rate channels, applied after (over) the interpolants' rates
+RATE_CHANNELS = ("steer_angle_rate", "steer_angle_accel", "lean_angle_rate",
+                 "lean_angle_accel", "speed_rate")
 # what a rider (bikesim.rider) is asked for: name -> (column of the targets
 # array, unit, description, range); not inputs of the model
 TARGETS = {
@@ -88,9 +107,11 @@ class TraceError(ValueError):
 class Trace:
     """A loaded trace: knot times and, per channel, values and interpolation."""
 
-    def __init__(self, path, times, channels, modes, markers=()):
+    def __init__(self, path, times, channels, modes, markers=(), settings=(), resets=()):
         self.path = path
         self.markers = list(markers)        # course cones (x, y), m
+        self.settings = list(settings)      # "section.key=value" of "# set:" lines
+        self.resets = np.array(sorted(resets), dtype=float)   # "# reset:" times, s
         self.times = times                  # (k,)
         self.channels = channels            # name -> (values (k,), interpolation)
         self.modes = modes                  # name -> values (k,) as floats
@@ -115,7 +136,11 @@ class Trace:
 
     @property
     def duration(self) -> float:
-        return float(self.times[-1])
+        return float(max(self.times[-1], self.resets[-1] if len(self.resets) else 0.0))
+
+    def reset_steps(self, dt: float) -> np.ndarray:
+        """The steps at which the ride was reset (the engine does it there)."""
+        return np.round(self.resets / dt).astype(np.int64)
 
     @classmethod
     def load(cls, path, on_progress=None) -> "Trace":
@@ -123,7 +148,7 @@ class Trace:
         numbers' size); on_progress(bytes read, total) as it goes. Every
         problem is a TraceError naming the file, line and column."""
         path = pathlib.Path(path)
-        markers = []
+        markers, settings, resets = [], [], []
         columns = None        # [(name, interpolation)] from the header
         values = None         # name -> array of floats
         header_line = None
@@ -132,6 +157,11 @@ class Trace:
             if stripped.startswith("#"):
                 if "cones:" in stripped:
                     markers += _cones(path, line_no, stripped)
+                directive = stripped[1:].strip()
+                if directive.startswith("set:"):
+                    settings.append(_setting(path, line_no, directive[4:].strip()))
+                elif directive.startswith("reset:"):
+                    resets.append(_reset_time(path, line_no, directive[6:].strip()))
                 continue
             cells = (next(csv.reader([line])) if '"' in line else line.split(","))
             if not any(c.strip() for c in cells):
@@ -153,7 +183,7 @@ class Trace:
                     for n, v in values.items() if n in CHANNELS or n in TARGETS}
         modes = {n: np.frombuffer(v, dtype=float) for n, v in values.items()
                  if n in MODE_COLUMNS}
-        return cls(path, times, channels, modes, markers)
+        return cls(path, times, channels, modes, markers, settings, resets)
 
     def inputs(self, t0: float, dt: float, n: int, steer_mode: float = 0.0,
                speed_mode: float = 0.0) -> np.ndarray:
@@ -162,7 +192,9 @@ class Trace:
         none."""
         t = t0 + dt * np.arange(n)
         u = np.zeros((n, core.N_INPUT))
-        for name, (vals, how) in self.channels.items():
+        order = sorted(self.channels, key=lambda name: name in RATE_CHANNELS)
+        for name in order:
+            vals, how = self.channels[name]
             if name in TARGETS:
                 continue
             v, d1, d2 = _interpolate(self.times, vals, how, t)
@@ -228,6 +260,24 @@ def _is_float(text):
         return "_" not in text
     except ValueError:
         return False
+
+
+def _setting(path, line, text):
+    """A "# set: section.key=value" line: a configuration key the trace was
+    recorded with (bikesim run applies it before --set)."""
+    name = text.split("=", 1)[0].strip()
+    if "=" not in text or "." not in name or " " in name:
+        raise TraceError(f"{path}:{line}: '# set: {text}': expected "
+                         "'# set: section.key=value'")
+    return text
+
+
+def _reset_time(path, line, text):
+    v = number(text)
+    if v is None or not 0.0 <= v <= MAX_TIME:
+        raise TraceError(f"{path}:{line}: '# reset: {text}': expected a time of 0 to "
+                         f"{MAX_TIME:g} s")
+    return v
 
 
 def _cones(path, line, text):

@@ -776,8 +776,12 @@ INTEGRATORS = {"rk4": RK4, "ab4": AB4}
 
 @njit(**HOT)
 def reset_history(work):
+    """A state set from outside: no multistep history, and the trig
+    refresh counted from here (so that a run's numbers depend only on the
+    states and inputs it was given, not on what the work did before)."""
     work.hist_info[0] = 0.0
     work.hist_info[4] = 0.0
+    work.hist_info[8] = 0.0
 
 
 @njit(inline="always", **HOT)
