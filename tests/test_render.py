@@ -402,3 +402,13 @@ def test_parameter_panel_changes_the_bicycle_and_its_eigenvalues():
     # stepping the steer tilt down and down ends refused, not in a crash
     assert res["message"].startswith("refused: lambda") and res["open"]
     assert res["lam"] > -math.pi / 2
+
+
+def test_the_render_benchmark_measures_frames_and_the_first_frame():
+    from bikesim.cli.bench import first_frame_benchmark, render_benchmark
+    renderer, rows = render_benchmark(size=(320, 180), frames=2)
+    assert "llvmpipe" in renderer or renderer
+    assert [r[0] for r in rows][-1] == 0 and len(rows) == 2       # with and without MSAA
+    assert all(phys > 0 and draw > 0 and math.isfinite(draw) for _, phys, draw in rows)
+    first = first_frame_benchmark(repeats=1)
+    assert first is not None and len(first) == 3 and all(p > 0 for p in first)

@@ -297,6 +297,50 @@ def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
     return rows
 
 
+FIRST_FRAME = r"""
+import json, time
+t0 = time.perf_counter()
+import numba, numpy, pygame, moderngl, scipy.linalg  # noqa: F401
+from bikesim.loop import config
+from bikesim.physics.model import Model
+from bikesim.render.app import App
+t1 = time.perf_counter()
+cfg = config.load()
+model = Model()
+t2 = time.perf_counter()
+app = App(model, cfg, (1280, 720))
+app.run(max_frames=1)
+app.ctx.finish()
+t3 = time.perf_counter()
+app.close()
+print(json.dumps([t1 - t0, t2 - t1, t3 - t2]))
+"""
+
+
+def first_frame_benchmark(repeats=3):
+    """Seconds from a fresh process's start to the window's first frame
+    (the default keyboard ride, warm numba cache), best of repeats, split
+    into (imports, the model from the cache, window + scene + assist + the
+    frame). Under SDL's offscreen driver when there is no display."""
+    import json
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, SDL_AUDIODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1")
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        env["SDL_VIDEODRIVER"] = "offscreen"
+    best = None
+    for _ in range(repeats):
+        r = subprocess.run([sys.executable, "-c", FIRST_FRAME], env=env,
+                           capture_output=True, text=True, timeout=300)
+        if r.returncode != 0:
+            return None
+        parts = json.loads(r.stdout.strip().splitlines()[-1])
+        if best is None or sum(parts) < sum(best):
+            best = parts
+    return best
+
+
 def render_benchmark(size=(1280, 720), frames=60):
     """Per-frame cost of the default scene drawn offscreen (chase camera,
     HUD, tracks) with and without 4x MSAA, and the physics of one 60 Hz
@@ -410,6 +454,12 @@ def main(argv=None):
             print(f"  MSAA {samples or 'off'}: {phys + rend:5.1f} ms/frame "
                   f"({1000 / (phys + rend):3.0f} fps): physics {phys:.2f} ms, "
                   f"drawing {rend:.1f} ms")
+        first = first_frame_benchmark()
+        if first is not None:
+            imports, load, window = first
+            print(f"first frame of a keyboard ride, from a fresh process (warm cache, best "
+                  f"of 3): {sum(first):.2f} s = imports {imports:.2f} + the model from "
+                  f"the cache {load:.2f} + window, scene, assist and frame {window:.2f}")
     if args.ride:
         print("headless 60 s ride at 1 kHz, CSV log at 100 Hz, events on:")
         for name in ("rk4", "ab4"):

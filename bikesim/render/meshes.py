@@ -110,22 +110,18 @@ def wheel(radius, tyre=0.022, spokes=16):
     """A wheel in the x-z plane (axle along y), centre at the origin: tyre
     (torus) with a coloured sector so rotation shows, rim, spokes, hub."""
     major, minor = 48, 8
-    qp, qn, cols = [], [], []
-    for i in range(major):
-        a0, a1 = 2 * np.pi * i / major, 2 * np.pi * (i + 1) / major
-        colour = MARK if i in (0, 1, 2) else TYRE
-        for j in range(minor):
-            b0, b1 = 2 * np.pi * j / minor, 2 * np.pi * (j + 1) / minor
-            quad_p, quad_n = [], []
-            for a, bb in ((a0, b0), (a1, b0), (a1, b1), (a0, b1)):
-                radial = np.array([np.cos(a), 0.0, np.sin(a)])
-                nrm = np.cos(bb) * radial + np.sin(bb) * np.array([0.0, 1.0, 0.0])
-                quad_p.append((radius - tyre) * radial + tyre * nrm)
-                quad_n.append(nrm)
-            qp.append(quad_p)
-            qn.append(quad_n)
-            cols.append(colour)
-    rows = [_tris(np.array([p]), np.array([n]), c) for p, n, c in zip(qp, qn, cols)]
+    a = 2 * np.pi * np.arange(major + 1) / major
+    b = 2 * np.pi * np.arange(minor + 1) / minor
+    radial = np.stack([np.cos(a), np.zeros_like(a), np.sin(a)], axis=1)      # (major+1, 3)
+    nrm = (np.cos(b)[None, :, None] * radial[:, None, :]
+           + np.sin(b)[None, :, None] * np.array([0.0, 1.0, 0.0]))         # (major+1, minor+1, 3)
+    pos = (radius - tyre) * radial[:, None, :] + tyre * nrm
+    i, j = np.meshgrid(np.arange(major), np.arange(minor), indexing="ij")
+    corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)]
+    qp = np.stack([pos[ci, cj] for ci, cj in corners], axis=2).reshape(-1, 4, 3)
+    qn = np.stack([nrm[ci, cj] for ci, cj in corners], axis=2).reshape(-1, 4, 3)
+    marked = (i < 3).reshape(-1)          # a coloured sector, so rotation shows
+    rows = [_tris(qp[marked], qn[marked], MARK), _tris(qp[~marked], qn[~marked], TYRE)]
     rim_r = radius - 2 * tyre
     for k in range(spokes):
         a = 2 * np.pi * k / spokes

@@ -178,13 +178,16 @@ def path_gains(matrices, g, v, w, c, lam, t: Tuning):
 _CACHE: dict = {}
 
 
-def design(model, tuning: Tuning, matrices=None) -> Gains:
+def design(model, tuning: Tuning, matrices=None, path=True) -> Gains:
     """The gain tables for a model (its own linearisation, unless the
-    canonical matrices are given: to check against the closed form)."""
+    canonical matrices are given: to check against the closed form).
+    path=False leaves the path-following tables zero: half the design's
+    time, which a balance or heading rider (the assists) need not wait for."""
     b = model.params.bicycle
     key = None
     if matrices is None:
-        key = hashlib.sha256(model.par.tobytes() + repr(astuple(tuning)).encode()).hexdigest()
+        key = hashlib.sha256(model.par.tobytes() + repr(astuple(tuning)).encode()
+                             + bytes([path])).hexdigest()
         if key in _CACHE:
             return _CACHE[key]
         matrices = canonical_matrices(model)
@@ -192,13 +195,17 @@ def design(model, tuning: Tuning, matrices=None) -> Gains:
                        tuning.speed_step)
     try:
         bal = np.array([balance_gain(matrices, b.g, v, tuning) for v in speeds])
-        path, preview = zip(*(path_gains(matrices, b.g, v, b.w, b.c, b.lam, tuning)
-                              for v in speeds))
+        if path:
+            feedback, preview = zip(*(path_gains(matrices, b.g, v, b.w, b.c, b.lam, tuning)
+                                      for v in speeds))
+        else:
+            feedback = np.zeros((len(speeds), 7))
+            preview = np.zeros((len(speeds), tuning.preview_steps))
     except (np.linalg.LinAlgError, ValueError) as e:
         raise DesignError(f"the rider's weights give no controller for this bicycle "
                           f"({e}): check the [rider] q_ and r_ weights") from None
     kmax, turns = steady_turns(model, speeds, tuning)
-    gains = Gains(speeds, bal, kmax, turns, np.array(path), np.array(preview),
+    gains = Gains(speeds, bal, kmax, turns, np.array(feedback), np.array(preview),
                   (b.w, b.c, b.lam, b.g, b.rR))
     if key is not None:
         _CACHE[key] = gains

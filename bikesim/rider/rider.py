@@ -56,7 +56,7 @@ class Rider:
         """(Re)design the gains for this model (a parameter changed)."""
         t = self.tuning
         try:
-            g = self.gains = design(model, t)
+            g = self.gains = design(model, t, path=self.path is not None)
         except DesignError as e:
             raise RiderError(str(e)) from None
         w, c, lam, grav, rR = g.bicycle
