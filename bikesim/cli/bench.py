@@ -17,6 +17,7 @@ import ast
 import collections
 import inspect
 import pathlib
+import sys
 import time
 
 import numpy as np
@@ -341,7 +342,7 @@ def first_frame_benchmark(repeats=3):
     return best
 
 
-def render_benchmark(size=(1280, 720), frames=60):
+def render_benchmark(size=(1280, 720), frames=60, course=None):
     """Per-frame cost of the default scene drawn offscreen (chase camera,
     HUD, tracks) with and without 4x MSAA, and the physics of one 60 Hz
     frame (17 steps through the engine)."""
@@ -354,12 +355,14 @@ def render_benchmark(size=(1280, 720), frames=60):
     from bikesim.render.scene import Renderer, create_offscreen_context
     ctx = create_offscreen_context()
     target = ctx.framebuffer(color_attachments=[ctx.texture(size, 3)])
-    cfg = config.load()
+    from bikesim.cli.common import course_start
+    cfg = config.load(sets=course_start(course))
     model = Model()
     rows = []
     for samples in (4, 0):
         eng = Engine(model, cfg, ZeroSource(50.0, 0.2, 0.2))
         renderer = Renderer(ctx, model.params, size, samples)
+        renderer.set_course(course)
         cam, hud = Camera(model.params), Hud()
         physics, render = [], []
         for k in range(frames + 5):
@@ -370,7 +373,11 @@ def render_benchmark(size=(1280, 720), frames=60):
             _, out, _, _ = model.evaluate(eng.state)
             hud.record(eng.t, y[core.LEAN], y[core.STEER])
             info = dict(steer_mode="torque", speed_mode="free", t=eng.t,
-                        time_scale=1.0, fps=60.0, warnings=[], camera="chase")
+                        time_scale=1.0, fps=60.0, warnings=[], camera="chase",
+                        assist="balance")
+            if course is not None:            # as the app shows a course
+                info.update(course_lines=[f"{course.name}: cones 0", f"time {eng.t:.1f} s"],
+                            minimap=(course, y[core.X], y[core.Y], y[core.YAW]))
             renderer.render(y, cam, target, hud=hud.overlays(y, out, info, size))
             ctx.finish()
             t2 = time.perf_counter()
@@ -387,6 +394,8 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=20.0,
                     help="simulated seconds per repeat (default 20)")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--course", metavar="NAME", help="with --render: on a course "
+                    "(its road, cones and scenery drawn)")
     ap.add_argument("--render", action="store_true",
                     help="also the 3D scene's frame time at 1280x720")
     ap.add_argument("--ride", action="store_true",
@@ -448,8 +457,17 @@ def main(argv=None):
             print(f"  N = {n_bikes:4d}: {fast / 1e6:5.2f} M bicycle-steps/s on {threads} "
                   f"threads, {one / 1e6:5.2f} M on one ({fast / one:.2f}x)")
     if args.render:
-        renderer, rows = render_benchmark()
-        print(f"scene at 1280x720 on {renderer} (median of 60 frames):")
+        course = None
+        if args.course:
+            from bikesim.world.course import CourseError, load
+            try:
+                course = load(args.course)
+            except CourseError as e:
+                print(f"bikesim: {e}", file=sys.stderr)
+                return 2
+        renderer, rows = render_benchmark(course=course)
+        print(f"scene at 1280x720 on {renderer} (median of 60 frames"
+              + (f", at the start of {course.name}" if course else "") + "):")
         for samples, phys, rend in rows:
             print(f"  MSAA {samples or 'off'}: {phys + rend:5.1f} ms/frame "
                   f"({1000 / (phys + rend):3.0f} fps): physics {phys:.2f} ms, "

@@ -214,6 +214,28 @@ def load_path(args):
         raise UserError(str(e)) from None
 
 
+def load_course(args):
+    """The --course option's course, or None (UserError naming the file
+    and key)."""
+    if not getattr(args, "course", None):
+        return None
+    from bikesim.world.course import CourseError, load
+    try:
+        return load(args.course)
+    except CourseError as e:
+        raise UserError(str(e)) from None
+
+
+def course_start(course, speed=None) -> list:
+    """--set entries that start a ride at a course's start, at its speed
+    (or the given one)."""
+    if course is None:
+        return []
+    x, y, heading = course.start
+    return [f"initial.x={x!r}", f"initial.y={y!r}", f"initial.heading={heading!r}",
+            f"initial.speed={speed if speed is not None else course.speed!r}"]
+
+
 def start_on(args, path, speed=None):
     """Start on the path's first point, heading along it (and at a speed)."""
     x, y, heading = path.start

@@ -11,7 +11,7 @@ from bikesim import files
 from bikesim.cli.common import (CAMERAS, EXIT_STOPPED, FPS, SECONDS, UserError,
                                 add_rider_options, interrupted_code, interrupted_name,
                                 load_path, make_rider, number, output, output_folder,
-                                setup, start_on, stop_summary)
+                                setup, start_on, stop_summary, load_course, course_start)
 
 
 def _inputs_of(args, *extra):
@@ -53,11 +53,19 @@ def cmd_run(args) -> int:
     from bikesim.render.offscreen import parse_size
     # every output checked before any work (a run never fails at its end
     # for a folder that does not exist)
-    if not args.trace and not args.path:
-        raise UserError("run: give a TRACE file, or --path FILE --speed V to ride a path")
+    course = load_course(args)
+    if not args.trace and not args.path and not (course and args.rider == "path"):
+        raise UserError("run: give a TRACE file, or --path FILE --speed V to ride a path"
+                        + (", or --rider path to ride the course's road" if course else ""))
+    if args.score and course is None:
+        raise UserError("--score: give the --course NAME to score the ride on")
     path = load_path(args)
+    if path is None and course is not None and args.rider == "path":
+        path = course.road
     inputs = _inputs_of(args, args.trace, args.path)
     out = output(args.out, "log", inputs)
+    score_file = output(args.score, "score", inputs + [out], suffixes=(".json",)) \
+        if args.score else None
     try:
         fmt = log_format(args.out, args.format or "auto", "--format")
     except LogError as e:
@@ -78,9 +86,10 @@ def cmd_run(args) -> int:
             raise UserError(str(e)) from None
         # a recorded ride carries the configuration it ran with; the
         # command line's own --set still wins
-        args.set[:0] = trace.settings
+        args.set[:0] = trace.settings + course_start(course, args.speed)
     else:
         trace = ZeroSource()
+        args.set[:0] = course_start(course, args.speed)
     if args.trace and (args.rider or path) and "steer_angle" in trace.provides:
         raise UserError(f"{args.trace}: the trace imposes the steer angle (column "
                         "steer_angle), but a rider steers by torque: drop one of them")
@@ -115,13 +124,18 @@ def cmd_run(args) -> int:
         from bikesim.render.scene import RenderError
         try:
             listeners.append(FrameWriter(model.params, args.frames, args.video,
-                                         args.fps, size, args.camera, trace.markers))
+                                         args.fps, size, args.camera, trace.markers,
+                                         course=course))
         except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None
     errors = _PathErrors() if path is not None else None
-    engine = Engine(model, cfg, trace, listeners + ([errors] if errors else []),
-                    rider=rider)
+    scorer = None
+    if course is not None:
+        from bikesim.world.score import Scorer
+        scorer = Scorer(course, model)
+    engine = Engine(model, cfg, trace, listeners + ([errors] if errors else [])
+                    + ([scorer] if scorer else []), rider=rider)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     progress = Progress() if show else None
     t0 = time.perf_counter()
@@ -162,6 +176,15 @@ def cmd_run(args) -> int:
               "real time dropped (physics time is never dropped)")
     if errors is not None and errors.count:
         print(errors.summary(path, engine.finished))
+    if scorer is not None:
+        print(scorer.summary())
+        if score_file is not None:
+            from bikesim.world.score import write_score
+            try:
+                write_score(scorer.result(), score_file)
+            except OSError as e:
+                raise UserError(files.write_error(score_file, "score", e)) from None
+            print(f"score: {score_file}")
     if result.stopped:
         print(stop_summary(result), file=sys.stderr)
         return EXIT_STOPPED
@@ -283,6 +306,8 @@ def _ride_listeners(args, cfg, model):
 
 def cmd_ride(args) -> int:
     _ride_outputs(args)
+    course = load_course(args)
+    args.set[:0] = course_start(course)
     if args.speed is not None:
         args.set.append(f"initial.speed={args.speed}")
     if args.imposed_speed:
@@ -291,7 +316,7 @@ def cmd_ride(args) -> int:
         path = load_path(args)
         if path is not None:
             start_on(args, path)
-        return _ride_headless(args, *setup(args)[:2])
+        return _ride_headless(args, *setup(args)[:2], course=course)
     from bikesim.render.app import App, NoDisplayError
     from bikesim.render.offscreen import parse_size
     from bikesim.render.scene import RenderError
@@ -299,8 +324,8 @@ def cmd_ride(args) -> int:
         size = parse_size(args.size)
     except ValueError as e:
         raise UserError(f"--size: {e}") from None
-    path = load_path(args)
-    if path is not None:
+    path = _ride_path(args, course)
+    if path is not None and course is None:
         start_on(args, path)
     cfg, model, _ = setup(args)
     rider = make_rider(args, cfg, model, path)
@@ -310,7 +335,8 @@ def cmd_ride(args) -> int:
     try:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
                   device=args.device, profile=args.profile, imu=args.imu,
-                  force_feedback=args.force_feedback, rider=rider, assist=args.assist)
+                  force_feedback=args.force_feedback, rider=rider, assist=args.assist,
+                  course=course)
     except ValueError as e:
         raise UserError(f"ride: {e}") from None
     except (NoDisplayError, RenderError) as e:
@@ -319,10 +345,12 @@ def cmd_ride(args) -> int:
               "directly; bikesim run config/traces/coast_push.csv --out "
               "ride.csv --frames frames/ renders a ride to pictures).\n",
               file=sys.stderr, flush=True)
-        return _ride_headless(args, cfg, model)
+        return _ride_headless(args, cfg, model, course=course)
     listeners = _ride_listeners(args, cfg, model)
     app.engine.listeners += listeners
     print("riding: arrow keys steer and pedal, A/D lean, B assist, H for all keys, Esc quits")
+    if course is not None:
+        print(f"course {course.name}: {course.description}")
     try:
         app.run()
     except KeyboardInterrupt as e:
@@ -332,7 +360,17 @@ def cmd_ride(args) -> int:
             listener.close()
         app.close()
         _said_saved(args)
+        if app.scorer is not None:
+            print(app.scorer.summary())
     return 0
+
+
+def _ride_path(args, course):
+    """--path's path, or the course's road for --rider path on a course."""
+    path = load_path(args)
+    if path is None and course is not None and getattr(args, "rider", None) == "path":
+        return course.road
+    return path
 
 
 def _said_saved(args):
@@ -341,12 +379,17 @@ def _said_saved(args):
             print(f"{what}: {path}", file=sys.stderr)
 
 
-def _ride_headless(args, cfg, model) -> int:
+def _ride_headless(args, cfg, model, course=None) -> int:
     from bikesim.loop.engine import Engine, ZeroSource
     source = ZeroSource(args.push, args.push_at, args.push_duration)
     printer = _Printer(args.print_every)
-    rider = make_rider(args, cfg, model, load_path(args))
+    rider = make_rider(args, cfg, model, _ride_path(args, course))
     listeners = _ride_listeners(args, cfg, model)
+    scorer = None
+    if course is not None:
+        from bikesim.world.score import Scorer
+        scorer = Scorer(course, model)
+        listeners.append(scorer)
     engine = Engine(model, cfg, source, [printer] + listeners, rider=rider)
     who = f"the {rider.mode} rider" if rider else "hands free"
     print(f"bicycle {cfg['model']['bicycle']!r}, "
@@ -367,6 +410,8 @@ def _ride_headless(args, cfg, model) -> int:
         for listener in listeners:
             listener.close()
         _said_saved(args)
+    if scorer is not None:
+        print(scorer.summary())
     if result.stopped:
         print(stop_summary(result))
         return EXIT_STOPPED
@@ -422,10 +467,12 @@ def cmd_snapshot(args) -> int:
     except ValueError as e:
         raise UserError(f"--size: {e}") from None
     out = output(args.out, "picture", _inputs_of(args), suffixes=(".png",))
+    course = load_course(args)
+    args.set[:0] = course_start(course)
     cfg, model, _ = setup(args)
     y = Engine(model, cfg, ZeroSource()).state.vector
     try:
-        off = Offscreen(model.params, size, args.camera)
+        off = Offscreen(model.params, size, args.camera, course=course)
     except RenderError as e:
         raise UserError(str(e)) from None
     try:
@@ -462,6 +509,10 @@ def register(sub, common) -> None:
     add_rider_options(r)
     r.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"), help="m/s: the "
                    "initial speed, which the rider holds")
+    r.add_argument("--course", metavar="NAME", help="ride on a course (config/courses, "
+                   "or a .toml file): start at its start, score the ride")
+    r.add_argument("--score", metavar="FILE.json", help="write the course's score "
+                   "(time, gates, cones, distance from the centre, falls) as JSON")
     r.set_defaults(func=cmd_run)
 
     d = sub.add_parser("ride", parents=[common], help="ride in a 3D window "
@@ -494,7 +545,10 @@ def register(sub, common) -> None:
                    "adds to it; heading, Left/Right (or the stick) turn the heading "
                    "and it steers (default: balance on the keyboard, off with --device)")
     d.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"),
-                   help="m/s (default: initial.speed, 5)")
+                   help="m/s (default: initial.speed, 5, or the course's)")
+    d.add_argument("--course", metavar="NAME", help="ride a course (config/courses: "
+                   "lane_change, slalom, figure_eight, town_loop, slow_race, plank; or a "
+                   ".toml file): a road, cones and scenery, scored, with a minimap")
     d.add_argument("--imposed-speed", action="store_true", help="hold the speed")
     d.add_argument("--push", type=number(-1e5, 1e5, unit="N"), default=50.0,
                    help="lateral push, N")
@@ -527,4 +581,6 @@ def register(sub, common) -> None:
     sn.add_argument("--out", required=True, help="PNG file")
     sn.add_argument("--size", default="1280x720")
     sn.add_argument("--camera", default="chase", choices=CAMERAS)
+    sn.add_argument("--course", metavar="NAME", help="at the start of a course, "
+                    "drawn with its road, cones and scenery")
     sn.set_defaults(func=cmd_snapshot)

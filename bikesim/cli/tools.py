@@ -57,6 +57,7 @@ def cmd_bench(args) -> int:
     return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
                   + (["--ride"] if args.ride else [])
                   + (["--render"] if args.render else [])
+                  + (["--course", args.course] if args.course else [])
                   + (["--batch"] if args.batch else [])
                   + (["--accuracy"] if args.accuracy else [])
                   + (["--ops"] if args.ops else [])
@@ -76,6 +77,8 @@ def register(sub, common) -> None:
                    "ride through the engine with logging")
     b.add_argument("--render", action="store_true", help="also the 3D scene's "
                    "frame time at 1280x720")
+    b.add_argument("--course", metavar="NAME", help="with --render: on a course (its "
+                   "road, cones, scenery and minimap drawn)")
     b.add_argument("--accuracy", action="store_true", help="only the work-precision "
                    "table: rk4 and ab4 at 0.25 to 5 ms against a tight solution")
     b.add_argument("--batch", action="store_true", help="also many bicycles per call "

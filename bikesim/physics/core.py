@@ -938,6 +938,24 @@ def simulate(y, inputs, par, dt, states, outs, work, method, output_every=1, pha
 
 
 @njit(cache=True)    # allocates: reference counting on
+def front_contacts(states, par, out):
+    """Ground-frame position (x, y, m) of the front wheel's contact point,
+    per state (out: n x 2)."""
+    q = np.zeros(5)
+    pts = np.zeros((6, 3))
+    for k in range(states.shape[0]):
+        q[0] = states[k, LEAN]
+        q[1] = states[k, PITCH]
+        q[2] = states[k, STEER]
+        q[3] = states[k, XI]
+        q[4] = states[k, UPPER_LEAN]
+        points(q, par, pts)
+        c, s = np.cos(states[k, YAW]), np.sin(states[k, YAW])
+        out[k, 0] = states[k, X] + c * pts[5, 0] - s * pts[5, 1]
+        out[k, 1] = states[k, Y] + s * pts[5, 0] + c * pts[5, 1]
+
+
+@njit(cache=True)    # allocates: reference counting on
 def lowest_heights(states, par, out):
     """Height above the ground (m) of the lowest body part (wheel centres,
     rear frame, upper body, front frame: rows 0-4 of the generated points),

@@ -68,6 +68,8 @@ def _entry_points():
         ("ground check", core.lowest_heights,
          lambda: core.lowest_heights(states, par, heights)),
         ("history reset", core.reset_history, lambda: core.reset_history(work)),
+        ("front contacts", core.front_contacts,
+         lambda: core.front_contacts(states, par, np.zeros((len(states), 2)))),
     ) + tuple(_EXTRA)
 
 

@@ -116,7 +116,8 @@ class App:
     def __init__(self, model, cfg, size=(1280, 720), samples=None,
                  camera="chase", fullscreen=False, markers=(), source=None,
                  captions=None, device=None, profile=None, imu=None,
-                 force_feedback=False, rider=None, assist=None, clock=time.monotonic):
+                 force_feedback=False, rider=None, assist=None, clock=time.monotonic,
+                 course=None):
         """source: an input source to ride from instead of the keyboard (a
         demo's trace); captions: a bikesim.teach.demos.Demo whose captions show;
         device (index or name) and profile (file): a wheel/joystick/pad in
@@ -126,7 +127,9 @@ class App:
         what it gives); assist: off, balance or heading (B cycles them; None:
         balance riding the keyboard alone, else off; no assist with a
         rider); clock: what paces the physics (a test passes a frame clock,
-        so that a minute's ride takes less)."""
+        so that a minute's ride takes less); course: a
+        bikesim.world.course.Course drawn, scored and shown on a minimap
+        (the configuration should start the ride at its start)."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -165,6 +168,13 @@ class App:
             self.set_assist(assist)
         self.latest = _Latest(self.engine.state.vector)
         self.engine.listeners.append(self.latest)
+        self.course, self.scorer, self.finish_text = course, None, None
+        if course is not None:
+            from bikesim.world.score import Scorer, best_of
+            self.renderer.set_course(course)
+            self.scorer = Scorer(course, model)
+            self.engine.listeners.append(self.scorer)
+            self.best = best_of(course.name)
         self.pacer = Pacer(self.engine.dt, clock,
                            cfg["run"]["time_scale"], cfg["run"]["max_catch_up"])
         self.clock = pygame.time.Clock()
@@ -402,6 +412,7 @@ class App:
                 controller.retune(self.model)
         self.renderer = Renderer(self.ctx, params, self.size, self._samples,
                                  self._markers or self.renderer.markers)
+        self.renderer.set_course(self.course)
         from bikesim.render.camera import Camera
         self.camera = Camera(params, self.camera.mode)
         self.reset()
@@ -414,6 +425,7 @@ class App:
             src.observe(self.cfg["initial"]["speed"], self.engine.state.yaw)
         self.latest.prev = self.latest.cur = self.engine.state.vector.copy()
         self.renderer.clear_tracks()
+        self.finish_text = None                # the scorer restarts on the reset
 
     # --- the frame
     def frame(self, real_dt):
@@ -453,6 +465,8 @@ class App:
                     stopped=self.stop_text())
         if self.device is not None and self.device.paused:
             info["warnings"] = info["warnings"] + [self.device.message]
+        if self.scorer is not None:
+            info.update(self.course_info(y))
         panel = None
         if self.panel.open:       # laid out first: the banner keeps clear of it
             panel = self.panel.overlay(self.hud, self.size,
@@ -477,6 +491,35 @@ class App:
             if text:
                 overlays.append(self.hud.caption(text, self.size))
         self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
+
+    def course_info(self, y):
+        """The course's HUD lines, minimap and, once it is over, the result
+        banner (the result kept in the user's best results, once)."""
+        from bikesim.world.score import keep_best
+        sc, c = self.scorer, self.course
+        r = sc.result()
+        best = self.best
+        lines = [f"{c.name}: " + (f"gate {r['gates_passed'] + len(r['gates_missed'])}/"
+                                  f"{r['gates_total']}, missed {len(r['gates_missed'])}, "
+                                  if c.gates else "")
+                 + f"cones {r['cones_hit']}",
+                 f"time {r['elapsed_s']:.1f} s" + ("" if best is None else
+                                                    f"   best {best:.2f} {r['result_unit']}")]
+        info = dict(course_lines=lines, minimap=(c, y[core.X], y[core.Y], y[core.YAW]))
+        if sc.ended and self.finish_text is None and not sc.falls:
+            previous, new, message = keep_best(r)
+            if new:
+                self.best = r["result"]
+            head = sc.summary().split(",")[0].upper()
+            tail = ("a new best!" if new and previous is not None else
+                    "your first result here" if new else
+                    f"best {previous:.2f} {r['result_unit']}" if previous is not None else "")
+            self.finish_text = (head, "; ".join(filter(None, [
+                tail, message, f"result {r['result']:.2f} {r['result_unit']}"
+                if r["result"] is not None else "", "R to ride again"])))
+        if self.finish_text is not None:
+            info["finished"] = self.finish_text
+        return info
 
     def stop_text(self):
         """What ended the ride, for the banner (None while it goes on)."""

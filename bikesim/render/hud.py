@@ -17,6 +17,8 @@ from __future__ import annotations
 import collections
 import math
 
+import numpy as np
+
 from bikesim.physics import core
 
 KEYS = (
@@ -42,6 +44,7 @@ KEYS = (
 WHITE = (245, 245, 245)
 GREY = (170, 175, 185)
 WARN = (255, 70, 50)
+GOOD = (120, 230, 120)
 LEAN_COLOUR = (90, 200, 255)
 STEER_COLOUR = (255, 200, 60)
 BACK = (10, 14, 20, 160)
@@ -118,7 +121,7 @@ class Hud:
             f"assist: {info.get('assist', 'off')}",
             f"t {info['t']:7.2f} s   time x{info['time_scale']:.1f}",
             f"{info.get('fps', 0):4.0f} fps   camera {info.get('camera', '')}",
-        ]
+        ] + list(info.get("course_lines", ()))
         readout = self._text_box(lines, 21 * s, max_w=W * 0.45, max_h=H * 0.3)
         self._emit("readout", readout, (m, m), result)
         # top right: the help hint
@@ -136,12 +139,19 @@ class Hud:
         self._emit("speedometer", self._speedometer(gauge, s, speed), (m, H - gauge - m), result)
         self._emit("lean_gauge", self._lean_gauge(gauge, s, y[core.LEAN]),
                    (2 * m + gauge, H - gauge - m), result)
+        keep_clear = info.get("keep_clear")
+        right_edge = hint_pos[0]
+        if info.get("minimap") is not None and keep_clear is None:
+            # top right, under the hint: the course and where the bicycle is
+            size = int(min(180 * s, H * 0.28, W * 0.22))
+            pos = (W - size - m, hint_pos[1] + hint.get_height() + m)
+            self._emit("minimap", self._minimap(size, s, *info["minimap"]), pos, result)
+            right_edge = pos[0]
         # top centre: the warnings, between the readout and the hint
         warnings = list(info.get("warnings", ()))
-        keep_clear = info.get("keep_clear")
         if warnings and keep_clear is None:
             left = m + readout.get_width() + m
-            room = hint_pos[0] - m - left
+            room = right_edge - m - left
             box = self._text_box(warnings, 22 * s, max_w=room, max_h=H - chart_h - 3 * m - m,
                                  colour=WARN, alpha=170)
             self._emit("warnings", box, (left + max(0, (room - box.get_width()) // 2), m),
@@ -157,6 +167,9 @@ class Hud:
         if stopped:
             self._banner(result, "banner", [stopped, "R to restart"], s, window_size,
                          colour=WARN, keep_clear=info.get("keep_clear"))
+        elif info.get("finished"):
+            self._banner(result, "banner", list(info["finished"]), s, window_size,
+                         colour=GOOD, keep_clear=info.get("keep_clear"))
         elif info.get("paused"):
             self._banner(result, "banner", ["PAUSED", info.get("pause_hint",
                                                           "Space to go on, N one step")], s,
@@ -166,6 +179,45 @@ class Hud:
         return result
 
     # --- pieces
+    def _minimap(self, size, s, course, x, y, yaw):
+        """The course from above (x forward at the start pointing up), its
+        gates, and the bicycle as a dot with its heading."""
+        pg = self.pygame
+        key = (id(course), size)
+        if getattr(self, "_map_key", None) != key:
+            road = course.road
+            cones = np.array(course.all_cones()) if course.all_cones() else np.zeros((0, 2))
+            xs = np.concatenate([road.x, cones[:, 0]])
+            ys = np.concatenate([road.y, cones[:, 1]])
+            pad = course.width / 2 + 2.0
+            x0, x1, y0, y1 = xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad
+            span = max(x1 - x0, y1 - y0)
+            cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+            inner = size - 2 * int(8 * s)
+
+            def to_px(px, py):        # ground x up the map, y to the right
+                return (size / 2 + (py - cy) / span * inner, size / 2 - (px - cx) / span * inner)
+            base = self._panel(size, size, 150)
+            pts = [to_px(a, b) for a, b in zip(road.x[::4], road.y[::4])]
+            width = max(2, int(course.width / span * inner))
+            pg.draw.lines(base, (120, 122, 128), course.road.closed, pts, width)
+            for g in course.gates:
+                pg.draw.line(base, (255, 140, 30), to_px(*g.left), to_px(*g.right),
+                             max(1, int(2 * s)))
+            for c in course.cones:
+                pg.draw.circle(base, (255, 140, 30), to_px(*c), max(1, int(2 * s)))
+            fx, fy, _, _ = road.point_at(course.finish)
+            pg.draw.circle(base, WHITE, to_px(fx, fy), max(2, int(3 * s)), 1)
+            self._map_base, self._map_key, self._map_px = base, key, to_px
+        surf = self._map_base.copy()
+        px, py = self._map_px(x, y)
+        hx, hy = self._map_px(x + 4.0 * math.cos(yaw), y + 4.0 * math.sin(yaw))
+        d = math.hypot(hx - px, hy - py) or 1.0
+        tip = (px + (hx - px) / d * 9 * s, py + (hy - py) / d * 9 * s)
+        pg.draw.line(surf, WARN, (px, py), tip, max(1, int(2 * s)))
+        pg.draw.circle(surf, WARN, (px, py), max(2, int(4 * s)))
+        return surf
+
     def _text_box(self, lines, px, max_w, max_h, colour=WHITE, alpha=160, pad=None):
         """Lines of text on a panel, the font shrunk until it fits max_w x max_h."""
         while True:

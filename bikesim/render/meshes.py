@@ -254,3 +254,70 @@ def cone(height=0.45, radius=0.14, segments=16):
         for p, n in ((p0, n0), (tip, (n0 + n1) / 2), (p1, n1)):
             rows.append(np.concatenate([p, n, (1.0, 0.45, 0.05)]))
     return np.array(rows, dtype=np.float32)
+
+
+ROAD = (0.33, 0.34, 0.36)
+ROAD_EDGE = (0.92, 0.92, 0.88)
+PLANK = (0.62, 0.45, 0.26)
+TRUNK = (0.40, 0.28, 0.17)
+LEAVES = (0.20, 0.45, 0.18)
+POST = (0.95, 0.95, 0.95)
+POST_TOP = (0.85, 0.12, 0.10)
+WALL = (0.82, 0.74, 0.62)
+ROOF = (0.55, 0.22, 0.18)
+
+
+def _ground(x, y, h=0.0):
+    """A ground-frame point (x forward, y right) at height h, world axes."""
+    return np.array([x, h, y])
+
+
+def _strip(xs, ys, headings, left, right, height, colour):
+    """A flat ribbon along a polyline between offsets left..right (m, right
+    positive), facing up."""
+    rx, ry = -np.sin(headings), np.cos(headings)
+    a = np.stack([xs + left * rx, np.full_like(xs, height), ys + left * ry], axis=1)
+    b = np.stack([xs + right * rx, np.full_like(xs, height), ys + right * ry], axis=1)
+    quads = np.stack([a[:-1], b[:-1], b[1:], a[1:]], axis=1)
+    up = np.broadcast_to([0.0, 1.0, 0.0], quads.shape)
+    return _tris(quads, up, colour)
+
+
+def course_meshes(course) -> np.ndarray:
+    """The course's static scenery in world axes (Y up): the road (a plank
+    when narrow), edge lines, the cones of gates and single cones, trees,
+    distance posts (a red top every 10 m) and buildings."""
+    road = course.road
+    k = max(1, int(round(0.5 / (road.s[1] - road.s[0]))))          # every 0.5 m
+    idx = np.arange(0, len(road.s), k)
+    if road.closed:
+        idx = np.append(idx, 0)
+    elif idx[-1] != len(road.s) - 1:
+        idx = np.append(idx, len(road.s) - 1)
+    xs, ys, hs = road.x[idx], road.y[idx], road.heading[idx]
+    half = course.width / 2
+    rows = []
+    if course.width < 0.5:                   # a plank: raised a little, wooden
+        rows.append(_strip(xs, ys, hs, -half, half, 0.02, PLANK))
+    else:
+        rows.append(_strip(xs, ys, hs, -half, half, 0.01, ROAD))
+        line = min(0.12, 0.1 * course.width)
+        for edge in (-half, half - line):
+            rows.append(_strip(xs, ys, hs, edge, edge + line, 0.012, ROAD_EDGE))
+    traffic_cone = cone().astype(float)
+    for x, y in course.all_cones():
+        rows.append(traffic_cone + np.concatenate([[x, 0.0, y], [0.0] * 6]))
+    for x, y in course.trees:
+        rows.append(tube(_ground(x, y), _ground(x, y, 1.6), 0.12, TRUNK, segments=6))
+        rows.append(sphere(_ground(x, y, 2.4), 1.1, LEAVES, rings=5, segments=7))
+    for x, y, s in course.posts:
+        tall = 1.0
+        rows.append(box(_ground(x, y, tall / 2), [0.05, tall / 2, 0.05], POST))
+        if round(s) % 10 == 0:
+            rows.append(box(_ground(x, y, tall + 0.08), [0.06, 0.08, 0.06], POST_TOP))
+    for b in course.buildings:
+        rows.append(box(_ground(b.x, b.y, b.height / 2), [b.width / 2, b.height / 2,
+                                                          b.depth / 2], WALL))
+        rows.append(box(_ground(b.x, b.y, b.height + 0.3), [b.width / 2 + 0.3, 0.3,
+                                                            b.depth / 2 + 0.3], ROOF))
+    return np.vstack(rows).astype(np.float32)

@@ -52,12 +52,13 @@ class Offscreen:
     """A renderer on a standalone context with its own target."""
 
     def __init__(self, params, size=(1280, 720), camera="chase", samples=None,
-                 markers=()):
+                 markers=(), course=None):
         from bikesim.render.camera import Camera
         from bikesim.render.scene import Renderer, create_offscreen_context
         self.ctx = create_offscreen_context()
         self.size = size
         self.renderer = Renderer(self.ctx, params, size, samples, markers)
+        self.renderer.set_course(course)
         self.target = self.ctx.framebuffer(
             color_attachments=[self.ctx.texture(size, 3)])
         self.camera = Camera(params, camera)
@@ -88,14 +89,14 @@ class FrameWriter(Listener):
     folder and/or a video (GIF through Pillow, others through ffmpeg)."""
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
-                 camera="chase", markers=(), captions=None):
+                 camera="chase", markers=(), captions=None, course=None):
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
         if self.folder:
             self.folder.mkdir(exist_ok=True)
         self.fps = fps
-        self.off = Offscreen(params, size, camera, markers=markers)
+        self.off = Offscreen(params, size, camera, markers=markers, course=course)
         self.captions = captions        # a bikesim.teach.demos.Demo, or None
         self._hud = None
         self.count = 0

@@ -81,8 +81,10 @@ def fix_winding(rows: np.ndarray) -> np.ndarray:
     return t.reshape(-1, rows.shape[1])
 
 
-def ground_texture(size=256, tiles=2):
-    """Checker of 5 m squares with 1 m grid lines (sRGB bytes)."""
+def ground_texture(size=320, tiles=2):
+    """Checker of 5 m squares with 1 m grid lines (sRGB bytes): one texture
+    is 10 m, so the size is a multiple of ten pixels (256 put the lines
+    0.977 m apart and doubled one every 10 m)."""
     i = np.arange(size)
     cell = size // tiles
     checker = ((i[:, None] // cell + i[None, :] // cell) % 2).astype(float)
@@ -184,8 +186,22 @@ class Renderer:
         self.hud_vao = ctx.vertex_array(self.hud_prog, [(self.hud_vbo, "2f 2f",
                                                          "in_pos", "in_uv")])
         self._hud_textures = {}
+        self.course, self.world_vao, self.world_prog = None, None, None
         self.size = None
         self.resize(size)
+
+    def set_course(self, course):
+        """Draw a course (bikesim.world.course.Course), or none: its road,
+        cones and scenery are one static buffer, drawn in one call."""
+        self.course = course
+        self.world_vao = None
+        if course is None:
+            return
+        rows = fix_winding(meshes.course_meshes(course))
+        if self.world_prog is None:
+            self.world_prog = load_program(self.ctx, "world")
+        self.world_vao = self.ctx.vertex_array(self.world_prog, [(
+            self.ctx.buffer(rows.tobytes()), "3f 3f 3f", "in_pos", "in_normal", "in_colour")])
 
     def resize(self, size):
         size = (max(1, int(size[0])), max(1, int(size[1])))
@@ -232,8 +248,6 @@ class Renderer:
         fbo.clear(*bg, 1.0)
         ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
         ctx.disable(mgl.BLEND)
-        if not mask:
-            self._ground(vp, poses, eye)
         light = np.array([-0.4, -1.0, -0.3])
         light /= np.linalg.norm(light)
         self.prog["light_dir"].value = tuple(light)
@@ -249,6 +263,13 @@ class Renderer:
             vao.render(mgl.TRIANGLES)
         if only is None or "limbs" in only:
             self._limbs(vp, y, poses)
+        if not mask and self.world_vao is not None:
+            wp = self.world_prog
+            wp["mvp"].write(_mat(vp))
+            wp["light_dir"].value = tuple(light)
+            wp["eye"].value = tuple(eye)
+            wp["fog_colour"].value = HORIZON
+            self.world_vao.render(mgl.TRIANGLES)
         if not mask:
             for m in self.markers:
                 T = np.eye(4)
@@ -257,6 +278,9 @@ class Renderer:
                 self.prog["mvp"].write(_mat(vp @ T))
                 self.cone_vao.render(mgl.TRIANGLES)
         if not mask:
+            # the ground after what stands on it: the pixels they cover fail
+            # the depth test before its textured shader runs
+            self._ground(vp, poses, eye)
             # the sky last, at the far plane: covered pixels fail the depth
             # test and skip its shader; then what blends over the ground
             ctx.depth_func = "<="
@@ -381,7 +405,7 @@ class Renderer:
         # wider as the bicycle leans over (its shadow lies across the ground)
         lean_out = abs(np.dot(c - 0.5 * (poses.rear_contact + poses.front_contact), side))
         a, b = 0.5 * length + 0.35, 0.35 + lean_out
-        lift = np.array([0.0, 0.003, 0.0])
+        lift = np.array([0.0, 0.025, 0.0])        # above a road or a plank
         corners = [c - a * fwd - b * side, c + a * fwd - b * side,
                    c + a * fwd + b * side, c - a * fwd + b * side]
         # counter-clockwise seen from above; the blob shader takes the
@@ -408,7 +432,7 @@ class Renderer:
         for i, pts in enumerate(self.tracks):
             if len(pts) < 2:
                 continue
-            p = np.array(pts, "f4") + np.array([0.0, 0.004, 0.0], "f4")
+            p = np.array(pts, "f4") + np.array([0.0, 0.026, 0.0], "f4")
             n = len(p)
             alpha = np.linspace(0.0, 0.75, n, dtype="f4")[:, None]
             colour = (0.15, 0.12, 0.1) if i == 0 else (0.25, 0.18, 0.12)

@@ -7,7 +7,11 @@ checks the committed files are what it draws).
 * ``circle_10m``: a closed circle of 10 m radius, turning right;
 * ``slalom``: 10 m straight, eased over 10 m into six gates 10 m apart,
   alternately 1 m right and left of the centre line, eased out, 10 m straight;
-* ``figure_eight``: a closed figure eight, 72 m by 22 m (tightest radius 9 m).
+* ``figure_eight``: a closed figure eight, 72 m by 22 m (tightest radius 9 m);
+* ``double_lane_change``: 15 m, 2.5 m to the left over 12 m, 11 m there, back
+  over 12 m, 25 m out (the lane_change course's road);
+* ``town_loop``: a closed circuit of right turns of 12, 8, 20 and 6 m radius;
+* ``straight_30m``: 30 m straight (the slow race's and the plank's road).
 """
 
 from __future__ import annotations
@@ -66,7 +70,53 @@ def figure_eight(a=36.0, b=11.0):
     return pts
 
 
+def double_lane_change(offset=2.5, lead=15.0, transition=12.0, lane=11.0, tail=25.0):
+    """ISO 3888-1 in spirit, scaled to a bicycle: a lane, a cosine-shaped
+    move of offset to the left, a lane there, back, and a lane out."""
+    x = np.arange(0.0, lead + 2 * transition + lane + tail + STEP / 2, STEP)
+    back = lead + transition + lane
+    y = np.select(
+        [x < lead, x < lead + transition, x < back, x < back + transition],
+        [0.0, -0.5 * offset * (1 - np.cos(math.pi * (x - lead) / transition)), -offset,
+         -0.5 * offset * (1 + np.cos(math.pi * (x - back) / transition))], 0.0)
+    return np.column_stack([x, y])
+
+
+def town_loop(straights=(40.0, 20.0), radii=(12.0, 8.0, 20.0, 6.0)):
+    """A closed circuit of four right turns of different radii joined by
+    straights; the last two straights are what closes it."""
+    r1, r2, r3, r4 = radii
+    l1, l2 = straights
+    l3 = l1 + r1 - r2 - r3 + r4
+    l4 = r1 + l2 + r2 - r3 - r4
+    pts, pos, heading = [], np.zeros(2), 0.0
+    for length, radius in zip((l1, l2, l3, l4), radii):
+        d = np.array([math.cos(heading), math.sin(heading)])
+        for t in np.arange(0.0, length, STEP):
+            pts.append(pos + t * d)
+        pos = pos + length * d
+        centre = pos + radius * np.array([-math.sin(heading), math.cos(heading)])
+        n = max(2, int(round(0.5 * math.pi * radius / STEP)))
+        for k in range(n):
+            a = heading - 0.5 * math.pi + 0.5 * math.pi * k / n
+            pts.append(centre + radius * np.array([math.cos(a), math.sin(a)]))
+        heading += 0.5 * math.pi
+        pos = centre + radius * np.array([math.cos(heading - 0.5 * math.pi),
+                                          math.sin(heading - 0.5 * math.pi)])
+    pts.append(pts[0])
+    return np.array(pts)
+
+
+def straight(length=30.0):
+    return np.column_stack([np.arange(0.0, length + STEP / 2, STEP), np.zeros(
+        int(round(length / STEP)) + 1)])
+
+
 SHAPES = {  # name: (drawing, what it is)
+    "double_lane_change": (double_lane_change, "a double lane change: 2.5 m to the "
+                           "left over 12 m, 11 m there, back over 12 m"),
+    "town_loop": (town_loop, "a closed circuit of right turns of 12, 8, 20 and 6 m radius"),
+    "straight_30m": (straight, "30 m straight"),
     "lane_change": (lane_change, "a 3 m lane change to the right over 25 m"),
     "circle_10m": (circle, "a closed circle of 10 m radius, turning right"),
     "slalom": (slalom, "six gates 10 m apart, 1 m either side"),
