@@ -1,4 +1,5 @@
 """Every demo runs headless and its claim holds; captions reach the frames."""
+import numpy as np
 import pytest
 
 from bikesim.cli import main
@@ -35,16 +36,28 @@ def test_unknown_demo_is_a_clear_error(capsys):
     assert "unknown demo 'wobble'" in capsys.readouterr().err
 
 
-def test_demo_frames_carry_the_captions(tmp_path):
+def test_demo_frames_carry_the_captions_and_the_hud(tmp_path):
     import pygame
-    frames = tmp_path / "f"
-    assert main(["demo", "countersteer", "--frames", str(frames), "--fps", "2",
-                 "--size", "480x270"]) == 0
-    files = sorted(frames.glob("*.png"))
-    assert len(files) == 8                                # 4 s at 2 fps
-    img = pygame.surfarray.array3d(pygame.image.load(str(files[1])))  # t = 0.5 s
-    band = img[:, 200:260]                                # the caption band
-    assert (band.min(axis=2) > 220).sum() > 200          # white caption text
+    imgs = {}
+    for hud in ("--hud", "--no-hud"):
+        frames = tmp_path / hud
+        assert main(["demo", "countersteer", "--frames", str(frames), "--fps", "2",
+                     "--size", "480x270", hud]) == 0
+        files = sorted(frames.glob("*.png"))
+        assert len(files) == 8                            # 4 s at 2 fps
+        # rows first, as the picture is seen (t = 0.5 s)
+        imgs[hud] = pygame.surfarray.array3d(pygame.image.load(str(files[1]))).swapaxes(0, 1)
+    white = {k: img.min(axis=2) > 220 for k, img in imgs.items()}
+    # without the HUD the caption sits at the bottom, clear of the bicycle
+    assert white["--no-hud"][200:260].sum() > 200
+    assert white["--no-hud"][:60, :160].sum() == 0       # nothing top left
+    # with it: the readout's text top left, the gauges and the strip chart at
+    # the bottom, and the caption above them
+    differ = np.abs(imgs["--hud"].astype(int) - imgs["--no-hud"]).max(axis=2) > 30
+    assert differ[10:50, 10:110].mean() > 0.5             # the readout's panel
+    assert white["--hud"][120:205].sum() > 200
+    assert differ[-60:, -150:].mean() > 0.3               # the chart, bottom right
+    assert differ[-60:, :60].mean() > 0.3                 # the speedometer
 
 
 def test_demo_in_the_window():

@@ -412,3 +412,32 @@ def test_the_render_benchmark_measures_frames_and_the_first_frame():
     assert all(phys > 0 and draw > 0 and math.isfinite(draw) for _, phys, draw in rows)
     first = first_frame_benchmark(repeats=1)
     assert first is not None and len(first) == 3 and all(p > 0 for p in first)
+
+
+def test_run_frames_carry_the_hud_when_asked(tmp_path):
+    import pygame
+    imgs = {}
+    for hud in ("--hud", "--no-hud"):
+        frames = tmp_path / hud
+        assert main(["run", str(ROOT / "config" / "traces" / "coast_push.csv"),
+                     "--out", str(tmp_path / f"log{hud}.csv"), "--duration", "1",
+                     "--frames", str(frames), "--fps", "4", "--size", "480x270", hud,
+                     "--no-progress"]) == 0
+        files = sorted(frames.glob("*.png"))
+        assert len(files) == 4
+        imgs[hud] = pygame.surfarray.array3d(pygame.image.load(str(files[2]))).swapaxes(0, 1)
+    differ = np.abs(imgs["--hud"].astype(int) - imgs["--no-hud"]).max(axis=2) > 30
+    assert differ[10:50, 10:110].mean() > 0.5          # the readout
+    assert differ[-60:, -150:].mean() > 0.3            # the strip chart
+    assert differ[100:160, 200:280].mean() < 0.05      # the bicycle, untouched
+
+
+def test_the_lean_gauge_magnifies_small_leans():
+    from bikesim.render.hud import Hud
+    hud = Hud()
+    for k in range(50):
+        hud.record(0.1 * k, math.radians(2.0) * math.sin(k / 3), 0.0)
+    assert hud.lean_scale(math.radians(3.0)) == 6.0    # a wobble of a few degrees
+    assert hud.lean_scale(math.radians(12.0)) == 1.0   # a real lean
+    hud.record(5.1, math.radians(25.0), 0.0)
+    assert hud.lean_scale(0.0) == 1.0                  # while a big one is on the chart

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import pathlib
 import sys
@@ -125,7 +126,7 @@ def cmd_run(args) -> int:
         try:
             listeners.append(FrameWriter(model.params, args.frames, args.video,
                                          args.fps, size, args.camera, trace.markers,
-                                         course=course))
+                                         course=course, hud=args.hud))
         except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None
@@ -506,6 +507,9 @@ def register(sub, common) -> None:
                    "second (default 30)")
     r.add_argument("--size", default="640x360", help="frame size (default 640x360)")
     r.add_argument("--camera", default="chase", choices=CAMERAS)
+    r.add_argument("--hud", action=argparse.BooleanOptionalAction, default=False,
+                   help="frames and video carry the HUD: readout, gauges, strip chart, "
+                   "warnings (default: off)")
     add_rider_options(r)
     r.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"), help="m/s: the "
                    "initial speed, which the rider holds")

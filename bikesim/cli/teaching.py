@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 
@@ -112,7 +113,8 @@ def cmd_demo(args) -> int:
             from bikesim.render.scene import RenderError
             try:
                 listeners.append(FrameWriter(model.params, args.frames, args.video,
-                                             args.fps, size, args.camera, captions=demo))
+                                             args.fps, size, args.camera, captions=demo,
+                                             hud=args.hud))
             except RenderError as e:
                 raise UserError(str(e)) from None
         engine = Engine(model, cfg, trace, listeners, rider=rider)
@@ -245,6 +247,8 @@ def register(sub, common) -> None:
     dm.add_argument("name", nargs="?", help="the demo (see --list)")
     dm.add_argument("--list", action="store_true")
     dm.add_argument("--window", action="store_true", help="in the 3D window")
+    dm.add_argument("--hud", action=argparse.BooleanOptionalAction, default=True,
+                    help="frames and video carry the HUD and strip chart (default: on)")
     dm.add_argument("--frames", metavar="DIR")
     dm.add_argument("--video", metavar="FILE")
     dm.add_argument("--fps", type=FPS, default=30.0)

@@ -124,10 +124,11 @@ class Hud:
         ] + list(info.get("course_lines", ()))
         readout = self._text_box(lines, 21 * s, max_w=W * 0.45, max_h=H * 0.3)
         self._emit("readout", readout, (m, m), result)
-        # top right: the help hint
+        # top right: the help hint (not on pictures: they have no keys)
         hint = self._text_box(["H: help"], 18 * s, max_w=W * 0.2, max_h=H * 0.1, alpha=120)
         hint_pos = (W - hint.get_width() - m, m)
-        self._emit("hint", hint, hint_pos, result)
+        if info.get("hint", True):
+            self._emit("hint", hint, hint_pos, result)
         # bottom right: the strip chart; bottom left: the gauges
         chart_w = int(min(420 * s, W * 0.42))
         chart_h = int(min(140 * s, H * 0.25))
@@ -317,13 +318,23 @@ class Hud:
         box.blit(unit, (cx - unit.get_width() / 2, size - unit.get_height() - 2))
         return box
 
+    def lean_scale(self, lean) -> float:
+        """The lean gauge's magnification: x6 while the lean (now and over
+        the strip chart's last seconds) stays within 10 degrees, so that a
+        2 degree wobble dying out, or a capsize creeping from 1 to 4 degrees,
+        can be read; x1 beyond."""
+        recent = [abs(v[1]) for v in self.history] + [abs(lean)]
+        return 6.0 if max(recent) < math.radians(10.0) else 1.0
+
     def _lean_gauge(self, size, s, lean):
         pg = self.pygame
         box = self._panel(size, size)
         cx, cy, r = size / 2, size * 0.62, size * 0.42
         font = self.font(14 * s)
-        for deg in (-60, -30, 0, 30, 60):
-            a = math.radians(90 - deg)
+        k = self.lean_scale(lean)
+        marks = (-10, -5, 0, 5, 10) if k > 1 else (-60, -30, 0, 30, 60)
+        for deg in marks:
+            a = math.radians(90 - deg * k)
             p0 = (cx + r * math.cos(a), cy - r * math.sin(a))
             p1 = (cx + r * 0.86 * math.cos(a), cy - r * 0.86 * math.sin(a))
             pg.draw.line(box, WARN if abs(deg) == 60 else GREY, p0, p1, max(1, int(2 * s)))
@@ -331,7 +342,10 @@ class Hud:
                 label = font.render(f"{abs(deg)}", True, GREY)
                 box.blit(label, (p1[0] - label.get_width() / 2 + (6 if deg > 0 else -6) * s,
                                  p1[1] + 2))
-        a = math.radians(90) - max(-math.pi / 2, min(math.pi / 2, lean))
+        if k > 1:
+            zoom = font.render(f"x{k:g}", True, GREY)
+            box.blit(zoom, (int(4 * s), int(4 * s)))
+        a = math.radians(90) - max(-math.pi / 2, min(math.pi / 2, k * lean))
         pg.draw.line(box, LEAN_COLOUR, (cx, cy), (cx + r * math.cos(a), cy - r * math.sin(a)),
                      max(2, int(4 * s)))
         pg.draw.line(box, GREY, (cx - r, cy), (cx + r, cy), 1)

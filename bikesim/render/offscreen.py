@@ -89,7 +89,9 @@ class FrameWriter(Listener):
     folder and/or a video (GIF through Pillow, others through ffmpeg)."""
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
-                 camera="chase", markers=(), captions=None, course=None):
+                 camera="chase", markers=(), captions=None, course=None, hud=False):
+        """hud: draw the HUD (readout, gauges, strip chart, warnings) on
+        every frame, as the window shows it."""
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
@@ -98,7 +100,9 @@ class FrameWriter(Listener):
         self.fps = fps
         self.off = Offscreen(params, size, camera, markers=markers, course=course)
         self.captions = captions        # a bikesim.teach.demos.Demo, or None
+        self.show_hud = hud
         self._hud = None
+        self._chart_next = 0.0
         self.count = 0
         self.next_time = 0.0
         self._last_time = None
@@ -106,23 +110,46 @@ class FrameWriter(Listener):
         self._ffmpeg = None
 
     def on_batch(self, batch):
+        from bikesim.physics import core
+        from bikesim.render.hud import Hud
+        if self._hud is None and (self.show_hud or self.captions is not None):
+            self._hud = Hud()
         for k, t in enumerate(batch.times):
+            if self.show_hud and t + 1e-9 >= self._chart_next:     # the strip chart
+                self._hud.record(t, batch.states[k, core.LEAN], batch.states[k, core.STEER])
+                self._chart_next = t + 0.02
             if t + 1e-9 < self.next_time:
                 continue
             dt = 0.0 if self._last_time is None else t - self._last_time
             self._last_time = t
-            hud = None
+            hud = []
+            if self.show_hud:
+                hud = self._overlays(batch, k, t)
             if self.captions is not None:
-                from bikesim.render.hud import Hud
                 from bikesim.teach.demos import caption_at
                 text = caption_at(self.captions, t)
                 if text:
-                    self._hud = self._hud or Hud()
-                    hud = [self._hud.caption(text, self.off.size, alone=True)]
-            img = self.off.image(batch.states[k], hud=hud, dt=dt)
+                    hud.append(self._hud.caption(text, self.off.size, alone=not self.show_hud))
+            img = self.off.image(batch.states[k], hud=hud or None, dt=dt)
             self._write(img)
             self.count += 1
             self.next_time = self.count / self.fps
+
+    def _overlays(self, batch, k, t):
+        """The window's HUD for step k of a batch (no key hint: a picture
+        has no keys)."""
+        import math
+
+        from bikesim.physics import core
+        from bikesim.render.hud import warnings_for
+        y, out, u = batch.states[k], batch.output_at(k), batch.inputs[k]
+        info = dict(steer_mode="angle" if u[core.IN_STEER_MODE] > 0.5 else "torque",
+                    speed_mode="imposed" if u[core.IN_SPEED_MODE] > 0.5 else "free",
+                    t=t, time_scale=1.0, fps=self.fps, hint=False,
+                    camera=self.off.camera.mode.replace("_", " "),
+                    assist="demo" if self.captions is not None else "(a run)",
+                    warnings=warnings_for(out, 0.8, math.radians(60.0), y))
+        return self._hud.overlays(y, out, info, self.off.size)
 
     def _write(self, img):
         if self.folder:
