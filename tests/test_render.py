@@ -441,3 +441,60 @@ def test_the_lean_gauge_magnifies_small_leans():
     assert hud.lean_scale(math.radians(12.0)) == 1.0   # a real lean
     hud.record(5.1, math.radians(25.0), 0.0)
     assert hud.lean_scale(0.0) == 1.0                  # while a big one is on the chart
+
+
+def test_force_arrows_are_to_scale_and_point_the_right_way(bike):
+    from bikesim.physics.model import Inputs
+    from bikesim.render import arrows
+    st = bike.state(speed=4.0)
+    plain = Inputs()
+    _, out, _, _ = bike.evaluate(st, plain)
+    p = kinematics.poses(st.vector, bike.params)
+    arr = arrows.arrows(st.vector, out, plain.as_array(), p, bike.params)
+    assert len(arr) == 2                                   # two wheels, nothing else
+    b, r = bike.params.bicycle, bike.params.rider
+    weight = (b.mR + b.mB + b.mH + b.mF) * b.g             # the rider is in mB
+    lift = sum(head[1] - tail[1] for tail, head, _ in arr) / arrows.FORCE_SCALE
+    assert lift == pytest.approx(weight, rel=1e-3)
+    for tail, head, _ in arr:                              # from the contact, upward
+        assert abs(tail[1]) < 1e-9 and np.linalg.norm((head - tail)[[0, 2]]) < 1e-3
+    pushed = Inputs(lateral_force=80.0, steer_torque=2.8)
+    _, out, _, _ = bike.evaluate(st, pushed)
+    arr = arrows.arrows(st.vector, out, pushed.as_array(), p, bike.params)
+    push = [a for a in arr if a[2] == arrows.PUSH]
+    assert len(push) == 1
+    tail, head, _ = push[0]
+    assert head[2] - tail[2] == pytest.approx(80.0 * arrows.PUSH_SCALE)   # to the right
+    hands = [a for a in arr if a[2] == arrows.HANDS]
+    (rt, rh, _), (lt, lh, _) = hands
+    assert rt[2] > lt[2]                                   # right grip first
+    assert rh[0] - rt[0] == pytest.approx(-2.8 / arrows.GRIP_SPAN * arrows.GRIP_SCALE,
+                                          rel=0.02)        # pulled back
+    assert lh[0] - lt[0] == pytest.approx(-(rh[0] - rt[0]))
+
+
+def test_arrows_are_drawn_in_the_scene_and_on_run_frames(gl, bike, tmp_path):
+    from bikesim.physics.model import Inputs
+    from bikesim.render import arrows
+    ctx, target = gl
+    r = Renderer(ctx, bike.params, SIZE)
+    cam = side_camera(bike.params, 3.5)
+    st = bike.state(speed=4.0)
+    inputs = Inputs(steer_torque=3.0)
+    _, out, _, _ = bike.evaluate(st, inputs)
+    p = kinematics.poses(st.vector, bike.params)
+    arr = arrows.arrows(st.vector, out, inputs.as_array(), p, bike.params)
+    r.render(st.vector, cam, target, tracks=False)
+    without = read_pixels(target, SIZE).astype(int)
+    r.render(st.vector, cam, target, tracks=False, arrows=arr)
+    with_arrows = read_pixels(target, SIZE).astype(int)
+    for tail, head, colour in arr:
+        mid = 0.5 * (tail + head)
+        c, row = (int(round(v)) for v in project(mid, cam, p, SIZE))
+        patch = np.abs(with_arrows - without)[row - 3:row + 4, c - 3:c + 4].max()
+        assert patch > 40, (colour, mid)
+    frames = tmp_path / "f"
+    assert main(["run", str(ROOT / "config" / "traces" / "countersteer.csv"), "--out",
+                 str(tmp_path / "l.csv"), "--duration", "1", "--frames", str(frames),
+                 "--fps", "2", "--size", "320x180", "--arrows", "--no-progress"]) == 0
+    assert len(list(frames.glob("*.png"))) == 2

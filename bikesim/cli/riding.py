@@ -126,7 +126,8 @@ def cmd_run(args) -> int:
         try:
             listeners.append(FrameWriter(model.params, args.frames, args.video,
                                          args.fps, size, args.camera, trace.markers,
-                                         course=course, hud=args.hud))
+                                         course=course, hud=args.hud,
+                                         arrows=args.arrows))
         except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None
@@ -337,7 +338,7 @@ def cmd_ride(args) -> int:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
                   device=args.device, profile=args.profile, imu=args.imu,
                   force_feedback=args.force_feedback, rider=rider, assist=args.assist,
-                  course=course)
+                  course=course, arrows=args.arrows)
     except ValueError as e:
         raise UserError(f"ride: {e}") from None
     except (NoDisplayError, RenderError) as e:
@@ -510,6 +511,8 @@ def register(sub, common) -> None:
     r.add_argument("--hud", action=argparse.BooleanOptionalAction, default=False,
                    help="frames and video carry the HUD: readout, gauges, strip chart, "
                    "warnings (default: off)")
+    r.add_argument("--arrows", action="store_true", help="frames and video show the "
+                   "contact forces, the hands' steer torque and pushes as arrows")
     add_rider_options(r)
     r.add_argument("--speed", type=number(-50.0, 50.0, unit="m/s"), help="m/s: the "
                    "initial speed, which the rider holds")
@@ -532,6 +535,8 @@ def register(sub, common) -> None:
                    "samples (default: 4 on a GPU, none on a software renderer)")
     d.add_argument("--camera", default="chase", choices=CAMERAS)
     d.add_argument("--fullscreen", action="store_true")
+    d.add_argument("--arrows", action="store_true", help="show the contact forces, the "
+                   "hands' steer torque and pushes as arrows (F toggles them)")
     d.add_argument("--device", help="ride with a wheel/joystick/pad (index or name; "
                    "bikesim devices lists them)")
     d.add_argument("--profile", help="device profile file (default: matched by name)")

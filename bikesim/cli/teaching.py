@@ -114,7 +114,7 @@ def cmd_demo(args) -> int:
             try:
                 listeners.append(FrameWriter(model.params, args.frames, args.video,
                                              args.fps, size, args.camera, captions=demo,
-                                             hud=args.hud))
+                                             hud=args.hud, arrows=args.arrows))
             except RenderError as e:
                 raise UserError(str(e)) from None
         engine = Engine(model, cfg, trace, listeners, rider=rider)
@@ -249,6 +249,8 @@ def register(sub, common) -> None:
     dm.add_argument("--window", action="store_true", help="in the 3D window")
     dm.add_argument("--hud", action=argparse.BooleanOptionalAction, default=True,
                     help="frames and video carry the HUD and strip chart (default: on)")
+    dm.add_argument("--arrows", action="store_true", help="frames and video show the "
+                    "contact forces, the hands' steer torque and pushes as arrows")
     dm.add_argument("--frames", metavar="DIR")
     dm.add_argument("--video", metavar="FILE")
     dm.add_argument("--fps", type=FPS, default=30.0)

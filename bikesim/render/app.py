@@ -117,7 +117,7 @@ class App:
                  camera="chase", fullscreen=False, markers=(), source=None,
                  captions=None, device=None, profile=None, imu=None,
                  force_feedback=False, rider=None, assist=None, clock=time.monotonic,
-                 course=None):
+                 course=None, arrows=False):
         """source: an input source to ride from instead of the keyboard (a
         demo's trace); captions: a bikesim.teach.demos.Demo whose captions show;
         device (index or name) and profile (file): a wheel/joystick/pad in
@@ -129,7 +129,8 @@ class App:
         rider); clock: what paces the physics (a test passes a frame clock,
         so that a minute's ride takes less); course: a
         bikesim.world.course.Course drawn, scored and shown on a minimap
-        (the configuration should start the ride at its start)."""
+        (the configuration should start the ride at its start); arrows: show
+        the force arrows (F toggles them)."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -168,6 +169,7 @@ class App:
             self.set_assist(assist)
         self.latest = _Latest(self.engine.state.vector)
         self.engine.listeners.append(self.latest)
+        self.show_arrows = arrows
         self.course, self.scorer, self.finish_text = course, None, None
         if course is not None:
             from bikesim.world.score import Scorer, best_of
@@ -368,6 +370,8 @@ class App:
                     self.kb.speed_mode = "free"
             elif ev.key == pg.K_c:
                 self.camera.cycle()
+            elif ev.key == pg.K_f:
+                self.show_arrows = not self.show_arrows
             elif ev.key == pg.K_b:
                 self.cycle_assist()
             elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
@@ -490,7 +494,12 @@ class App:
             text = caption_at(self.captions, self.engine.t)
             if text:
                 overlays.append(self.hud.caption(text, self.size))
-        self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
+        arrows = None
+        if self.show_arrows:
+            from bikesim.render.arrows import arrows as force_arrows
+            arrows = force_arrows(y, self.latest.out, self.latest.inputs, poses,
+                                  self.model.params)
+        self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays, arrows=arrows)
 
     def course_info(self, y):
         """The course's HUD lines, minimap and, once it is over, the result

@@ -32,6 +32,7 @@ KEYS = (
     ("M", "switch steer mode: torque / angle"),
     ("V", "switch speed mode: free / imposed"),
     ("C", "camera: chase, first person, orbit, top-down"),
+    ("F", "force arrows: contact forces, the hands' steer torque, pushes"),
     ("P", "parameter panel: change the bicycle, see its eigenvalues"),
     ("K", "calibrate the device (wheel, pedals), Enter for each step"),
     ("[ / ]", "slower / faster time (0.1x to 10x)"),

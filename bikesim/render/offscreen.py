@@ -89,9 +89,11 @@ class FrameWriter(Listener):
     folder and/or a video (GIF through Pillow, others through ffmpeg)."""
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
-                 camera="chase", markers=(), captions=None, course=None, hud=False):
+                 camera="chase", markers=(), captions=None, course=None, hud=False,
+                 arrows=False):
         """hud: draw the HUD (readout, gauges, strip chart, warnings) on
-        every frame, as the window shows it."""
+        every frame, as the window shows it; arrows: the force arrows
+        (arrows.py)."""
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
@@ -101,6 +103,7 @@ class FrameWriter(Listener):
         self.off = Offscreen(params, size, camera, markers=markers, course=course)
         self.captions = captions        # a bikesim.teach.demos.Demo, or None
         self.show_hud = hud
+        self.show_arrows = arrows
         self._hud = None
         self._chart_next = 0.0
         self.count = 0
@@ -130,7 +133,15 @@ class FrameWriter(Listener):
                 text = caption_at(self.captions, t)
                 if text:
                     hud.append(self._hud.caption(text, self.off.size, alone=not self.show_hud))
-            img = self.off.image(batch.states[k], hud=hud or None, dt=dt)
+            extra = {}
+            if self.show_arrows:
+                from bikesim.render import kinematics
+                from bikesim.render.arrows import arrows as force_arrows
+                y = batch.states[k]
+                extra["arrows"] = force_arrows(
+                    y, batch.output_at(k), batch.inputs[k],
+                    kinematics.poses(y, self.off.renderer.params), self.off.renderer.params)
+            img = self.off.image(batch.states[k], hud=hud or None, dt=dt, **extra)
             self._write(img)
             self.count += 1
             self.next_time = self.count / self.fps

@@ -151,6 +151,14 @@ class Renderer:
         self.unit_tube, self.unit_ball = tube[:, :6].copy(), ball[:, :6].copy()
         most = 12 * len(tube) + 10 * len(ball)     # 12 tubes, 10 balls: limb_pieces
         self.limb_vbo = ctx.buffer(reserve=most * 9 * 4)
+        # arrows (arrows.py): a shaft and a cone, placed the same way; the
+        # unit cone along x (meshes.cone stands along y)
+        cone = meshes.cone(height=1.0, radius=1.0).astype(float)
+        cone[:, [0, 1, 3, 4]] = cone[:, [1, 0, 4, 3]]
+        self.unit_cone = fix_winding(cone)[:, :6].copy()
+        self.arrow_vbo = ctx.buffer(reserve=self.MAX_ARROWS * (len(tube) + len(cone)) * 9 * 4)
+        self.arrow_vao = ctx.vertex_array(self.prog, [(self.arrow_vbo, "3f 3f 3f", "in_pos",
+                                                       "in_normal", "in_colour")])
         self.limb_vao = ctx.vertex_array(self.prog, [(self.limb_vbo, "3f 3f 3f", "in_pos",
                                                       "in_normal", "in_colour")])
         cone_rows = fix_winding(meshes.cone())
@@ -229,11 +237,14 @@ class Renderer:
         self.tracks = [[], []]
 
     # --- drawing
+    MAX_ARROWS = 8
+
     def render(self, y, camera, target, hud=None, mask=False, only=None,
-               tracks=True):
+               tracks=True, arrows=None):
         """Draw state y with camera (see camera.py) into target (a moderngl
         framebuffer of self.size). mask: flat colours on black, bicycle only
-        (for tests); only: names of the bodies to draw."""
+        (for tests); only: names of the bodies to draw; arrows: (tail, head,
+        colour) world points (arrows.py)."""
         ctx, mgl = self.ctx, self.mgl
         poses = kinematics.poses(y, self.params)
         if tracks and not mask:
@@ -263,6 +274,8 @@ class Renderer:
             vao.render(mgl.TRIANGLES)
         if only is None or "limbs" in only:
             self._limbs(vp, y, poses)
+        if arrows:
+            self._arrows(vp, arrows)
         if not mask and self.world_vao is not None:
             wp = self.world_prog
             wp["mvp"].write(_mat(vp))
@@ -329,10 +342,12 @@ class Renderer:
     def _limb_rows(self, pieces):
         """Vertex rows (position, normal, colour) of the pieces, placed all
         at once (numpy per piece cost 2 ms a frame)."""
-        tubes = [q for q in pieces if q[0] == "tube" and np.linalg.norm(q[3] - q[2]) > 1e-6]
         balls = [q for q in pieces if q[0] == "ball"]
         parts = []
-        if tubes:
+        for kind, unit in (("tube", self.unit_tube), ("cone", self.unit_cone)):
+            tubes = [q for q in pieces if q[0] == kind and np.linalg.norm(q[3] - q[2]) > 1e-6]
+            if not tubes:
+                continue
             p0 = np.array([q[2] for q in tubes])
             d = np.array([q[3] for q in tubes]) - p0
             radius = np.array([q[4] for q in tubes])
@@ -341,11 +356,12 @@ class Renderer:
             e1 = np.cross(axis, helper)
             e1 /= np.linalg.norm(e1, axis=1)[:, None]
             e2 = np.cross(axis, e1)
-            unit = self.unit_tube        # local x along the tube, y and z across
+            # local x along the tube (or cone), y and z across
             pos = (p0[:, None] + unit[None, :, 0:1] * d[:, None]
                    + radius[:, None, None] * (unit[None, :, 1:2] * e1[:, None]
                                               + unit[None, :, 2:3] * e2[:, None]))
-            nrm = unit[None, :, 4:5] * e1[:, None] + unit[None, :, 5:6] * e2[:, None]
+            nrm = (unit[None, :, 3:4] * axis[:, None] + unit[None, :, 4:5] * e1[:, None]
+                   + unit[None, :, 5:6] * e2[:, None])
             colour = np.broadcast_to(np.array([q[1] for q in tubes])[:, None], pos.shape)
             parts.append(np.concatenate([pos, nrm, colour], axis=2).reshape(-1, 9))
         if balls:
@@ -357,6 +373,25 @@ class Renderer:
             colour = np.broadcast_to(np.array([q[1] for q in balls])[:, None], pos.shape)
             parts.append(np.concatenate([pos, nrm, colour], axis=2).reshape(-1, 9))
         return np.vstack(parts).astype("f4") if parts else np.zeros((0, 9), "f4")
+
+    def _arrows(self, vp, arrows):
+        pieces = []
+        for tail, head, colour in arrows[:self.MAX_ARROWS]:
+            d = np.asarray(head, float) - np.asarray(tail, float)
+            length = float(np.linalg.norm(d))
+            if length < 1e-3:
+                continue
+            tip = min(0.12, 0.4 * length)
+            neck = head - tip * d / length
+            pieces += [("tube", colour, np.asarray(tail, float), neck, 0.014),
+                       ("cone", colour, neck, np.asarray(head, float), 0.04)]
+        rows = self._limb_rows(pieces)
+        if len(rows) == 0:
+            return
+        self.arrow_vbo.write(rows.tobytes())
+        self.prog["model"].write(_mat(np.eye(4)))
+        self.prog["mvp"].write(_mat(vp))
+        self.arrow_vao.render(self.mgl.TRIANGLES, vertices=len(rows))
 
     def _limbs(self, vp, y, poses):
         """Arms to the grips, legs to the pedals, cranks and pedals: one draw."""
