@@ -452,7 +452,7 @@ def test_force_arrows_are_to_scale_and_point_the_right_way(bike):
     p = kinematics.poses(st.vector, bike.params)
     arr = arrows.arrows(st.vector, out, plain.as_array(), p, bike.params)
     assert len(arr) == 2                                   # two wheels, nothing else
-    b, r = bike.params.bicycle, bike.params.rider
+    b = bike.params.bicycle
     weight = (b.mR + b.mB + b.mH + b.mF) * b.g             # the rider is in mB
     lift = sum(head[1] - tail[1] for tail, head, _ in arr) / arrows.FORCE_SCALE
     assert lift == pytest.approx(weight, rel=1e-3)
@@ -498,3 +498,27 @@ def test_arrows_are_drawn_in_the_scene_and_on_run_frames(gl, bike, tmp_path):
                  str(tmp_path / "l.csv"), "--duration", "1", "--frames", str(frames),
                  "--fps", "2", "--size", "320x180", "--arrows", "--no-progress"]) == 0
     assert len(list(frames.glob("*.png"))) == 2
+
+
+def test_part_labels_name_each_body_where_it_is(bike):
+    import pygame
+
+    from bikesim.render.hud import Hud
+    from bikesim.render.labels import part_points
+    pygame.font.init()
+    st = bike.state(speed=4.0, steer=0.3)
+    p = kinematics.poses(st.vector, bike.params)
+    points = dict(part_points(p, bike.params))
+    assert set(points) == {"rear wheel", "front wheel", "rear contact", "front contact",
+                           "rear frame", "front frame (fork, bar)", "steer axis",
+                           "upper body"}
+    assert np.allclose(points["front contact"], p.front_contact)
+    assert points["upper body"][1] > points["rear frame"][1] > points["rear wheel"][1] - 0.2
+    cam = side_camera(bike.params, 3.5)
+    pixels = [(n, project(q, cam, p, SIZE)) for n, q in points.items()]
+    pixels.append(("off the picture", (-50.0, 10.0)))
+    tags = Hud().labels(pixels, SIZE)
+    assert len(tags) == len(points)                       # the one off the picture left out
+    for (_, px), (_, (w, h), (x, y)) in zip(pixels, tags):
+        assert x <= px[0] + 1 and abs(y + h / 2 - px[1]) <= h   # beside its point
+        assert 0 <= x and x + w <= SIZE[0] and 0 <= y and y + h <= SIZE[1]

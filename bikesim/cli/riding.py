@@ -127,7 +127,7 @@ def cmd_run(args) -> int:
             listeners.append(FrameWriter(model.params, args.frames, args.video,
                                          args.fps, size, args.camera, trace.markers,
                                          course=course, hud=args.hud,
-                                         arrows=args.arrows))
+                                         arrows=args.arrows, labels=args.labels))
         except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None
@@ -338,7 +338,7 @@ def cmd_ride(args) -> int:
         app = App(model, cfg, size, args.msaa, args.camera, args.fullscreen,
                   device=args.device, profile=args.profile, imu=args.imu,
                   force_feedback=args.force_feedback, rider=rider, assist=args.assist,
-                  course=course, arrows=args.arrows)
+                  course=course, arrows=args.arrows, labels=args.labels)
     except ValueError as e:
         raise UserError(f"ride: {e}") from None
     except (NoDisplayError, RenderError) as e:
@@ -511,6 +511,8 @@ def register(sub, common) -> None:
     r.add_argument("--hud", action=argparse.BooleanOptionalAction, default=False,
                    help="frames and video carry the HUD: readout, gauges, strip chart, "
                    "warnings (default: off)")
+    r.add_argument("--labels", action="store_true", help="name the parts (wheels, "
+                   "contacts, frames, steer axis, upper body) on the frames")
     r.add_argument("--arrows", action="store_true", help="frames and video show the "
                    "contact forces, the hands' steer torque and pushes as arrows")
     add_rider_options(r)
@@ -535,6 +537,8 @@ def register(sub, common) -> None:
                    "samples (default: 4 on a GPU, none on a software renderer)")
     d.add_argument("--camera", default="chase", choices=CAMERAS)
     d.add_argument("--fullscreen", action="store_true")
+    d.add_argument("--labels", action="store_true", help="name the parts of the "
+                   "bicycle on the picture (L toggles them)")
     d.add_argument("--arrows", action="store_true", help="show the contact forces, the "
                    "hands' steer torque and pushes as arrows (F toggles them)")
     d.add_argument("--device", help="ride with a wheel/joystick/pad (index or name; "

@@ -98,7 +98,8 @@ def cmd_demo(args) -> int:
         from bikesim.render.app import App, NoDisplayError
         from bikesim.render.scene import RenderError
         try:
-            app = App(model, cfg, source=trace, captions=demo, rider=rider)
+            app = App(model, cfg, source=trace, captions=demo, rider=rider,
+                      arrows=args.arrows, slow_motion=args.slow_motion, labels=args.labels)
         except (NoDisplayError, RenderError) as e:
             raise UserError(f"demo --window: no display ({e}); run it headless: "
                             f"bikesim demo {demo.name}") from None
@@ -114,7 +115,9 @@ def cmd_demo(args) -> int:
             try:
                 listeners.append(FrameWriter(model.params, args.frames, args.video,
                                              args.fps, size, args.camera, captions=demo,
-                                             hud=args.hud, arrows=args.arrows))
+                                             hud=args.hud, arrows=args.arrows,
+                                             slow_motion=args.slow_motion,
+                                             labels=args.labels))
             except RenderError as e:
                 raise UserError(str(e)) from None
         engine = Engine(model, cfg, trace, listeners, rider=rider)
@@ -249,6 +252,11 @@ def register(sub, common) -> None:
     dm.add_argument("--window", action="store_true", help="in the 3D window")
     dm.add_argument("--hud", action=argparse.BooleanOptionalAction, default=True,
                     help="frames and video carry the HUD and strip chart (default: on)")
+    dm.add_argument("--slow-motion", action=argparse.BooleanOptionalAction, default=True,
+                    help="show the demo's key moment (the push, the countersteer) at a "
+                    "quarter speed, in the window and on frames (default: on)")
+    dm.add_argument("--labels", action="store_true", help="name the parts (wheels, "
+                    "contacts, frames, steer axis, upper body) on the frames")
     dm.add_argument("--arrows", action="store_true", help="frames and video show the "
                     "contact forces, the hands' steer torque and pushes as arrows")
     dm.add_argument("--frames", metavar="DIR")

@@ -117,7 +117,7 @@ class App:
                  camera="chase", fullscreen=False, markers=(), source=None,
                  captions=None, device=None, profile=None, imu=None,
                  force_feedback=False, rider=None, assist=None, clock=time.monotonic,
-                 course=None, arrows=False):
+                 course=None, arrows=False, slow_motion=False, labels=False):
         """source: an input source to ride from instead of the keyboard (a
         demo's trace); captions: a bikesim.teach.demos.Demo whose captions show;
         device (index or name) and profile (file): a wheel/joystick/pad in
@@ -130,7 +130,9 @@ class App:
         so that a minute's ride takes less); course: a
         bikesim.world.course.Course drawn, scored and shown on a minimap
         (the configuration should start the ride at its start); arrows: show
-        the force arrows (F toggles them)."""
+        the force arrows (F toggles them); slow_motion: the captions'
+        demo's key moment at a quarter speed; labels: name the parts (L
+        toggles them)."""
         import pygame
 
         from bikesim.render.camera import Camera
@@ -170,6 +172,9 @@ class App:
         self.latest = _Latest(self.engine.state.vector)
         self.engine.listeners.append(self.latest)
         self.show_arrows = arrows
+        self.show_labels = labels
+        self.slow_motion = slow_motion and captions is not None
+        self._slowed = 1.0          # the slow motion's share of the time scale
         self.course, self.scorer, self.finish_text = course, None, None
         if course is not None:
             from bikesim.world.score import Scorer, best_of
@@ -372,6 +377,8 @@ class App:
                 self.camera.cycle()
             elif ev.key == pg.K_f:
                 self.show_arrows = not self.show_arrows
+            elif ev.key == pg.K_l:
+                self.show_labels = not self.show_labels
             elif ev.key == pg.K_b:
                 self.cycle_assist()
             elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
@@ -438,6 +445,12 @@ class App:
             self.source.poll(real_dt)          # devices: read once per frame
         if hasattr(self.source, "observe"):    # the keys' gain follows the speed
             self.source.observe(float(self.latest.cur[core.REAR_WHEEL_RATE]) * self.model.rR)
+        if self.slow_motion:                   # a demo's key moment, slowed
+            from bikesim.teach.demos import time_scale_at
+            scale = time_scale_at(self.captions, self.engine.t)
+            if scale != self._slowed:
+                self.pacer.time_scale *= scale / self._slowed
+                self._slowed = scale
         self.engine.advance(self.pacer.frame())
         if self.ff is not None:      # the torque to feel: angle mode's required one
             angle_mode = self.latest.inputs[core.IN_STEER_MODE] > 0.5
@@ -494,12 +507,21 @@ class App:
             text = caption_at(self.captions, self.engine.t)
             if text:
                 overlays.append(self.hud.caption(text, self.size))
+        if self.show_labels:
+            overlays += self.part_labels(poses)
         arrows = None
         if self.show_arrows:
             from bikesim.render.arrows import arrows as force_arrows
             arrows = force_arrows(y, self.latest.out, self.latest.inputs, poses,
                                   self.model.params)
         self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays, arrows=arrows)
+
+    def part_labels(self, poses):
+        from bikesim.render.labels import part_points
+        from bikesim.render.scene import project
+        return self.hud.labels([(name, project(p, self.camera, poses, self.size))
+                                for name, p in part_points(poses, self.model.params)],
+                               self.size)
 
     def course_info(self, y):
         """The course's HUD lines, minimap and, once it is over, the result

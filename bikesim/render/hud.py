@@ -33,6 +33,7 @@ KEYS = (
     ("V", "switch speed mode: free / imposed"),
     ("C", "camera: chase, first person, orbit, top-down"),
     ("F", "force arrows: contact forces, the hands' steer torque, pushes"),
+    ("L", "part labels: wheels, contacts, frames, steer axis, upper body"),
     ("P", "parameter panel: change the bicycle, see its eigenvalues"),
     ("K", "calibrate the device (wheel, pedals), Enter for each step"),
     ("[ / ]", "slower / faster time (0.1x to 10x)"),
@@ -120,7 +121,7 @@ class Hud:
             f"({'required' if info['steer_mode'] == 'angle' else 'applied'})",
             f"modes: steer {info['steer_mode']}, speed {info['speed_mode']}",
             f"assist: {info.get('assist', 'off')}",
-            f"t {info['t']:7.2f} s   time x{info['time_scale']:.1f}",
+            f"t {info['t']:7.2f} s   time x{info['time_scale']:g}",
             f"{info.get('fps', 0):4.0f} fps   camera {info.get('camera', '')}",
         ] + list(info.get("course_lines", ()))
         readout = self._text_box(lines, 21 * s, max_w=W * 0.45, max_h=H * 0.3)
@@ -415,6 +416,29 @@ class Hud:
         pos = (max(0, (W - w) // 2), max(0, bottom - h))
         self.layout["caption"] = (pos[0], pos[1], w, h)
         return (self.pygame.image.tobytes(box, "RGBA"), (w, h), pos)
+
+    def labels(self, named_pixels, window_size):
+        """Small name tags beside points (name, (column, row)) on the
+        picture, with a dot at the point; those off the picture are left
+        out."""
+        W, H = window_size
+        s = self.scale(window_size)
+        font = self.font(max(11.0, 16 * s))
+        result = []
+        for name, px in named_pixels:
+            if px is None or not (0 <= px[0] < W and 0 <= px[1] < H):
+                continue
+            img = font.render(name, True, WHITE)
+            pad = int(3 * s) + 1
+            w, h = img.get_width() + 2 * pad + int(8 * s), img.get_height() + 2 * pad
+            box = self._panel(w, h, 150)
+            box.blit(img, (pad + int(8 * s), pad))
+            self.pygame.draw.circle(box, (255, 210, 60), (int(4 * s) + 1, h // 2),
+                                    max(2, int(3 * s)))
+            x = int(min(max(px[0] - 4 * s, 0), W - w))
+            y = int(min(max(px[1] - h / 2, 0), H - h))
+            result.append((self.pygame.image.tobytes(box, "RGBA"), (w, h), (x, y)))
+        return result
 
     def progress(self, t, t0, t1, label, window_size):
         """A replay's position: label, time and a bar, bottom centre."""

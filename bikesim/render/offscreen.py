@@ -90,10 +90,12 @@ class FrameWriter(Listener):
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
                  camera="chase", markers=(), captions=None, course=None, hud=False,
-                 arrows=False):
+                 arrows=False, slow_motion=False, labels=False):
         """hud: draw the HUD (readout, gauges, strip chart, warnings) on
         every frame, as the window shows it; arrows: the force arrows
-        (arrows.py)."""
+        (arrows.py); slow_motion: a demo's (captions') key moment at a
+        quarter speed: four times the frames per simulated second; labels:
+        name the parts (labels.py)."""
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
@@ -104,6 +106,8 @@ class FrameWriter(Listener):
         self.captions = captions        # a bikesim.teach.demos.Demo, or None
         self.show_hud = hud
         self.show_arrows = arrows
+        self.slow_motion = slow_motion and captions is not None
+        self.show_labels = labels
         self._hud = None
         self._chart_next = 0.0
         self.count = 0
@@ -115,7 +119,8 @@ class FrameWriter(Listener):
     def on_batch(self, batch):
         from bikesim.physics import core
         from bikesim.render.hud import Hud
-        if self._hud is None and (self.show_hud or self.captions is not None):
+        if self._hud is None and (self.show_hud or self.show_labels
+                                  or self.captions is not None):
             self._hud = Hud()
         for k, t in enumerate(batch.times):
             if self.show_hud and t + 1e-9 >= self._chart_next:     # the strip chart
@@ -133,6 +138,8 @@ class FrameWriter(Listener):
                 text = caption_at(self.captions, t)
                 if text:
                     hud.append(self._hud.caption(text, self.off.size, alone=not self.show_hud))
+            if self.show_labels:
+                hud += self._labels(batch.states[k])
             extra = {}
             if self.show_arrows:
                 from bikesim.render import kinematics
@@ -144,7 +151,23 @@ class FrameWriter(Listener):
             img = self.off.image(batch.states[k], hud=hud or None, dt=dt, **extra)
             self._write(img)
             self.count += 1
-            self.next_time = self.count / self.fps
+            self.next_time += self._scale(self.next_time) / self.fps
+
+    def _labels(self, y):
+        from bikesim.render import kinematics
+        from bikesim.render.labels import part_points
+        from bikesim.render.scene import project
+        params = self.off.renderer.params
+        poses = kinematics.poses(y, params)
+        self.off.camera.update(poses, 0.0) if self.off.camera.heading is None else None
+        return self._hud.labels([(name, project(p, self.off.camera, poses, self.off.size))
+                                 for name, p in part_points(poses, params)], self.off.size)
+
+    def _scale(self, t):
+        if not self.slow_motion:
+            return 1.0
+        from bikesim.teach.demos import time_scale_at
+        return time_scale_at(self.captions, t)
 
     def _overlays(self, batch, k, t):
         """The window's HUD for step k of a batch (no key hint: a picture
@@ -156,7 +179,7 @@ class FrameWriter(Listener):
         y, out, u = batch.states[k], batch.output_at(k), batch.inputs[k]
         info = dict(steer_mode="angle" if u[core.IN_STEER_MODE] > 0.5 else "torque",
                     speed_mode="imposed" if u[core.IN_SPEED_MODE] > 0.5 else "free",
-                    t=t, time_scale=1.0, fps=self.fps, hint=False,
+                    t=t, time_scale=self._scale(t), fps=self.fps, hint=False,
                     camera=self.off.camera.mode.replace("_", " "),
                     assist="demo" if self.captions is not None else "(a run)",
                     warnings=warnings_for(out, 0.8, math.radians(60.0), y))

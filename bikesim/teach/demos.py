@@ -28,6 +28,7 @@ class Demo:
     check: object = field(repr=False)   # f(times, states, outputs) -> (ok, text)
     rider: str = ""              # a rider controller in the loop (bikesim.rider)
     path: str = ""               # the path it follows (config/paths), started on
+    key: tuple = ()              # (start s, end s) of the moment shown in slow motion
 
 
 def _peaks(t, lean, t0, t1):
@@ -134,55 +135,64 @@ DEMOS = {d.name: d for d in (
           (1.0, 1.2, "a push to the right at the saddle"),
           (1.2, 5.0, "it steers into the lean, all by itself..."),
           (5.0, 10.0, "...and recovers: self-stable between 4.3 and 6.0 m/s")),
-         _self_stability),
+         _self_stability, key=(1.0, 2.5)),
     Demo("weave", "The weave at 3 m/s",
          ("initial.speed=3.0", 'modes.speed="imposed"'), PUSH.format(f=5, end=5.0),
          5.0,
          ((0.0, 1.0, "3 m/s: below the weave speed (4.3 m/s)"),
           (1.0, 1.2, "the same kind of push"),
           (1.2, 5.0, "the bicycle overcorrects: an oscillating, growing weave")),
-         _weave),
+         _weave, key=(1.0, 2.5)),
     Demo("capsize", "Capsize at 8 m/s",
          ("initial.speed=8.0", 'modes.speed="imposed"'), PUSH.format(f=50, end=14),
          14.0,
          ((0.0, 1.0, "8 m/s: above the capsize speed (6.0 m/s)"),
           (1.0, 4.0, "after a push the wobble dies out quickly..."),
           (4.0, 14.0, "...but the lean creeps on, one way: a slow capsize fall")),
-         _capsize),
+         _capsize, key=(1.0, 3.0)),
     Demo("countersteer", "Countersteering at 4 m/s",
          ("initial.speed=4.0",),
          "time,speed,steer_torque:hold\n0,4,0\n0.5,4,1.0\n1.0,4,0\n4.0,4,0\n", 4.0,
          ((0.0, 0.5, "4 m/s, straight"),
           (0.5, 1.0, "a steer torque to the RIGHT..."),
           (1.0, 4.0, "...leans the bicycle left, and it turns LEFT: countersteering")),
-         _countersteer),
+         _countersteer, key=(0.5, 1.5)),
     Demo("rider_lean", "Steering by leaning",
          ("initial.speed=5.0",),
          "time,speed,lean_angle:cubic\n0,5,0\n0.5,5,0\n0.9,5,0.2\n3.0,5,0.2\n", 3.0,
          ((0.0, 0.5, "5 m/s, hands off"),
           (0.5, 0.9, "the rider leans the upper body to the right..."),
           (0.9, 3.0, "...the frame rolls left first, then the bicycle turns right")),
-         _rider_lean),
+         _rider_lean, key=(0.5, 1.5)),
     Demo("two_mass_skate", "Stable without gyroscopes or trail",
          ('model.bicycle="two_mass_skate"', "initial.speed=3.0",
           'modes.speed="imposed"', "initial.lean_rate=0.15"),
          PUSH.format(f=0, end=12), 12.0,
          ((0.0, 1.5, "a two-mass skate: wheels with no spin inertia, negative trail"),
           (1.5, 12.0, "started with a lean rate, it recovers anyway (Kooijman et al. 2011)")),
-         _two_mass_skate),
+         _two_mass_skate, key=(0.0, 2.0)),
     Demo("balance_slow", "A rider balancing at 2 m/s",
          ("initial.speed=2.0",), PUSH.format(f=100, end=10), 10.0,
          ((0.0, 1.0, "2 m/s: far below the weave speed; hands off it falls in seconds"),
           (1.0, 1.2, "a 100 N push to the right..."),
           (1.2, 10.0, "...the LQR rider steers into the fall and holds it up")),
-         _balance_slow, rider="balance"),
+         _balance_slow, rider="balance", key=(1.0, 2.5)),
     Demo("lane_change", "A lane change at 5 m/s",
          ("initial.speed=5.0",), "time,lateral_force\n0,0\n17,0\n", 17.0,
          ((0.0, 4.0, "5 m/s along a lane; the rider looks 1.5 s ahead"),
           (4.0, 9.0, "a 3 m lane change to the right: it steers left first, then leans in"),
           (9.0, 17.0, "...and settles in the new lane")),
-         _lane_change, rider="path", path="lane_change"),
+         _lane_change, rider="path", path="lane_change",
+         key=(4.0, 7.0)),
 )}
+
+
+SLOW_MOTION = 0.25        # of real time, during a demo's key moment
+
+
+def time_scale_at(demo: Demo, t: float) -> float:
+    """How fast a demo is shown at time t: slowed during its key moment."""
+    return SLOW_MOTION if demo.key and demo.key[0] <= t < demo.key[1] else 1.0
 
 
 def caption_at(demo: Demo, t: float):
