@@ -204,6 +204,20 @@ def test_modes_command_and_plot(tmp_path, capsys):
                  str(frames)]) == 2
 
 
+def test_mode_frames_carry_the_hud_unless_asked_not_to(tmp_path):
+    import pygame
+    imgs = {}
+    for hud in ("--hud", "--no-hud"):
+        frames = tmp_path / hud
+        assert main(["modes", "--speed", "3", "--animate", "weave", "--frames", str(frames),
+                     "--seconds", "1", "--fps", "4", "--size", "480x270", hud]) == 0
+        files = sorted(frames.glob("*.png"))
+        imgs[hud] = pygame.surfarray.array3d(pygame.image.load(str(files[-1]))).swapaxes(0, 1)
+    differ = np.abs(imgs["--hud"].astype(int) - imgs["--no-hud"]).max(axis=2) > 30
+    assert differ[10:50, 10:110].mean() > 0.5          # the readout
+    assert differ[-60:, -150:].mean() > 0.3            # the strip chart
+
+
 def test_compare_linear_and_nonlinear(tmp_path, capsys):
     from bikesim.teach.analysis import compare
     m = Model()

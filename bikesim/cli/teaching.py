@@ -136,6 +136,21 @@ def cmd_demo(args) -> int:
     return 0 if ok else EXIT_STOPPED
 
 
+def _mode_hud(hud, y, t, args, off):
+    """The HUD on a mode's animation frame: its lean and steer, the strip
+    chart of them, the speed it is at; time in the slowed animation."""
+    import numpy as np
+
+    from bikesim.physics import core
+    hud.record(t, y[core.LEAN], y[core.STEER])
+    out = np.zeros(core.N_OUT)
+    out[core.OUT_SPEED] = args.speed
+    info = dict(steer_mode="torque", speed_mode="imposed", t=t, time_scale=1.0 / args.slow,
+                fps=args.fps, hint=False, camera=off.camera.mode.replace("_", " "),
+                assist=f"the {args.animate} mode", warnings=[])
+    return hud.overlays(y, out, info, off.size)
+
+
 def cmd_modes(args) -> int:
     from bikesim.teach import analysis
     _check_outputs(args, plot="plot")
@@ -168,8 +183,11 @@ def cmd_modes(args) -> int:
     show = sys.stderr.isatty()
     try:
         for k, y in enumerate(states):
-            img = writer.off.image(y, hud=[hud.caption(caption, writer.off.size, alone=True)],
-                                   dt=1.0 / args.fps, tracks=False)
+            overlays = []
+            if args.hud:
+                overlays = _mode_hud(hud, y, k / args.fps, args, writer.off)
+            overlays.append(hud.caption(caption, writer.off.size, alone=not args.hud))
+            img = writer.off.image(y, hud=overlays, dt=1.0 / args.fps, tracks=False)
             writer._write(img)
             writer.count += 1
             if show and k % 10 == 0:
@@ -281,6 +299,8 @@ def register(sub, common) -> None:
     mo.add_argument("--fps", type=FPS, default=30.0)
     mo.add_argument("--size", default="640x360")
     mo.add_argument("--camera", default="chase", choices=CAMERAS)
+    mo.add_argument("--hud", action=argparse.BooleanOptionalAction, default=True,
+                    help="frames and video carry the HUD and strip chart (default: on)")
     mo.add_argument("--frames", metavar="DIR")
     mo.add_argument("--video", metavar="FILE")
     mo.add_argument("--window", action="store_true")
