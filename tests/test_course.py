@@ -277,3 +277,10 @@ def test_the_ground_grid_is_one_metre_and_lines_up_with_the_checker():
     assert len(set(tex[size // 4, 1:size // 2 - 1, 1]) - {tex[:, :, 1].max()}) == 1
     assert tex[size // 4, size // 2 + 5, 1] != tex[size // 4, size // 2 - 5, 1]
     assert len(changes) >= 1
+
+
+def test_a_rider_rides_a_course_with_no_trace_to_its_finish(tmp_path):
+    code, r = run_scored(tmp_path, "--course", "slow_race", "--rider", "balance",
+                         "--speed", "1.2")
+    assert code == 0 and r["finished"]
+    assert r["time_s"] == pytest.approx(world_course.load("slow_race").finish / 1.2, rel=0.03)

@@ -55,9 +55,10 @@ def cmd_run(args) -> int:
     # every output checked before any work (a run never fails at its end
     # for a folder that does not exist)
     course = load_course(args)
-    if not args.trace and not args.path and not (course and args.rider == "path"):
+    if not args.trace and not args.path and not (course and args.rider):
         raise UserError("run: give a TRACE file, or --path FILE --speed V to ride a path"
-                        + (", or --rider path to ride the course's road" if course else ""))
+                        + (", or a --rider (path: along the course's road)" if course
+                           else ""))
     if args.score and course is None:
         raise UserError("--score: give the --course NAME to score the ride on")
     path = load_path(args)
@@ -108,6 +109,12 @@ def cmd_run(args) -> int:
         except LogError as e:
             raise UserError(str(e)) from None
     duration = args.duration if args.duration is not None else trace.duration
+    if duration is None and path is None and course is not None:
+        # a rider on a course with no trace: long enough to reach the finish
+        speed = abs(cfg["initial"]["speed"])
+        if speed < 0.1:
+            raise UserError("--course: give --speed V (m/s), or --duration")
+        duration = min(course.finish / speed * 1.5 + 5.0, 1e6)
     if duration is None:          # a path: to its end (once round a closed one)
         speed = abs(cfg["initial"]["speed"])
         if speed < 0.1:
