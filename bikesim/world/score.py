@@ -46,6 +46,7 @@ class Scorer(Listener):
     def __init__(self, course: Course, model):
         self.course = course
         self.par = model.par
+        self.cones = course.all_cones()
         self.every = None
         self.restart()
 
@@ -58,8 +59,8 @@ class Scorer(Listener):
         self.next_gate = 0
         self.passed, self.missed = [], []
         self.cones_hit = set()
-        self.offsets = []
-        self.max_offset = 0.0
+        self.sum_sq, self.samples = 0.0, 0     # of the offset: its rms, kept
+        self.max_offset = 0.0                  # as sums (the HUD asks every frame)
         self.off_road_time = 0.0
         self.on_road_distance = None    # where it first left the road
         self.falls = 0
@@ -128,7 +129,8 @@ class Scorer(Listener):
         self.index, self.laps = saved
         self.progress = s
         self.max_progress = max(self.max_progress, s)
-        self.offsets.append(offset)
+        self.sum_sq += offset * offset
+        self.samples += 1
         self.max_offset = max(self.max_offset, abs(offset))
         half = c.width / 2
         off_road = abs(offset) > half or abs(front_offset) > half
@@ -140,7 +142,7 @@ class Scorer(Listener):
         if off_road and self.on_road_distance is None:
             self.on_road_distance = max(0.0, s)
         reach = CONE_RADIUS + TYRE_HALF
-        for k, (cx, cy) in enumerate(c.all_cones()):
+        for k, (cx, cy) in enumerate(self.cones):
             if k not in self.cones_hit and (math.hypot(x - cx, y - cy) < reach
                                             or math.hypot(front[0] - cx, front[1] - cy) < reach):
                 self.cones_hit.add(k)
@@ -173,7 +175,6 @@ class Scorer(Listener):
     # --- the result
     def result(self) -> dict:
         c = self.course
-        offsets = np.array(self.offsets) if self.offsets else np.zeros(1)
         distance = (self.on_road_distance if self.on_road_distance is not None
                     else self.max_progress)
         missed = sorted(set(self.missed))
@@ -195,7 +196,7 @@ class Scorer(Listener):
             "distance_m": round(max(0.0, distance), 3),
             "gates_total": len(c.gates), "gates_passed": len(set(self.passed)),
             "gates_missed": missed, "cones_hit": cones,
-            "rms_offset_m": round(float(np.sqrt(np.mean(offsets ** 2))), 4),
+            "rms_offset_m": round(math.sqrt(self.sum_sq / max(self.samples, 1)), 4),
             "max_offset_m": round(self.max_offset, 4),
             "off_road_s": round(self.off_road_time, 3), "falls": self.falls,
             "result": value, "result_unit": "m" if c.goal == "farthest" else "s",
