@@ -41,3 +41,16 @@ def asset(*parts: str) -> pathlib.Path:
 def config_file(*parts: str) -> pathlib.Path:
     """A file or folder under config/, e.g. config_file("bicycles")."""
     return CONFIG.joinpath(*parts)
+
+
+def named(name_or_path, folder: pathlib.Path, suffix: str):
+    """A file given by path, or a shipped one by name (folder/NAME.suffix):
+    (path, None); (None, the shipped names) when there is no such name.
+    Anything with a suffix, a slash or that exists is taken as a path."""
+    p = pathlib.Path(name_or_path)
+    if p.suffix or p.exists() or "/" in str(name_or_path):
+        return p, None
+    candidate = folder / f"{name_or_path}{suffix}"
+    if candidate.exists():
+        return candidate, None
+    return None, sorted(q.stem for q in folder.glob(f"*{suffix}"))

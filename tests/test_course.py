@@ -40,7 +40,7 @@ def test_every_shipped_course_loads_with_its_parts_where_they_belong(name):
     road = c.road
     for g in c.gates:
         s, side = road.nearest(*g.centre)
-        assert abs(s - g.s) < 0.1 and abs(side) < 1e-6 + abs(0)
+        assert abs(s - g.s) < 0.1 and abs(side) < 1e-6     # the shipped gates: centred
         assert math.dist(g.left, g.right) == pytest.approx(g.width)
     # scenery beside the road, never on it
     for x, y, *_ in list(c.trees) + list(c.posts):
@@ -271,12 +271,13 @@ def test_the_ground_grid_is_one_metre_and_lines_up_with_the_checker():
     line = tex[:, :, 0] == tex[:, :, 0].max()    # the grid lines are the lightest
     columns = np.nonzero(line.all(axis=0))[0]
     assert list(columns) == [round(k * size / 10) for k in range(10)]
-    # the 5 m checker changes colour on a grid line
-    row = tex[size // 4, :, 1]
-    changes = np.nonzero(np.diff(row[~line[size // 4]].astype(int)))[0]
-    assert len(set(tex[size // 4, 1:size // 2 - 1, 1]) - {tex[:, :, 1].max()}) == 1
-    assert tex[size // 4, size // 2 + 5, 1] != tex[size // 4, size // 2 - 5, 1]
-    assert len(changes) >= 1
+    # the 5 m checker is one colour between lines within a square, and
+    # changes colour at the line 5 m along
+    row = size // 4 + 3                          # a row between grid lines
+    values = tex[row, :, 1]
+    first = set(values[:size // 2][~line[row, :size // 2]])
+    second = set(values[size // 2:][~line[row, size // 2:]])
+    assert len(first) == 1 and len(second) == 1 and first != second
 
 
 def test_a_rider_rides_a_course_with_no_trace_to_its_finish(tmp_path):

@@ -522,3 +522,25 @@ def test_part_labels_name_each_body_where_it_is(bike):
     for (_, px), (_, (w, h), (x, y)) in zip(pixels, tags):
         assert x <= px[0] + 1 and abs(y + h / 2 - px[1]) <= h   # beside its point
         assert 0 <= x and x + w <= SIZE[0] and 0 <= y and y + h <= SIZE[1]
+
+
+def test_the_mouse_turns_and_zooms_the_orbit_camera(bike):
+    import types
+
+    from bikesim.render.camera import MouseOrbit
+    pg = types.SimpleNamespace(MOUSEBUTTONDOWN=1, MOUSEBUTTONUP=2, MOUSEMOTION=3,
+                               MOUSEWHEEL=4, KEYDOWN=5)
+    ev = types.SimpleNamespace
+    cam, mouse = Camera(bike.params, "orbit"), MouseOrbit()
+    az, el, dist = cam.azimuth, cam.elevation, cam.distance
+    assert not mouse.handle(pg, ev(type=pg.MOUSEMOTION, pos=(10, 10)), cam)  # no button
+    assert cam.azimuth == az
+    assert mouse.handle(pg, ev(type=pg.MOUSEBUTTONDOWN, button=1, pos=(10, 10)), cam)
+    mouse.handle(pg, ev(type=pg.MOUSEMOTION, pos=(60, 30)), cam)
+    assert cam.azimuth == pytest.approx(az + 0.5) and cam.elevation == pytest.approx(el + 0.2)
+    mouse.handle(pg, ev(type=pg.MOUSEBUTTONUP, button=1, pos=(60, 30)), cam)
+    mouse.handle(pg, ev(type=pg.MOUSEMOTION, pos=(90, 30)), cam)
+    assert cam.azimuth == pytest.approx(az + 0.5)           # let go: no more turning
+    mouse.handle(pg, ev(type=pg.MOUSEWHEEL, y=1), cam)
+    assert cam.distance == pytest.approx(0.9 * dist)
+    assert not mouse.handle(pg, ev(type=pg.KEYDOWN), cam)   # not the mouse's

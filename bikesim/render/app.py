@@ -135,7 +135,7 @@ class App:
         toggles them)."""
         import pygame
 
-        from bikesim.render.camera import Camera
+        from bikesim.render.camera import Camera, MouseOrbit
         from bikesim.render.hud import Hud
         from bikesim.render.scene import Renderer
         self.pg = pygame
@@ -189,7 +189,7 @@ class App:
         self.frames = 0
         self.running = True
         self.timing = {"physics": 0.0, "render": 0.0, "frame": 0.0}
-        self._drag = None
+        self.mouse = MouseOrbit()
         from bikesim.render.panel import ParamPanel
         self.panel = ParamPanel(model.params)
         self._samples, self._markers = samples, markers
@@ -399,16 +399,8 @@ class App:
             held = held_key_name(pg, ev.key) if self.kb else None
             if held:
                 self.kb.held.discard(held)
-        elif ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
-            self._drag = ev.pos
-        elif ev.type == pg.MOUSEBUTTONUP and ev.button == 1:
-            self._drag = None
-        elif ev.type == pg.MOUSEMOTION and self._drag is not None:
-            dx, dy = ev.pos[0] - self._drag[0], ev.pos[1] - self._drag[1]
-            self._drag = ev.pos
-            self.camera.orbit(0.01 * dx, 0.01 * dy)
-        elif ev.type == pg.MOUSEWHEEL:
-            self.camera.orbit(zoom=0.9 ** ev.y)
+        elif self.mouse.handle(pg, ev, self.camera):
+            pass
 
     def set_params(self, params):
         """A new bicycle: model, drawing and ride restart with it."""
@@ -517,11 +509,8 @@ class App:
         self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays, arrows=arrows)
 
     def part_labels(self, poses):
-        from bikesim.render.labels import part_points
-        from bikesim.render.scene import project
-        return self.hud.labels([(name, project(p, self.camera, poses, self.size))
-                                for name, p in part_points(poses, self.model.params)],
-                               self.size)
+        from bikesim.render.labels import label_overlays
+        return label_overlays(self.hud, poses, self.model.params, self.camera, self.size)
 
     def course_info(self, y):
         """The course's HUD lines, minimap and, once it is over, the result

@@ -100,6 +100,30 @@ class Camera:
         return _look(eye, centre, fwd, 50.0, aspect)
 
 
+class MouseOrbit:
+    """The mouse on the orbit camera: drag with the left button to turn it,
+    the wheel to zoom (the ride's window and the replay's alike)."""
+
+    def __init__(self):
+        self.drag = None
+
+    def handle(self, pg, ev, camera) -> bool:
+        """Act on a pygame event; True if it was the mouse's."""
+        if ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
+            self.drag = ev.pos
+        elif ev.type == pg.MOUSEBUTTONUP and ev.button == 1:
+            self.drag = None
+        elif ev.type == pg.MOUSEMOTION and self.drag is not None:
+            dx, dy = ev.pos[0] - self.drag[0], ev.pos[1] - self.drag[1]
+            self.drag = ev.pos
+            camera.orbit(0.01 * dx, 0.01 * dy)
+        elif ev.type == pg.MOUSEWHEEL:
+            camera.orbit(zoom=0.9 ** ev.y)
+        else:
+            return False
+        return True
+
+
 def side_camera(params, distance=4.0):
     """An orbit camera looking at the bicycle's right side (tests, figures)."""
     cam = Camera(params, "orbit")

@@ -29,3 +29,10 @@ def part_points(poses, params) -> list:
     if r.mass > 0:
         out.append(("upper body", _world(poses.upper_body, (r.x, 0.0, r.z + b.rR))))
     return out
+
+
+def label_overlays(hud, poses, params, camera, size) -> list:
+    """The HUD's name tags for the parts, placed where the camera sees them."""
+    from bikesim.render.scene import project
+    return hud.labels([(name, project(p, camera, poses, size))
+                       for name, p in part_points(poses, params)], size)

@@ -62,11 +62,22 @@ class Offscreen:
         self.target = self.ctx.framebuffer(
             color_attachments=[self.ctx.texture(size, 3)])
         self.camera = Camera(params, camera)
+        self._labels_hud = None
 
-    def image(self, y, hud=None, dt=0.0, **kw) -> np.ndarray:
+    def image(self, y, hud=None, dt=0.0, labels=False, **kw) -> np.ndarray:
+        """The picture of state y; hud: overlays; labels: name the parts
+        (placed with the camera as it is for this picture)."""
         from bikesim.render import kinematics
         from bikesim.render.scene import read_pixels
-        self.camera.update(kinematics.poses(y, self.renderer.params), dt)
+        poses = kinematics.poses(y, self.renderer.params)
+        self.camera.update(poses, dt)
+        if labels:
+            from bikesim.render.hud import Hud
+            from bikesim.render.labels import label_overlays
+            self._labels_hud = self._labels_hud or Hud()
+            hud = list(hud or []) + label_overlays(self._labels_hud, poses,
+                                                   self.renderer.params, self.camera,
+                                                   self.size)
         self.renderer.render(y, self.camera, self.target, hud=hud, **kw)
         return read_pixels(self.target, self.size)
 
@@ -119,8 +130,7 @@ class FrameWriter(Listener):
     def on_batch(self, batch):
         from bikesim.physics import core
         from bikesim.render.hud import Hud
-        if self._hud is None and (self.show_hud or self.show_labels
-                                  or self.captions is not None):
+        if self._hud is None and (self.show_hud or self.captions is not None):
             self._hud = Hud()
         for k, t in enumerate(batch.times):
             if self.show_hud and t + 1e-9 >= self._chart_next:     # the strip chart
@@ -138,9 +148,7 @@ class FrameWriter(Listener):
                 text = caption_at(self.captions, t)
                 if text:
                     hud.append(self._hud.caption(text, self.off.size, alone=not self.show_hud))
-            if self.show_labels:
-                hud += self._labels(batch.states[k])
-            extra = {}
+            extra = {"labels": True} if self.show_labels else {}
             if self.show_arrows:
                 from bikesim.render import kinematics
                 from bikesim.render.arrows import arrows as force_arrows
@@ -152,16 +160,6 @@ class FrameWriter(Listener):
             self._write(img)
             self.count += 1
             self.next_time += self._scale(self.next_time) / self.fps
-
-    def _labels(self, y):
-        from bikesim.render import kinematics
-        from bikesim.render.labels import part_points
-        from bikesim.render.scene import project
-        params = self.off.renderer.params
-        poses = kinematics.poses(y, params)
-        self.off.camera.update(poses, 0.0) if self.off.camera.heading is None else None
-        return self._hud.labels([(name, project(p, self.off.camera, poses, self.off.size))
-                                 for name, p in part_points(poses, params)], self.off.size)
 
     def _scale(self, t):
         if not self.slow_motion:

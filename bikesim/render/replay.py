@@ -38,7 +38,7 @@ class LogPlayer:
         import pygame
 
         from bikesim.render.app import open_window
-        from bikesim.render.camera import Camera
+        from bikesim.render.camera import Camera, MouseOrbit
         from bikesim.render.hud import Hud
         from bikesim.render.scene import Renderer
         self.pg = pygame
@@ -60,7 +60,7 @@ class LogPlayer:
         self.frames = 0
         self.fps = 60.0
         self._last = None
-        self._drag = None
+        self.mouse = MouseOrbit()
 
     @property
     def end(self) -> float:
@@ -124,16 +124,8 @@ class LogPlayer:
                 self.camera.cycle()
             elif ev.key in (pg.K_h, pg.K_F1):
                 self.hud.show_help = not self.hud.show_help
-        elif ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
-            self._drag = ev.pos
-        elif ev.type == pg.MOUSEBUTTONUP and ev.button == 1:
-            self._drag = None
-        elif ev.type == pg.MOUSEMOTION and self._drag is not None:
-            dx, dy = ev.pos[0] - self._drag[0], ev.pos[1] - self._drag[1]
-            self._drag = ev.pos
-            self.camera.orbit(0.01 * dx, 0.01 * dy)
-        elif ev.type == pg.MOUSEWHEEL:
-            self.camera.orbit(zoom=0.9 ** ev.y)
+        elif self.mouse.handle(pg, ev, self.camera):
+            pass
 
     # --- the frame
     def advance(self):

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bikesim.files import read_text
-from bikesim.resources import config_file
+from bikesim.resources import config_file, named
 from bikesim.world import path as world_path
 
 COURSE_DIR = config_file("courses")
@@ -108,14 +108,11 @@ class Course:
 
 def resolve(name_or_path) -> pathlib.Path:
     """A course file by name (config/courses/NAME.toml) or file name."""
-    p = pathlib.Path(name_or_path)
-    if p.suffix or p.exists() or "/" in str(name_or_path):
-        return p
-    candidate = COURSE_DIR / f"{name_or_path}.toml"
-    if not candidate.exists():
+    path, shipped = named(name_or_path, COURSE_DIR, ".toml")
+    if path is None:
         raise CourseError(f"unknown course {name_or_path!r}: expected one of "
-                          f"{', '.join(names())} or a .toml course file")
-    return candidate
+                          f"{', '.join(shipped)} or a .toml course file")
+    return path
 
 
 def names() -> list[str]:

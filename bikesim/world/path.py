@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bikesim.files import number, text_lines
-from bikesim.resources import config_file
+from bikesim.resources import config_file, named
 
 DS = 0.05            # m between resampled points
 MAX_COORDINATE = 1e6
@@ -106,15 +106,11 @@ class Path:
 
 def resolve(name_or_path) -> pathlib.Path:
     """A path file by name (config/paths/NAME.csv) or file name."""
-    p = pathlib.Path(name_or_path)
-    if p.suffix or p.exists() or "/" in str(name_or_path):
-        return p
-    candidate = PATH_DIR / f"{name_or_path}.csv"
-    if not candidate.exists():
-        shipped = ", ".join(sorted(q.stem for q in PATH_DIR.glob("*.csv")))
-        raise PathError(f"unknown path {name_or_path!r}: expected one of {shipped} "
-                        "or a CSV file of x,y points")
-    return candidate
+    path, shipped = named(name_or_path, PATH_DIR, ".csv")
+    if path is None:
+        raise PathError(f"unknown path {name_or_path!r}: expected one of "
+                        f"{', '.join(shipped)} or a CSV file of x,y points")
+    return path
 
 
 def load(name_or_path) -> Path:

@@ -100,22 +100,31 @@ class Scorer(Listener):
             self._end()
 
     # --- scoring
-    def _locate(self, x, y):
-        """(progress with laps, signed offset) near the last progress."""
+    def _nearest(self, x, y):
+        """(road index, metres along past it, signed offset) of the road
+        point nearest (x, y), searched near the last progress."""
         road = self.course.road
         n = len(road.s)
         w = int(SEARCH / DS)
         idx = np.arange(self.index - w, self.index + w + 1)
         idx = idx % n if road.closed else idx[(idx >= 0) & (idx < n)]
         i = int(idx[np.argmin((road.x[idx] - x) ** 2 + (road.y[idx] - y) ** 2)])
+        th = road.heading[i]
+        along = (x - road.x[i]) * math.cos(th) + (y - road.y[i]) * math.sin(th)
+        side = -(x - road.x[i]) * math.sin(th) + (y - road.y[i]) * math.cos(th)
+        return i, along, side
+
+    def _locate(self, x, y):
+        """(progress with laps, signed offset) of the rear contact; moves the
+        progress on (and counts laps round a closed road)."""
+        road = self.course.road
+        n = len(road.s)
+        i, along, side = self._nearest(x, y)
         if road.closed and self.index > 0.75 * n and i < 0.25 * n:
             self.laps += 1
         elif road.closed and self.index < 0.25 * n and i > 0.75 * n and self.laps > 0:
             self.laps -= 1
         self.index = i
-        th = road.heading[i]
-        along = (x - road.x[i]) * math.cos(th) + (y - road.y[i]) * math.sin(th)
-        side = -(x - road.x[i]) * math.sin(th) + (y - road.y[i]) * math.cos(th)
         return self.laps * road.length + road.s[i] + along, side
 
     def _sample(self, t, x, y, front):
@@ -124,9 +133,7 @@ class Scorer(Listener):
             self.t0 = t
         self.t = t
         s, offset = self._locate(x, y)
-        saved = (self.index, self.laps)
-        _, front_offset = self._locate(*front)
-        self.index, self.laps = saved
+        front_offset = self._nearest(*front)[2]
         self.progress = s
         self.max_progress = max(self.max_progress, s)
         self.sum_sq += offset * offset
