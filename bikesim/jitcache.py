@@ -15,7 +15,7 @@ functions it calls and inlines from other files: after core.py changes, the
 batch stepper in batch.py (which inlines core.step) would load its old
 machine code. So ``choose()`` also keeps a digest of every source file that
 holds numba functions beside each cache folder and empties the folder when
-the digest differs (one recompile, about 20 s, after an update).
+the digest differs (one recompile, up to a minute, after an update).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Compiling the model as a step of its own.
 
-numba compiles the model's functions on first use (about 20 s, once) and
+numba compiles the model's functions on first use (up to a minute, once) and
 caches them; later runs load them in a fraction of a second. ``prepare()``
 does that work up front, entry point by entry point, so that a command can
 say once that it compiles, show how far it has got, and start its clocks
@@ -118,7 +118,7 @@ def prepare(say=None) -> float:
     t0 = time.perf_counter()
     if say:
         where = cache_folder()
-        say(f"compiling the model, once (about 20 s; cached in {where}"
+        say(f"compiling the model, once (up to a minute; cached in {where}"
             + (f" because {jitcache.reason}" if jitcache.reason else "") + "):", " ")
     for k, (name, _, call) in enumerate(entries, start=1):
         t = time.perf_counter()
