@@ -285,3 +285,35 @@ def test_a_rider_rides_a_course_with_no_trace_to_its_finish(tmp_path):
                          "--speed", "1.2")
     assert code == 0 and r["finished"]
     assert r["time_s"] == pytest.approx(world_course.load("slow_race").finish / 1.2, rel=0.03)
+
+
+@pytest.mark.parametrize("bc, knots", [("natural", 2), ("natural", 3), ("natural", 7),
+                                       ("natural", 150), ("periodic", 3),
+                                       ("periodic", 4), ("periodic", 150)])
+def test_the_path_spline_is_scipys_cubic_spline(bc, knots):
+    """world/spline.py stands in for scipy.interpolate (0.5 s to import)."""
+    from scipy.interpolate import CubicSpline as Reference
+
+    from bikesim.world.spline import CubicSpline
+    rng = np.random.default_rng(knots)
+    t = np.cumsum(rng.uniform(0.05, 3.0, knots))
+    y = rng.normal(size=knots)
+    if bc == "periodic":
+        y[-1] = y[0]
+    u = np.concatenate([np.linspace(t[0], t[-1], 501), t])
+    ours, ref = CubicSpline(t, y, bc), Reference(t, y, bc_type=bc)
+    for nu in (0, 1, 2):
+        scale = max(1.0, float(np.max(np.abs(ref(u, nu)))))
+        assert np.max(np.abs(ours(u, nu) - ref(u, nu))) < 1e-12 * scale, nu
+
+
+def test_a_course_loads_without_importing_scipy():
+    """The load-time budget (0.5 s) has no room for scipy.interpolate."""
+    import subprocess
+    import sys
+    code = ("import sys\n"
+            "from bikesim.world import course; course.load('town_loop')\n"
+            "print(sorted(m for m in sys.modules if m.startswith('scipy')))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=ROOT, check=True)
+    assert r.stdout.strip() == "[]"

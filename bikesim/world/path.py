@@ -23,6 +23,7 @@ import numpy as np
 
 from bikesim.files import number, text_lines
 from bikesim.resources import config_file, named
+from bikesim.world.spline import CubicSpline
 
 DS = 0.05            # m between resampled points
 MAX_COORDINATE = 1e6
@@ -56,7 +57,6 @@ class Path:
 
     @classmethod
     def from_points(cls, points, name="path") -> "Path":
-        from scipy.interpolate import CubicSpline
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
             raise PathError(f"{name}: a path needs at least two points (x, y)")
