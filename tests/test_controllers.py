@@ -91,6 +91,33 @@ def test_gains_from_the_models_linearisation_match_the_closed_form():
         assert np.allclose(a, b, rtol=1e-5, atol=1e-6 * np.abs(b).max()), name
 
 
+def test_designs_are_kept_on_disk_and_redone_for_another_bicycle(tmp_path, monkeypatch):
+    from bikesim.rider import design as d
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(d, "_CACHE", {})
+    model, tuning = _model(), Tuning(speed_step=1.0)
+    fresh = design(model, tuning, path=False)
+    kept = list((tmp_path / "bikesim" / "gains").glob("*.npz"))
+    assert len(kept) == 1
+    d._CACHE.clear()
+    calls = []
+    monkeypatch.setattr(d, "balance_gain", lambda *a: calls.append(a))
+    again = design(model, tuning, path=False)        # from the file: nothing designed
+    assert calls == [] and again.bicycle == fresh.bicycle
+    for f in dataclasses.fields(d.Gains):
+        assert np.array_equal(np.asarray(getattr(again, f.name)),
+                              np.asarray(getattr(fresh, f.name))), f.name
+    # a damaged file is designed afresh, as is another bicycle or tuning
+    kept[0].write_bytes(b"not a zip")
+    d._CACHE.clear()
+    design(model, tuning, path=False)
+    assert len(calls) == len(fresh.speeds)
+    monkeypatch.undo()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    design(model, Tuning(speed_step=0.5), path=False)
+    assert len(list((tmp_path / "bikesim" / "gains").glob("*.npz"))) == 2
+
+
 def test_the_config_defaults_are_the_tunings_defaults():
     cfg = config.load()
     assert Tuning.from_config(cfg["rider"]) == Tuning()

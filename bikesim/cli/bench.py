@@ -301,7 +301,7 @@ def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
 FIRST_FRAME = r"""
 import json, time
 t0 = time.perf_counter()
-import numba, numpy, pygame, moderngl, scipy.linalg  # noqa: F401
+import numba, numpy, pygame, moderngl  # noqa: F401
 from bikesim.loop import config
 from bikesim.physics.model import Model
 from bikesim.render.app import App
@@ -328,6 +328,8 @@ def first_frame_benchmark(repeats=3):
     import subprocess
     import sys
     env = dict(os.environ, SDL_AUDIODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1")
+    # a warm cache includes Python's own bytecode, as an installed bikesim has
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         env["SDL_VIDEODRIVER"] = "offscreen"
     best = None

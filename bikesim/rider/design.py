@@ -26,13 +26,23 @@ with the heading's kinematics psi' = (v steer + c steer') cos(lambda) / w.
 
 Gains are tabulated on a uniform speed grid and interpolated at the
 current speed. Units SI; weights are per unit of each state's SI unit.
+
+A design takes 0.1-0.3 s, a tenth to a third of a ride's start, so the tables are
+kept in the user's cache folder (``$XDG_CACHE_HOME/bikesim/gains``), named
+by a digest of the bicycle's parameters, the tuning and the source of
+everything that computes them: a changed bicycle, weight or line of code
+designs afresh. A cache that cannot be read or written is passed by.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
-from dataclasses import astuple, dataclass
+import os
+import pathlib
+import tempfile
+from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 import scipy.linalg as sla
@@ -176,6 +186,44 @@ def path_gains(matrices, g, v, w, c, lam, t: Tuning):
 
 
 _CACHE: dict = {}
+_SOURCES = ("rider/design.py", "physics/linear.py", "physics/model.py",
+            "physics/core.py", "physics/parameters.py")
+
+
+def cache_dir() -> pathlib.Path:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return pathlib.Path(base) / "bikesim" / "gains"
+
+
+@functools.cache
+def _code_digest() -> bytes:
+    package = pathlib.Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for name in _SOURCES:
+        h.update((package / name).read_bytes())
+    from generated_eom import whipple
+    h.update(pathlib.Path(whipple.__file__).read_bytes())
+    return h.digest()
+
+
+def _read_cached(file: pathlib.Path):
+    try:
+        with np.load(file, allow_pickle=False) as z:
+            return Gains(**{f.name: (tuple(z[f.name].tolist()) if f.name == "bicycle"
+                                     else z[f.name].copy()) for f in fields(Gains)})
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _write_cached(file: pathlib.Path, gains: "Gains") -> None:
+    try:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=file.parent, suffix=".npz")
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **{k.name: np.asarray(getattr(gains, k.name)) for k in fields(Gains)})
+        os.replace(tmp, file)          # whole or not at all
+    except OSError:
+        pass
 
 
 def design(model, tuning: Tuning, matrices=None, path=True) -> Gains:
@@ -187,9 +235,13 @@ def design(model, tuning: Tuning, matrices=None, path=True) -> Gains:
     key = None
     if matrices is None:
         key = hashlib.sha256(model.par.tobytes() + repr(astuple(tuning)).encode()
-                             + bytes([path])).hexdigest()
+                             + bytes([path]) + _code_digest()).hexdigest()
         if key in _CACHE:
             return _CACHE[key]
+        cached = _read_cached(cache_dir() / f"{key}.npz")
+        if cached is not None:
+            _CACHE[key] = cached
+            return cached
         matrices = canonical_matrices(model)
     speeds = np.arange(tuning.min_speed, tuning.max_speed + tuning.speed_step / 2,
                        tuning.speed_step)
@@ -209,4 +261,5 @@ def design(model, tuning: Tuning, matrices=None, path=True) -> Gains:
                   (b.w, b.c, b.lam, b.g, b.rR))
     if key is not None:
         _CACHE[key] = gains
+        _write_cached(cache_dir() / f"{key}.npz", gains)
     return gains
