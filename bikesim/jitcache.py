@@ -28,7 +28,7 @@ import tempfile
 _PACKAGE = pathlib.Path(__file__).resolve().parent
 # the folders whose modules hold cached numba functions
 SOURCE_DIRS = (_PACKAGE / "physics", _PACKAGE / "loop", _PACKAGE / "cli",
-               _PACKAGE / "rider", _PACKAGE.parent / "generated_eom")
+               _PACKAGE / "rider", _PACKAGE / "gym", _PACKAGE.parent / "generated_eom")
 DIGEST_FILE = "bikesim-sources.sha1"     # beside numba's index files
 
 chosen: str | None = None     # the fallback folder, when one was needed

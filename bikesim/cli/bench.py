@@ -391,6 +391,38 @@ def render_benchmark(size=(1280, 720), frames=60, course=None):
     return ctx.info["GL_RENDERER"], rows
 
 
+def numba_threads() -> int:
+    import numba
+    return numba.get_num_threads()
+
+
+def gym_benchmark(sizes=(1, 64, 1024), repeats=3, integrators=("ab4", "rk4")):
+    """Environment steps per second of the vector environments (control at
+    100 Hz, physics at 1 kHz, zero actions, autoreset on), best of repeats:
+    rows (env id, N, integrator, steps/s)."""
+    import gymnasium as gym
+
+    import bikesim.gym  # noqa: F401  (registers the environments)
+    rows = []
+    for env_id in ("bikesim/Balance-v0", "bikesim/PathFollow-v0"):
+        for integrator in integrators:
+            for n in sizes:
+                envs = gym.make_vec(env_id, num_envs=n, integrator=integrator)
+                envs.reset(seed=0)
+                act = np.zeros((n, 1), np.float32)
+                envs.step(act)
+                steps = max(20, min(2000, 100000 // n))
+                best = float("inf")
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    for _ in range(steps):
+                        envs.step(act)
+                    best = min(best, time.perf_counter() - t0)
+                rows.append((env_id, n, integrator, n * steps / best))
+                envs.close()
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0,
@@ -411,6 +443,9 @@ def main(argv=None):
                     "1024 on all cores and on one")
     ap.add_argument("--ops", action="store_true",
                     help="only the arithmetic operations one RHS evaluates, counted in the source")
+    ap.add_argument("--gym", action="store_true",
+                    help="only the Gymnasium vector environments' steps per second "
+                    "for N = 1, 64, 1024 (ab4 and rk4)")
     ap.add_argument("--soak", type=float, metavar="SECONDS",
                     help="only ride the figure eight with the path rider and a CSV "
                     "log this long (simulated s), reporting memory as it goes")
@@ -432,6 +467,12 @@ def main(argv=None):
         print("arithmetic operations (+ - * / and negation) in the source, per call:")
         for what, ops in rhs_operations():
             print(f"  {ops:6d}  {what}")
+        return 0
+    if args.gym:
+        print("Gymnasium vector environments: env steps/s (control 100 Hz, physics 1 kHz, "
+              f"best of {args.repeats}, {numba_threads()} threads):")
+        for env_id, n, integrator, rate in gym_benchmark(repeats=args.repeats):
+            print(f"  {env_id:24s} {integrator} N = {n:4d}: {rate:10,.0f}")
         return 0
     if args.soak:
         print(f"soak: {args.soak:g} s on the figure eight, path rider, CSV log at 100 Hz")

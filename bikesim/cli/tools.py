@@ -61,6 +61,7 @@ def cmd_bench(args) -> int:
                   + (["--batch"] if args.batch else [])
                   + (["--accuracy"] if args.accuracy else [])
                   + (["--ops"] if args.ops else [])
+                  + (["--gym"] if args.gym else [])
                   + (["--soak", str(args.soak)] if args.soak else []))
 
 
@@ -85,6 +86,9 @@ def register(sub, common) -> None:
                    "(simulate_batch) for N = 1, 64, 1024")
     b.add_argument("--ops", action="store_true", help="only the arithmetic one RHS "
                    "evaluates, counted in the source")
+    b.add_argument("--gym", action="store_true", help="only the Gymnasium vector "
+                   "environments' steps per second for N = 1, 64, 1024 (needs the gym "
+                   "extra)")
     b.add_argument("--soak", type=number(0.0, 86400.0, lo_open=True, unit="s"),
                    metavar="SECONDS", help="only a soak: the path rider on the figure "
                    "eight with a CSV log this long, memory reported as it goes")

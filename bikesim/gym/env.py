@@ -1,0 +1,139 @@
+"""Single Gymnasium environments: ``bikesim/Balance-v0`` and
+``bikesim/PathFollow-v0`` (tasks, spaces and rewards: tasks.py).
+
+Gymnasium's classic-control shape: ``reset`` draws an episode from the
+environment's own generator (``reset(seed=...)`` makes it reproducible),
+``step`` acts for one control period; rendering only reads the state:
+``render_mode="rgb_array"`` gives offscreen frames (EGL, no display
+needed), ``"human"`` shows them in a window at real time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import gymnasium as gym
+from gymnasium import spaces
+
+from bikesim.gym import tasks
+
+
+_WINDOW = None     # the process's one "human" window (see _View.close)
+
+
+class _View:
+    """Frames of one bicycle: offscreen, shown in a window for "human"."""
+
+    def __init__(self, params, mode, fps, size=(640, 360)):
+        from bikesim.render.offscreen import Offscreen
+        self.off = Offscreen(params, size)
+        self.mode, self.fps, self.size = mode, fps, size
+        self.clock = None
+
+    def frame(self, y):
+        # current again: a window's own EGL (SDL's offscreen and Wayland
+        # drivers) may have taken over since the last frame
+        self.off.ctx.__enter__()
+        return self.off.image(y, dt=1.0 / self.fps)
+
+    def show(self, y):
+        global _WINDOW
+        import pygame
+        img = self.frame(y)
+        if _WINDOW is None:
+            try:
+                pygame.display.init()
+                _WINDOW = pygame.Window("bikesim", self.size)
+            except pygame.error as e:
+                raise RuntimeError(f"render_mode='human' needs a display ({e}); "
+                                   "render_mode='rgb_array' draws offscreen") from None
+        if self.clock is None:
+            self.clock = pygame.time.Clock()
+            _WINDOW.size = self.size
+            _WINDOW.show()
+        pygame.event.pump()
+        surf = pygame.image.frombuffer(np.ascontiguousarray(img).tobytes(), self.size, "RGB")
+        _WINDOW.get_surface().blit(surf, (0, 0))
+        _WINDOW.flip()
+        self.clock.tick(self.fps)
+
+    def close(self):
+        # hidden, not destroyed: under SDL drivers that draw through EGL,
+        # destroying the last window terminates the process's EGL display,
+        # and with it the offscreen context every other view draws with
+        if _WINDOW is not None and self.clock is not None:
+            _WINDOW.hide()
+        self.clock = None
+
+
+class BikeEnv(gym.Env):
+    """One bicycle on a task of tasks.py (a batch of one)."""
+
+    TASK = tasks.Balance
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
+
+    def __init__(self, render_mode=None, **options):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise tasks.TaskError(f"render_mode = {render_mode!r}: expected None, "
+                                  "'human' or 'rgb_array'")
+        self.task = self.TASK(1, **options)
+        self.render_mode = render_mode
+        self.metadata = dict(self.metadata, render_fps=int(round(self.task.control_rate)))
+        lo, hi = self.task.action_bounds
+        self.action_space = spaces.Box(lo, hi, dtype=np.float32)
+        lo, hi = self.task.observation_bounds()
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._view = None
+        self._active = np.ones(1, dtype=bool)
+
+    @property
+    def state(self) -> np.ndarray:
+        """The model's state vector (bikesim.physics.model.STATE_NAMES)."""
+        return self.task.ys[0]
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.task.reset_one(0, self.np_random)
+        if self.render_mode == "human":
+            self.render()
+        return self.task.observe()[0], self._info()
+
+    def step(self, action):
+        reward, terminated, truncated = self.task.act(np.asarray(action)[None], self._active)
+        if self.render_mode == "human":
+            self.render()
+        return (self.task.observe()[0], float(reward[0]), bool(terminated[0]),
+                bool(truncated[0]), self._info())
+
+    def _info(self):
+        t = self.task
+        return {"time": float(t.steps[0] / t.control_rate), "speed": float(t.speed[0]),
+                "push": float(t.pushes[0, min(t.steps[0], t.max_steps)]),
+                "fell": bool(t.fell[0])}
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() without a render_mode: make the environment "
+                            "with render_mode='rgb_array' or 'human'")
+            return None
+        if self._view is None:
+            self._view = _View(self.task.params, self.render_mode, self.metadata["render_fps"])
+        if self.render_mode == "rgb_array":
+            return self._view.frame(self.state)
+        self._view.show(self.state)
+        return None
+
+    def close(self):
+        if self._view is not None:
+            self._view.close()
+            self._view = None
+
+
+class BalanceEnv(BikeEnv):
+    __doc__ = "Balance-v0: " + tasks.__doc__.split("**Balance**: ")[1].split("**PathFollow**")[0]
+    TASK = tasks.Balance
+
+
+class PathFollowEnv(BikeEnv):
+    __doc__ = "PathFollow-v0: " + tasks.__doc__.split("**PathFollow**: ")[1]
+    TASK = tasks.PathFollow

@@ -1,0 +1,96 @@
+"""One control period for many bicycles at once (numba, across the cores).
+
+Each bicycle holds the action it was given (steer torque, upper-body lean
+aimed at) and the push of its period for ``substeps`` physics steps, with
+the same compiled step as a single run (``core.step``), scratch of its own
+and fresh scratch every period: a bicycle's result does not depend on the
+others in the batch or the number of threads, so a vector environment of N
+is bit for bit N single ones.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from bikesim.physics import core
+
+# the upper body follows its aim at most this fast (rad/s): a person's
+# trunk, not a step change, which an imposed angle cannot take
+MAX_UPPER_LEAN_RATE = 2.0
+
+
+@njit(cache=True, parallel=True)
+def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, substeps,
+                   method, status, normals):
+    """Advance each active bicycle i by substeps steps of dt.
+
+    ys (N x N_STATE) in place; pars (N x P); u0 (N x N_INPUT) every other
+    input (speed imposed, say); steer_torque, force (lateral push, N) and
+    upper_aim (rad) per bicycle. status[i]: the core's status (0: ok);
+    normals[i]: the rear and front normal forces (N, positive pressing on
+    the ground) at the start of the last step."""
+    for i in prange(ys.shape[0]):
+        if not active[i]:
+            continue
+        work = core.make_work()
+        out = np.zeros(core.N_OUT)
+        u = u0[i].copy()
+        u[core.IN_STEER_TORQUE] = steer_torque[i]
+        u[core.IN_LATERAL_FORCE] = force[i]
+        y = ys[i]
+        ul0 = y[core.UPPER_LEAN]
+        rate = (upper_aim[i] - ul0) / (dt * substeps)
+        rate = min(max(rate, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
+        s = core.STATUS_OK
+        for j in range(substeps):
+            u[core.IN_UPPER_LEAN] = ul0 + rate * j * dt
+            u[core.IN_UPPER_LEAN_RATE] = rate
+            u[core.IN_UPPER_LEAN_ACCEL] = 0.0
+            s = core.step(y, u, pars[i], dt, out, work, method, j == substeps - 1)
+            if s != core.STATUS_OK:
+                break
+        status[i] = s
+        normals[i, 0] = out[core.OUT_REAR_NORMAL]
+        normals[i, 1] = out[core.OUT_FRONT_NORMAL]
+
+
+@njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True, parallel=True)
+def path_view(ys, px, py, pth, index, ds, spacing, n_preview, errors, preview):
+    """Where each bicycle is on its path (rows of px, py, pth, points ds
+    apart) and the path ahead in its own frame.
+
+    index[i]: the nearest path point, searched from the last one (updated);
+    errors[i] = (lateral error, m, positive right of the path; heading
+    error, rad, yaw minus the path's heading); preview[i, k] = (ahead,
+    right) of the path point (k + 1) * spacing beyond the nearest (m, the
+    bicycle's frame: x forward, y right)."""
+    n_points = px.shape[1]
+    window = int(3.0 / ds) + 1            # a period moves the bicycle < 3 m
+    for i in prange(ys.shape[0]):
+        x, yy, yaw = ys[i, core.X], ys[i, core.Y], ys[i, core.YAW]
+        lo = max(int(index[i]) - window, 0)
+        hi = min(int(index[i]) + window, n_points - 1)
+        best, best_d = lo, 1e300
+        for k in range(lo, hi + 1):
+            d = (px[i, k] - x) ** 2 + (py[i, k] - yy) ** 2
+            if d < best_d:
+                best, best_d = k, d
+        index[i] = best
+        th = pth[i, best]
+        dx, dy = x - px[i, best], yy - py[i, best]
+        errors[i, 0] = -dx * math.sin(th) + dy * math.cos(th)
+        errors[i, 1] = _wrap(yaw - th)
+        c, s = math.cos(yaw), math.sin(yaw)
+        for k in range(n_preview):
+            j = min(best + int(round((k + 1) * spacing / ds)), n_points - 1)
+            ex, ey = px[i, j] - x, py[i, j] - yy
+            preview[i, k, 0] = ex * c + ey * s
+            preview[i, k, 1] = -ex * s + ey * c

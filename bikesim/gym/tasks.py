@@ -1,0 +1,344 @@
+"""The two tasks on N bicycles at once: what an episode draws at its start,
+what the agent sees, what it is paid, and when it ends. The single and the
+vector environments (env.py, vector.py) both drive these, so that a vector
+of N is N single environments, bit for bit.
+
+Both tasks ride the full nonlinear model (the bicycle file's bicycle and
+rider) at an imposed speed (the rear wheel turns at speed / rR), physics at
+``physics_rate`` (default 1 kHz), the agent acting every 1 / ``control_rate``
+s (default 100 Hz). The integrator is ``"ab4"`` by default: Adams-Bashforth
+restarted with RK4 steps whenever the held inputs change, so three RK4 steps
+and seven AB4 steps a period, 1.6-1.9 times faster than ``"rk4"``
+throughout and within 2e-10 of it over a 10 s ride (bikesim bench
+--accuracy). SI
+units, the model's conventions (bikesim/physics/derive.py): lean, steer and
+yaw positive to the right; ground x forward, y right.
+
+**Balance**: keep the bicycle up at a speed drawn from ``speed_range`` while
+random lateral pushes (at the rider's push point; intervals exponential
+with mean ``push_interval``, strength uniform in ``push_force``, either
+side, ``push_duration`` long) try to knock it over.
+
+* action: ``[steer_torque]`` in N m, within +-``max_steer_torque``; with
+  ``upper_body=True`` also the upper-body lean to aim at (rad, within
+  +-``max_upper_lean``; the trunk moves there at up to 2 rad/s).
+* observation (float32): lean (rad), steer (rad), lean rate, steer rate
+  (rad/s), speed (m/s).
+* reward per step: 1 - (lean / fall_lean)^2, so 1 upright and 0 fallen;
+  the maximum return is the episode's number of steps.
+* terminated: a fall, |lean| > ``fall_lean`` (default 45 degrees), a wheel
+  pulled off the ground (normal force < 0) or a failed constraint solve;
+  truncated: ``max_episode_steps`` control steps (default 1000, 10 s).
+
+**PathFollow**: ride along a random smooth path (curvature a sum of three
+sines of wavelengths 20-60 m, straight for its first 5 m, no tighter than
+a lateral acceleration of 2 m/s^2 or a 10 m radius) at a target speed from
+``speed_range``, no pushes.
+
+* action: as Balance.
+* observation: Balance's five, then the lateral error (m, positive right
+  of the path) and heading error (rad, yaw minus the path's heading) of the
+  rear contact point, then ``n_preview`` points of the path ahead, every
+  ``preview_spacing`` m beyond the nearest point, as (ahead, right) in the
+  bicycle's frame (m).
+* reward per step: 1 - min(1, (lateral error / 1 m)^2) - (lean / fall_lean)^2,
+  at least 0.
+* terminated: a fall, or more than ``max_path_error`` (2 m) off the path;
+  truncated as Balance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bikesim.gym import kernel
+from bikesim.physics import bicycles, core
+from bikesim.physics.model import Model
+
+
+class TaskError(ValueError):
+    """An option a task cannot take: the message names it."""
+
+
+def _pair(name, value, lo, hi):
+    try:
+        a, b = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise TaskError(f"{name} = {value!r}: expected (low, high)") from None
+    if not (lo <= a <= b <= hi):
+        raise TaskError(f"{name} = {value!r}: expected {lo:g} <= low <= high <= {hi:g}")
+    return a, b
+
+
+def _positive(name, value, hi):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TaskError(f"{name} = {value!r}: expected a number") from None
+    if not (0.0 < v <= hi):
+        raise TaskError(f"{name} = {value!r}: expected more than 0 and at most {hi:g}")
+    return v
+
+
+class Balance:
+    """Balance on n bicycles; arrays are per bicycle (first axis n)."""
+
+    name = "Balance"
+    observation_names = ("lean", "steer", "lean_rate", "steer_rate", "speed")
+    observation_units = ("rad", "rad", "rad/s", "rad/s", "m/s")
+
+    def __init__(self, n, bicycle="benchmark", speed_range=(2.0, 8.0), upper_body=False,
+                 push_interval=2.0, push_force=(40.0, 120.0), push_duration=0.2,
+                 fall_lean=math.pi / 4, max_steer_torque=30.0, max_upper_lean=0.3,
+                 control_rate=100.0, physics_rate=1000.0, max_episode_steps=1000,
+                 integrator="ab4"):
+        self.n = int(n)
+        if self.n < 1:
+            raise TaskError(f"num_envs = {n!r}: expected at least 1")
+        try:
+            self.params = bicycles.load(bicycle)
+        except (bicycles.BicycleFileError, OSError) as e:
+            raise TaskError(f"bicycle = {bicycle!r}: {e}") from None
+        if integrator not in core.INTEGRATORS:
+            raise TaskError(f"integrator = {integrator!r}: expected one of "
+                            f"{', '.join(core.INTEGRATORS)}")
+        self.model = Model(self.params, integrator)
+        self.speed_range = _pair("speed_range", speed_range, 0.5, 15.0)
+        self.upper_body = bool(upper_body)
+        self.push_interval = _positive("push_interval", push_interval, 1e6)
+        self.push_force = _pair("push_force", push_force, 0.0, 2000.0)
+        self.push_duration = _positive("push_duration", push_duration, 10.0)
+        self.fall_lean = _positive("fall_lean", fall_lean, math.pi / 2)
+        self.max_steer_torque = _positive("max_steer_torque", max_steer_torque, 1000.0)
+        self.max_upper_lean = _positive("max_upper_lean", max_upper_lean, 1.0)
+        self.control_rate = _positive("control_rate", control_rate, 1000.0)
+        physics_rate = _positive("physics_rate", physics_rate, 100000.0)
+        self.substeps = max(1, int(round(physics_rate / self.control_rate)))
+        self.dt = 1.0 / (self.control_rate * self.substeps)
+        try:
+            self.model.check_step(self.dt)
+        except ValueError as e:
+            raise TaskError(f"physics_rate = {physics_rate:g}: {e}") from None
+        self.max_steps = int(max_episode_steps)
+        if self.max_steps < 1:
+            raise TaskError(f"max_episode_steps = {max_episode_steps!r}: expected at least 1")
+        self.method = core.INTEGRATORS[integrator]
+        pars = np.ascontiguousarray(np.broadcast_to(self.model.par, (self.n, len(self.model.par))))
+        pars.flags.writeable = False         # the type the core is compiled for
+        self.pars = pars
+        self.ys = np.zeros((self.n, core.N_STATE))
+        self.speed = np.zeros(self.n)
+        self.steps = np.zeros(self.n, dtype=np.int64)
+        self.u0 = np.zeros((self.n, core.N_INPUT))
+        self.u0[:, core.IN_SPEED_MODE] = 1.0
+        self.pushes = np.zeros((self.n, self.max_steps + 1))
+        self.status = np.zeros(self.n, dtype=np.int64)
+        self.normals = np.zeros((self.n, 2))
+        self.fell = np.zeros(self.n, dtype=bool)
+
+    # --- spaces (bounds; the environments wrap them in gymnasium Boxes)
+    @property
+    def action_bounds(self):
+        hi = [self.max_steer_torque] + ([self.max_upper_lean] if self.upper_body else [])
+        hi = np.array(hi, dtype=np.float32)
+        return -hi, hi
+
+    @property
+    def observation_size(self):
+        return len(self.observation_names)
+
+    # --- episodes
+    def reset_one(self, i, rng):
+        """A new episode for bicycle i, drawn from rng (numpy Generator)."""
+        v = float(rng.uniform(*self.speed_range))
+        lean = float(rng.uniform(-0.05, 0.05))
+        lean_rate = float(rng.uniform(-0.2, 0.2))
+        self._start(i, rng, v, lean, lean_rate)
+        # from a generator of its own, so that the draws from rng do not
+        # depend on the episode's length
+        pushes = np.random.default_rng(int(rng.integers(2 ** 63)))
+        self.pushes[i] = self._push_schedule(pushes) if self.push_force[1] > 0 else 0.0
+
+    def _start(self, i, rng, v, lean, lean_rate):
+        self.ys[i] = self.model.state(speed=v, lean=lean, lean_rate=lean_rate).vector
+        self.speed[i] = v
+        self.u0[i, core.IN_SPEED] = v
+        self.steps[i] = 0
+        self.fell[i] = False
+
+    def _push_schedule(self, rng):
+        """The lateral force (N) of each control step of an episode."""
+        f = np.zeros(self.max_steps + 1)
+        period = 1.0 / self.control_rate
+        t = float(rng.exponential(self.push_interval))
+        width = max(1, int(round(self.push_duration / period)))
+        while t < self.max_steps * period:
+            k = int(t / period)
+            strength = float(rng.uniform(*self.push_force)) * (1.0 if rng.random() < 0.5 else -1.0)
+            f[k:k + width] = strength
+            t += self.push_duration + float(rng.exponential(self.push_interval))
+        return f
+
+    # --- one control period
+    def act(self, actions, active):
+        """Apply actions (n x action size) to the active bicycles for one
+        control period; returns (reward, terminated, truncated) per bicycle
+        (meaningful where active)."""
+        a = np.asarray(actions, dtype=np.float64).reshape(self.n, -1)
+        lo, hi = self.action_bounds
+        a = np.clip(a, lo, hi)
+        torque = np.ascontiguousarray(a[:, 0])
+        aim = np.ascontiguousarray(a[:, 1]) if self.upper_body else np.zeros(self.n)
+        k = np.minimum(self.steps, self.max_steps)
+        force = np.ascontiguousarray(self.pushes[np.arange(self.n), k])
+        active = np.ascontiguousarray(active, dtype=np.bool_)
+        kernel.control_period(self.ys, self.pars, self.u0, active, torque, force, aim,
+                              self.dt, self.substeps, self.method, self.status, self.normals)
+        self.steps[active] += 1
+        self.after_period(active)
+        lean = self.ys[:, core.LEAN]
+        fell = ((np.abs(lean) > self.fall_lean) | (self.status != core.STATUS_OK)
+                | (self.normals < 0.0).any(axis=1) | ~np.isfinite(lean))
+        self.fell = fell & active
+        terminated = self.fell | self.terminated_extra()
+        reward = np.where(terminated & self.fell, 0.0, self.reward())
+        truncated = (self.steps >= self.max_steps) & ~terminated
+        return reward, terminated, truncated
+
+    def after_period(self, active):
+        """Task-specific bookkeeping after the physics (PathFollow: where on
+        the path)."""
+
+    def terminated_extra(self):
+        return np.zeros(self.n, dtype=bool)
+
+    def reward(self):
+        lean = np.nan_to_num(self.ys[:, core.LEAN], nan=self.fall_lean)
+        return np.clip(1.0 - (lean / self.fall_lean) ** 2, 0.0, 1.0)
+
+    def observe(self):
+        obs = np.empty((self.n, self.observation_size), dtype=np.float32)
+        self._observe_bicycle(obs)
+        return obs
+
+    def _observe_bicycle(self, obs):
+        y = self.ys
+        obs[:, 0] = y[:, core.LEAN]
+        obs[:, 1] = y[:, core.STEER]
+        obs[:, 2] = y[:, core.LEAN_RATE]
+        obs[:, 3] = y[:, core.STEER_RATE]
+        obs[:, 4] = self.speed
+
+    def observation_bounds(self):
+        hi = np.full(self.observation_size, np.inf, dtype=np.float32)
+        hi[0] = math.pi / 2
+        hi[1] = math.pi
+        lo = -hi
+        lo[4], hi[4] = 0.0, self.speed_range[1]
+        return lo, hi
+
+
+def random_path(rng, length, speed, ds=0.1):
+    """(x, y, heading) every ds m of a random smooth path from the origin,
+    heading along x: curvature a sum of three sines (wavelengths 20-60 m),
+    straight for the first 5 m, its peak no tighter than a lateral
+    acceleration of 2 m/s^2 at speed (or a 10 m radius)."""
+    n = int(math.ceil(length / ds)) + 1
+    s = np.arange(n) * ds
+    kappa = np.zeros(n)
+    total = 0.0
+    for _ in range(3):
+        wavelength = rng.uniform(20.0, 60.0)
+        amplitude = rng.uniform(-1.0, 1.0)
+        total += abs(amplitude)
+        kappa += amplitude * np.sin(2 * math.pi * s / wavelength + rng.uniform(0, 2 * math.pi))
+    # scaled by the sum of the amplitudes (a bound on the peak, whatever
+    # the length), so that a path's start does not depend on its length
+    limit = min(0.1, 2.0 / max(speed, 1e-3) ** 2)
+    kappa *= limit / total if total > 0 else 0.0
+    kappa *= np.clip((s - 5.0) / 5.0, 0.0, 1.0)            # straight, then eased in
+    heading = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * ds)])
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (np.cos(heading[1:]) + np.cos(heading[:-1])) * ds)])
+    y = np.concatenate([[0.0], np.cumsum(0.5 * (np.sin(heading[1:]) + np.sin(heading[:-1])) * ds)])
+    return x, y, heading
+
+
+class PathFollow(Balance):
+    """Follow a random path at a target speed (see the module's docstring)."""
+
+    name = "PathFollow"
+    DS = 0.1               # m between path points
+
+    def __init__(self, n, bicycle="benchmark", speed_range=(3.0, 6.0), upper_body=False,
+                 n_preview=10, preview_spacing=1.0, max_path_error=2.0,
+                 fall_lean=math.pi / 4, max_steer_torque=30.0, max_upper_lean=0.3,
+                 control_rate=100.0, physics_rate=1000.0, max_episode_steps=1000,
+                 integrator="ab4"):
+        super().__init__(n, bicycle, speed_range, upper_body, push_interval=1.0,
+                         push_force=(0.0, 0.0), push_duration=0.2, fall_lean=fall_lean,
+                         max_steer_torque=max_steer_torque, max_upper_lean=max_upper_lean,
+                         control_rate=control_rate, physics_rate=physics_rate,
+                         max_episode_steps=max_episode_steps, integrator=integrator)
+        self.n_preview = int(n_preview)
+        if not 1 <= self.n_preview <= 100:
+            raise TaskError(f"n_preview = {n_preview!r}: expected 1 to 100")
+        self.preview_spacing = _positive("preview_spacing", preview_spacing, 50.0)
+        self.max_path_error = _positive("max_path_error", max_path_error, 100.0)
+        self.observation_names = Balance.observation_names + ("lateral_error", "heading_error") \
+            + tuple(f"preview_{k + 1}_{axis}" for k in range(self.n_preview)
+                    for axis in ("ahead", "right"))
+        self.observation_units = Balance.observation_units + ("m", "rad") \
+            + ("m",) * (2 * self.n_preview)
+        length = (self.speed_range[1] * self.max_steps / self.control_rate * 1.05
+                  + self.n_preview * self.preview_spacing + 10.0)
+        points = int(math.ceil(length / self.DS)) + 1
+        self.path_x = np.zeros((self.n, points))
+        self.path_y = np.zeros((self.n, points))
+        self.path_heading = np.zeros((self.n, points))
+        self.index = np.zeros(self.n, dtype=np.int64)
+        self.errors = np.zeros((self.n, 2))
+        self.preview = np.zeros((self.n, self.n_preview, 2))
+        self._length = length
+
+    def reset_one(self, i, rng):
+        v = float(rng.uniform(*self.speed_range))
+        x, y, th = random_path(rng, self._length, v, self.DS)
+        m = self.path_x.shape[1]
+        self.path_x[i], self.path_y[i], self.path_heading[i] = x[:m], y[:m], th[:m]
+        self._start(i, rng, v, 0.0, 0.0)
+        self.pushes[i] = 0.0
+        self.index[i] = 0
+        self._view(np.arange(self.n) == i)
+
+    def _view(self, which):
+        if not which.any():
+            return
+        kernel.path_view(self.ys, self.path_x, self.path_y, self.path_heading, self.index,
+                         self.DS, self.preview_spacing, self.n_preview, self.errors,
+                         self.preview)
+
+    def after_period(self, active):
+        self._view(active)
+
+    def terminated_extra(self):
+        return np.abs(self.errors[:, 0]) > self.max_path_error
+
+    def reward(self):
+        e = self.errors[:, 0]
+        return np.clip(1.0 - np.minimum(1.0, e * e) - (1.0 - super().reward()), 0.0, 1.0)
+
+    def observe(self):
+        obs = np.empty((self.n, self.observation_size), dtype=np.float32)
+        self._observe_bicycle(obs)
+        obs[:, 5:7] = self.errors
+        obs[:, 7:] = self.preview.reshape(self.n, -1)
+        return obs
+
+    def observation_bounds(self):
+        lo, hi = (b[:5] for b in super().observation_bounds())
+        rest = np.full(self.observation_size - 5, np.inf, dtype=np.float32)
+        rest[1] = math.pi
+        return (np.concatenate([lo, -rest]).astype(np.float32),
+                np.concatenate([hi, rest]).astype(np.float32))

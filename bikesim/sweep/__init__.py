@@ -1,0 +1,1 @@
+"""Parameter sweeps (placeholder until the sweep module lands)."""
