@@ -82,7 +82,8 @@ def test_every_option_in_the_command_table_exists():
 
 def test_every_command_that_loads_a_model_takes_config_set_and_bike():
     for name, sub in _subparsers().items():
-        if name in ("devices", "calibrate", "bench", "replay"):
+        # sweep: its bicycle and task come from its spec file
+        if name in ("devices", "calibrate", "bench", "replay", "sweep"):
             continue
         for option in ("--config", "--set", "--bike", "--strict"):
             assert option in sub._option_string_actions, f"{name} lacks {option}"

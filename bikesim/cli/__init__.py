@@ -16,12 +16,12 @@ import os
 import sys
 import traceback
 
-from bikesim.cli import hardware, riding, teaching, tools
+from bikesim.cli import hardware, riding, sweeps, teaching, tools
 from bikesim.cli.common import (EXIT_BUG, EXIT_USAGE, Parser, UserError,
                                 add_common_options, install_signal_handlers,
                                 interrupted_code, interrupted_name, join_negative_values)
 
-GROUPS = (riding, teaching, hardware, tools)
+GROUPS = (riding, teaching, sweeps, hardware, tools)
 
 
 def build_parser():

@@ -423,6 +423,67 @@ def gym_benchmark(sizes=(1, 64, 1024), repeats=3, integrators=("ab4", "rk4")):
     return rows
 
 
+SWEEP_LINEAR = """
+bicycle = "benchmark"
+task = "linear"
+[vary.c]
+from = -0.05
+to = 0.25
+steps = 100
+[vary.head_angle]
+from = 55.0
+to = 90.0
+steps = {steps}
+[speeds]
+from = 0.0
+to = 10.0
+step = 0.1
+"""
+SWEEP_RIDE = """
+bicycle = "benchmark"
+task = "ride"
+[vary.c]
+from = 0.02
+to = 0.2
+steps = 40
+[vary.mB]
+from = 60.0
+to = 110.0
+steps = {steps}
+[ride]
+seconds = 10.0
+speed = 4.0
+rider = "balance"
+push = 80.0
+push_at = 2.0
+"""
+
+
+def sweep_benchmark(linear=10_000, rides=1_000, runs=(("serial", 1), ("processes", 2),
+                                                      ("dask", 2))):
+    """Seconds for the issue's two sweeps (a 100 x 100 linear grid over
+    0-10 m/s at 0.1 m/s; 1,000 ten-second rides with the balance rider and
+    a push) on each (backend, workers): rows (task, count, backend,
+    workers, seconds)."""
+    import tempfile
+
+    from bikesim.sweep import runner
+    from bikesim.sweep.spec import load
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        for task, text, count, per in (("linear", SWEEP_LINEAR, linear, 100),
+                                       ("ride", SWEEP_RIDE, rides, 40)):
+            spec_file = pathlib.Path(d) / f"{task}.toml"
+            spec_file.write_text(text.format(steps=max(1, count // per)))
+            spec = load(spec_file)
+            for backend, workers in runs:
+                out = pathlib.Path(d) / f"{task}-{backend}-{workers}.csv"
+                t0 = time.perf_counter()
+                runner.run(spec, out, workers=workers, backend=backend)
+                rows.append((task, spec.count(), backend, workers, time.perf_counter() - t0))
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0,
@@ -446,6 +507,9 @@ def main(argv=None):
     ap.add_argument("--gym", action="store_true",
                     help="only the Gymnasium vector environments' steps per second "
                     "for N = 1, 64, 1024 (ab4 and rk4)")
+    ap.add_argument("--sweep", action="store_true",
+                    help="only the sweeps: 10,000 bicycles' linear stability and 1,000 "
+                    "ten-second rides, serial and on 2 workers (processes, Dask)")
     ap.add_argument("--soak", type=float, metavar="SECONDS",
                     help="only ride the figure eight with the path rider and a CSV "
                     "log this long (simulated s), reporting memory as it goes")
@@ -473,6 +537,13 @@ def main(argv=None):
               f"best of {args.repeats}, {numba_threads()} threads):")
         for env_id, n, integrator, rate in gym_benchmark(repeats=args.repeats):
             print(f"  {env_id:24s} {integrator} N = {n:4d}: {rate:10,.0f}")
+        return 0
+    if args.sweep:
+        print("sweeps (wall time from start to the results written, workers included):")
+        for task, count, backend, workers, seconds in sweep_benchmark():
+            print(f"  {task:6s} {count:6,d} bicycles, {backend:9s} {workers} worker"
+                  f"{'s' if workers > 1 else ' '}: {seconds:7.1f} s "
+                  f"({count / seconds:8,.0f} bicycles/s)", flush=True)
         return 0
     if args.soak:
         print(f"soak: {args.soak:g} s on the figure eight, path rider, CSV log at 100 Hz")

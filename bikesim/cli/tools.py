@@ -62,6 +62,7 @@ def cmd_bench(args) -> int:
                   + (["--accuracy"] if args.accuracy else [])
                   + (["--ops"] if args.ops else [])
                   + (["--gym"] if args.gym else [])
+                  + (["--sweep"] if args.sweep else [])
                   + (["--soak", str(args.soak)] if args.soak else []))
 
 
@@ -89,6 +90,9 @@ def register(sub, common) -> None:
     b.add_argument("--gym", action="store_true", help="only the Gymnasium vector "
                    "environments' steps per second for N = 1, 64, 1024 (needs the gym "
                    "extra)")
+    b.add_argument("--sweep", action="store_true", help="only the sweeps: 10,000 "
+                   "bicycles' linear stability and 1,000 ten-second rides, serial and on "
+                   "2 workers (processes, Dask; needs the sweep extra)")
     b.add_argument("--soak", type=number(0.0, 86400.0, lo_open=True, unit="s"),
                    metavar="SECONDS", help="only a soak: the path rider on the figure "
                    "eight with a CSV log this long, memory reported as it goes")

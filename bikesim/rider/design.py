@@ -226,14 +226,16 @@ def _write_cached(file: pathlib.Path, gains: "Gains") -> None:
         pass
 
 
-def design(model, tuning: Tuning, matrices=None, path=True) -> Gains:
+def design(model, tuning: Tuning, matrices=None, path=True, keep=True) -> Gains:
     """The gain tables for a model (its own linearisation, unless the
     canonical matrices are given: to check against the closed form).
     path=False leaves the path-following tables zero: half the design's
-    time, which a balance or heading rider (the assists) need not wait for."""
+    time, which a balance or heading rider (the assists) need not wait for.
+    keep=False neither looks in nor adds to the caches (a sweep's thousands
+    of bicycles, each designed once, would only fill them)."""
     b = model.params.bicycle
     key = None
-    if matrices is None:
+    if matrices is None and keep:
         key = hashlib.sha256(model.par.tobytes() + repr(astuple(tuning)).encode()
                              + bytes([path]) + _code_digest()).hexdigest()
         if key in _CACHE:
@@ -242,6 +244,7 @@ def design(model, tuning: Tuning, matrices=None, path=True) -> Gains:
         if cached is not None:
             _CACHE[key] = cached
             return cached
+    if matrices is None:
         matrices = canonical_matrices(model)
     speeds = np.arange(tuning.min_speed, tuning.max_speed + tuning.speed_step / 2,
                        tuning.speed_step)

@@ -28,11 +28,13 @@ class RiderError(ValueError):
 
 class Rider:
     def __init__(self, model, mode: str, tuning: Tuning | None = None, path=None,
-                 speed: float | None = None, heading: float | None = None):
+                 speed: float | None = None, heading: float | None = None,
+                 keep_design: bool = True):
         """mode: balance, heading or path (then ``path``, a
         bikesim.world.path.Path); speed: the speed to hold (m/s; None: do
         not hold one); heading: the heading to hold when no target comes
-        (rad; None: the heading at the start)."""
+        (rad; None: the heading at the start); keep_design: look for the
+        gains in the caches and add them (design.design's keep)."""
         if mode not in MODES:
             raise RiderError(f"rider {mode!r}: expected one of {', '.join(MODES)}")
         if mode == "path" and path is None:
@@ -42,6 +44,7 @@ class Rider:
         self.path = path if mode == "path" else None
         self.speed = speed
         self.heading = heading
+        self.keep_design = keep_design
         self.finished = False
         self.extras = (("path_error", "path_progress") if self.path is not None else ()) \
             + ("target_lean", "target_speed")
@@ -56,7 +59,8 @@ class Rider:
         """(Re)design the gains for this model (a parameter changed)."""
         t = self.tuning
         try:
-            g = self.gains = design(model, t, path=self.path is not None)
+            g = self.gains = design(model, t, path=self.path is not None,
+                                    keep=self.keep_design)
         except DesignError as e:
             raise RiderError(str(e)) from None
         w, c, lam, grav, rR = g.bicycle

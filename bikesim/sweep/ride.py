@@ -1,0 +1,109 @@
+"""The ride task: one nonlinear run per bicycle, through the same engine,
+rider and fall checks as ``bikesim run``, headless and as fast as it goes.
+
+Figures (SI: s, rad, m):
+
+* ``fell``: True if the run ended in a fall (or a failed solve), with
+  ``fall_time`` and ``fall_reason`` (empty otherwise);
+* ``max_lean``, ``max_steer``: the largest |lean| and |steer| of the run;
+* ``rms_path_error``, ``max_path_error``: the path rider's lateral error
+  (empty without a path);
+* ``distance``: how far the rear contact point travelled.
+
+The rider's gains are designed for each bicycle (its own linearisation),
+on a speed table from 1 m/s below the ride's speed to 2 m/s above it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+FIGURES = ("fell", "fall_time", "fall_reason", "max_lean", "max_steer",
+           "rms_path_error", "max_path_error", "distance")
+
+
+class _Figures:
+    """A listener: the run's extremes and path errors."""
+
+    def __init__(self):
+        self.max_lean = self.max_steer = self.distance = 0.0
+        self.sum2 = self.max_error = 0.0
+        self.count = 0
+        self.last = None
+
+    def on_batch(self, batch):
+        from bikesim.physics import core
+        s = batch.states
+        if not len(s):
+            return
+        self.max_lean = max(self.max_lean, float(np.abs(s[:, core.LEAN]).max()))
+        self.max_steer = max(self.max_steer, float(np.abs(s[:, core.STEER]).max()))
+        xy = s[:, [core.X, core.Y]]
+        if self.last is not None:
+            xy = np.vstack([self.last, xy])
+        self.distance += float(np.hypot(*np.diff(xy, axis=0).T).sum())
+        self.last = xy[-1]
+        e = batch.extras.get("path_error")
+        if e is not None and len(e):
+            self.max_error = max(self.max_error, float(np.abs(e).max()))
+            self.sum2 += float((e * e).sum())
+            self.count += len(e)
+
+    def on_event(self, event):
+        pass
+
+    def close(self):
+        pass
+
+
+class Rides:
+    """Rides bicycles of one spec (what a worker sets up once)."""
+
+    def __init__(self, ride):
+        from bikesim.loop import config
+        from bikesim.loop.engine import ZeroSource
+        from bikesim.loop.trace import Trace
+        from bikesim.world import path as world_path
+        self.ride = ride
+        sets = ["events.on_fall=stop", "run.realtime=false"]
+        self.source = ZeroSource(ride.push, ride.push_at, ride.push_duration)
+        self.path = world_path.load(ride.path) if ride.rider == "path" else None
+        if ride.trace:
+            self.source = Trace.load(ride.trace)
+            sets = list(self.source.settings) + sets
+        if self.path is not None:
+            x, y, heading = self.path.start
+            sets += [f"initial.x={x!r}", f"initial.y={y!r}", f"initial.heading={heading!r}"]
+        sets.append(f"initial.speed={ride.speed!r}")
+        self.cfg = config.load(sets=sets)
+
+    def run(self, params) -> dict:
+        from bikesim.loop.engine import Engine
+        from bikesim.physics.model import Model
+        from bikesim.rider.design import Tuning
+        from bikesim.rider.rider import Rider
+        ride = self.ride
+        model = Model(params, self.cfg["physics"]["integrator"])
+        rider = None
+        if ride.rider != "none":
+            tuning = dataclasses.replace(
+                Tuning.from_config(self.cfg["rider"]),
+                min_speed=max(0.5, ride.speed - 1.0), max_speed=max(1.5, ride.speed + 2.0))
+            rider = Rider(model, ride.rider, tuning, self.path, speed=ride.speed,
+                          keep_design=False)
+        figures = _Figures()
+        engine = Engine(model, self.cfg, self.source, [figures], rider=rider)
+        result = engine.run(ride.seconds, realtime=False)
+        fall = next((e for e in result.events if e.kind in ("fall", "solve_failed")), None)
+        path = rider is not None and rider.path is not None and figures.count
+        return dict(
+            fell=fall is not None,
+            fall_time=fall.time if fall else None,
+            fall_reason=fall.message if fall else None,
+            max_lean=figures.max_lean, max_steer=figures.max_steer,
+            rms_path_error=math.sqrt(figures.sum2 / figures.count) if path else None,
+            max_path_error=figures.max_error if path else None,
+            distance=figures.distance)
