@@ -230,3 +230,37 @@ def test_the_commands_own_mistakes_are_named(tmp_path, capsys):
     assert "--resume" in capsys.readouterr().err
     assert main(["sweep", "no_such_sweep", "--out", str(out)]) == 2
     assert "trail_vs_head_angle" in capsys.readouterr().err
+
+
+def test_ctrl_c_at_a_terminal_keeps_the_rows_quietly_and_resume_finishes(tmp_path):
+    """Ctrl-C reaches the whole process group, workers included: the
+    command keeps what finished, exits 130 without a traceback from any
+    process, and --resume writes what an uninterrupted sweep writes."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    spec = write(tmp_path, SMALL.format(c=60, h=40))       # 2,400 bicycles
+    out = tmp_path / "r.csv"
+    cmd = [sys.executable, "-m", "bikesim", "sweep", str(spec), "--out", str(out),
+           "--workers", "2", "--no-progress"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    journal = runner.journal_path(out)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (
+            journal.exists() and journal.read_text().count("\n") >= 3):
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted (Ctrl-C)" in stdout
+    kept = len(runner.read_results(out)["c"])
+    assert 0 < kept < 2400
+    r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"{2400 - kept:,} of them now" in r.stdout
+    whole = tmp_path / "whole.csv"
+    runner.run(sweep_spec.load(spec), whole, workers=1)
+    assert out.read_bytes() == whole.read_bytes()

@@ -130,8 +130,9 @@ def cmd_sweep(args) -> int:
     finally:
         if bar:
             bar.close()
-    rate = result["rows"] / result["seconds"] if result["seconds"] > 0 else math.inf
-    print(f"{result['rows']:,} rows in {out} ({result['seconds']:.1f} s, {rate:,.0f} "
+    rate = result["ran"] / result["seconds"] if result["seconds"] > 0 else math.inf
+    resumed = f"{result['ran']:,} of them now, " if result["ran"] != result["rows"] else ""
+    print(f"{result['rows']:,} rows in {out} ({resumed}{result['seconds']:.1f} s, {rate:,.0f} "
           f"bicycles/s, {result['backend']}, {result['workers']} worker"
           f"{'s' if result['workers'] != 1 else ''})")
     for line in _summary(spec, out):

@@ -20,13 +20,13 @@ interrupted sweep writes the rows it has and keeps the journal, and
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import pathlib
+import signal
 import time
-
-import numpy as np
 
 from bikesim.physics.parameters import ParameterError
 from bikesim.sweep import linear as linear_task
@@ -234,9 +234,27 @@ def run(spec: Spec, results, workers=None, backend="dask", scheduler=None, resum
             write_results(spec, results, done)
         if not interrupted and len(done) == spec.count():
             journal_path(results).unlink(missing_ok=True)
-    return {"rows": len(done), "seconds": time.perf_counter() - t0,
+    return {"rows": len(done), "ran": len(done) - (spec.count() - len(todo)),
+            "seconds": time.perf_counter() - t0,
             "workers": workers if backend != "serial" else 1, "backend": backend,
             "interrupted": interrupted}
+
+
+@contextlib.contextmanager
+def _workers_ignore_ctrl_c():
+    """Worker processes started in here ignore SIGINT (a spawned Python
+    keeps an ignored SIGINT ignored): Ctrl-C at a terminal reaches the
+    whole process group, and this process, not each worker, is the one to
+    stop the sweep, keep its rows and shut the workers down."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:             # not the main thread: nothing to arrange
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _run_processes(spec, chunks, points, workers, take):
@@ -245,7 +263,8 @@ def _run_processes(spec, chunks, points, workers, take):
     # spawned, not forked: a fork of a process with numba's threads running
     # may hang
     with cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(evaluate_chunk, spec, c, points[c]) for c in chunks]
+        with _workers_ignore_ctrl_c():        # the pool starts its workers at submit
+            futures = [pool.submit(evaluate_chunk, spec, c, points[c]) for c in chunks]
         try:
             for f in cf.as_completed(futures):
                 take(f.result())
@@ -270,8 +289,10 @@ def _run_dask(spec, chunks, points, workers, scheduler, take):
                 raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answered "
                                  f"({e})") from None
         else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40)
+            with _workers_ignore_ctrl_c():
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=None,
+                                       silence_logs=40)
             client = Client(cluster)
         try:
             futures = [client.submit(evaluate_chunk, spec, c, points[c], pure=False)
@@ -288,8 +309,3 @@ def _run_dask(spec, chunks, points, workers, scheduler, take):
         if cluster is not None:
             cluster.close()
 
-
-def bounds(values) -> tuple:
-    """(min, max) of the finite values (None when none)."""
-    v = np.array([x for x in values if isinstance(x, (int, float)) and x == x], dtype=float)
-    return (float(v.min()), float(v.max())) if len(v) else (None, None)
