@@ -264,3 +264,20 @@ def test_ctrl_c_at_a_terminal_keeps_the_rows_quietly_and_resume_finishes(tmp_pat
     whole = tmp_path / "whole.csv"
     runner.run(sweep_spec.load(spec), whole, workers=1)
     assert out.read_bytes() == whole.read_bytes()
+
+
+def test_a_sweep_runs_on_an_existing_dask_cluster_by_its_address(tmp_path, capsys):
+    from dask.distributed import LocalCluster
+    spec = write(tmp_path, SMALL.format(c=5, h=4))
+    out, serial = tmp_path / "r.csv", tmp_path / "serial.csv"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        assert main(["sweep", str(spec), "--out", str(out), "--no-progress",
+                     "--scheduler", cluster.scheduler_address]) == 0
+    said = capsys.readouterr().out
+    assert f"on {cluster.scheduler_address}" in said and "dask" in said
+    runner.run(sweep_spec.load(spec), serial, workers=1)
+    assert out.read_bytes() == serial.read_bytes()
+    assert main(["sweep", str(spec), "--out", str(out), "--scheduler",
+                 "tcp://127.0.0.1:9"]) == 2
+    assert "no Dask scheduler answered" in capsys.readouterr().err
