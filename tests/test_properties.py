@@ -284,7 +284,8 @@ def test_any_device_profile_is_loaded_or_refused_naming_file_and_key(text):
 def _number_options():
     parser = build_parser()
     subs = next(a for a in parser._actions if a.dest == "command").choices
-    needs = {"run": ["t.csv", "--out", "o.csv"], "snapshot": ["--out", "s.png"]}
+    needs = {"run": ["t.csv", "--out", "o.csv"], "snapshot": ["--out", "s.png"],
+             "sweep": ["s.toml", "--out", "r.csv"]}
     for name, sub in subs.items():
         for action in sub._actions:
             if getattr(action.type, "__name__", "") == "number":

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
-import time
 
 from bikesim import files
 from bikesim.cli.common import UserError, interrupted_code, interrupted_name, number, output
@@ -12,33 +10,6 @@ from bikesim.cli.common import UserError, interrupted_code, interrupted_name, nu
 RESULT_SUFFIXES = (".csv", ".parquet")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 DEFAULT_BACKEND = "processes"     # measured faster here than a LocalCluster (README)
-
-
-class _Bar:
-    """Bicycles done of the total, the rate and what is left (stderr)."""
-
-    def __init__(self, stream=None, interval=0.25, width=28):
-        self.stream = stream or sys.stderr
-        self.interval, self.width = interval, width
-        self._last, self._shown = -1e9, False
-
-    def __call__(self, done, total, wall):
-        now = time.monotonic()
-        if now - self._last < self.interval and done < total:
-            return
-        self._last = now
-        rate = done / wall if wall > 0 else 0.0
-        eta = (total - done) / rate if rate > 0 else math.inf
-        bar = "#" * int(self.width * done / max(total, 1))
-        self.stream.write(f"\r[{bar:<{self.width}}] {done:>9,} / {total:,} bicycles  "
-                          f"{rate:8,.0f}/s  ETA {eta:6.0f} s ")
-        self.stream.flush()
-        self._shown = True
-
-    def close(self):
-        if self._shown:
-            self.stream.write("\n")
-            self.stream.flush()
 
 
 def _summary(spec, rows_file) -> list:
@@ -56,8 +27,9 @@ def _summary(spec, rows_file) -> list:
         if widths:
             w, i = max(widths)
             at = ", ".join(f"{name} = {t[name][i]:.4g}" for name in spec.names)
+            beyond = " and beyond" if t["stable_at_top"][i] else ""
             lines.append(f"widest band: {w:.3f} m/s ({t['self_stable_min'][i]:.3f} to "
-                         f"{t['self_stable_max'][i]:.3f}) at {at}")
+                         f"{t['self_stable_max'][i]:.3f}{beyond}) at {at}")
     else:
         fell = sum(1 for f in t["fell"] if f)
         lines.append(f"fell: {fell:,} of {n:,} rides")
@@ -112,13 +84,16 @@ def cmd_sweep(args) -> int:
         from bikesim.cli.common import say
         from bikesim.physics import jit
         jit.prepare(say)
-    bar = _Bar() if args.progress else None
+    from bikesim.loop.progress import Progress
+    progress = Progress() if args.progress else None
+    bar = (lambda done, total, wall: progress.count(done, total, wall, "bicycles")) \
+        if progress else None
     try:
         result = runner.run(spec, out, workers=workers, backend=backend,
                             scheduler=args.scheduler, resume=args.resume, progress=bar)
     except KeyboardInterrupt as e:
-        if bar:
-            bar.close()
+        if progress:
+            progress.close()
         done = len(runner.read_journal(spec, out)) if journal.exists() else 0
         print(f"\ninterrupted ({interrupted_name(e)}): {done:,} of {spec.count():,} "
               f"bicycles done, in {out}; `--resume` goes on from there")
@@ -128,8 +103,8 @@ def cmd_sweep(args) -> int:
     except OSError as e:
         raise UserError(files.write_error(e.filename or str(out), "results", e)) from None
     finally:
-        if bar:
-            bar.close()
+        if progress:
+            progress.close()
     rate = result["ran"] / result["seconds"] if result["seconds"] > 0 else math.inf
     resumed = f"{result['ran']:,} of them now, " if result["ran"] != result["rows"] else ""
     print(f"{result['rows']:,} rows in {out} ({resumed}{result['seconds']:.1f} s, {rate:,.0f} "

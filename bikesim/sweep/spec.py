@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bikesim.files import read_text
+from bikesim.files import read_text, toml_number, toml_table
 from bikesim.physics import bicycles
 from bikesim.physics.parameters import BENCHMARK_NAMES, ModelParameters, ParameterError
 from bikesim.resources import config_file
@@ -160,21 +160,11 @@ def _known(name: str) -> bool:
 
 
 def _number(file, key, value, lo=-math.inf, hi=math.inf, integer=False):
-    ok = isinstance(value, int) if integer else isinstance(value, (int, float))
-    if isinstance(value, bool) or not ok or not math.isfinite(value) or not lo <= value <= hi:
-        what = "a whole number" if integer else "a finite number"
-        raise SpecError(f"{file}: {key} = {value!r}: expected {what} from {lo:g} to {hi:g}")
-    return value
+    return toml_number(file, key, value, lo, hi, error=SpecError, integer=integer)
 
 
 def _table(file, key, value, allowed):
-    if not isinstance(value, dict):
-        raise SpecError(f"{file}: {key} must be a table ([{key}])")
-    for k in value:
-        if k not in allowed:
-            raise SpecError(f"{file}: unknown key {key}.{k}: expected "
-                            f"{', '.join(allowed)}")
-    return value
+    return toml_table(file, key, value, allowed, SpecError)
 
 
 def resolve(name_or_path) -> pathlib.Path:

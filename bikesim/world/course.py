@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bikesim.files import read_text
+from bikesim.files import read_text, toml_number, toml_table
 from bikesim.resources import config_file, named
 from bikesim.world import path as world_path
 
@@ -120,23 +120,11 @@ def names() -> list[str]:
 
 
 def _number(file, key, value, low, high, unit):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value):
-        raise CourseError(f"{file}: {key} = {value!r}: expected a number of {unit}")
-    if not low <= value <= high:
-        raise CourseError(f"{file}: {key} = {value:g} {unit}: out of range: expected "
-                          f"{low:g} to {high:g}")
-    return float(value)
+    return float(toml_number(file, key, value, low, high, unit, CourseError))
 
 
 def _table(file, key, value, allowed):
-    if not isinstance(value, dict):
-        raise CourseError(f"{file}: {key} = {value!r}: expected a table [{key}]")
-    for k in value:
-        if k not in allowed:
-            raise CourseError(f"{file}: unknown key {key}.{k}: expected "
-                              f"{', '.join(allowed)}")
-    return value
+    return toml_table(file, key, value, allowed, CourseError)
 
 
 def _tables(file, key, value, allowed):
