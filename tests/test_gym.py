@@ -226,3 +226,22 @@ def test_the_example_search_climbs_from_falling():
     # weave speed it falls; the search finds gains that stay up
     assert float(lines[0].split("incumbent ")[1].split(")")[0]) < 0.6
     assert scores[-1] > 0.95 and best[0] < 0        # steer into the lean
+
+
+def _road_pixels(frame):
+    """Pixels of the road's grey (render/meshes.py ROAD, lit): the grass is
+    green, the sky blue."""
+    f = frame.astype(int)
+    grey = (np.abs(f[..., 0] - f[..., 2]) < 16) & (np.abs(f[..., 1] - f[..., 2]) < 16)
+    return int((grey & (f[..., 0] > 50) & (f[..., 0] < 130)).sum())
+
+
+def test_pathfollow_frames_draw_each_bicycles_path_as_a_road():
+    vec = gym.make_vec("bikesim/PathFollow-v0", num_envs=2, render_mode="rgb_array")
+    vec.reset(seed=0)
+    a, b = vec.render()
+    assert _road_pixels(a) > 5000 and _road_pixels(b) > 5000
+    assert (a != b).any()                      # two paths, not one drawn twice
+    env = gym.make("bikesim/Balance-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    assert _road_pixels(env.render()) < 500    # no path to follow: no road

@@ -29,17 +29,28 @@ class _View:
         self.off = Offscreen(params, size)
         self.mode, self.fps, self.size = mode, fps, size
         self.clock = None
+        self._roads = {}          # bicycle -> (episode, its road's drawing, course)
 
-    def frame(self, y):
+    def frame(self, y, task=None, i=0):
+        """The picture of state y; with a task whose bicycles ride paths
+        (PathFollow), bicycle i's path drawn as a road."""
         # current again: a window's own EGL (SDL's offscreen and Wayland
         # drivers) may have taken over since the last frame
         self.off.ctx.__enter__()
+        course_of = getattr(task, "course", None)
+        if course_of is not None:
+            r = self.off.renderer
+            drawn = self._roads.get(i)
+            if drawn is None or drawn[0] != task.episodes[i]:      # a new episode's path
+                r.set_course(course_of(i))
+                drawn = self._roads[i] = (task.episodes[i], r.world_vao, r.course)
+            r.world_vao, r.course = drawn[1], drawn[2]
         return self.off.image(y, dt=1.0 / self.fps)
 
-    def show(self, y):
+    def show(self, y, task=None):
         global _WINDOW
         import pygame
-        img = self.frame(y)
+        img = self.frame(y, task)
         if _WINDOW is None:
             try:
                 pygame.display.init()
@@ -119,8 +130,8 @@ class BikeEnv(gym.Env):
         if self._view is None:
             self._view = _View(self.task.params, self.render_mode, self.metadata["render_fps"])
         if self.render_mode == "rgb_array":
-            return self._view.frame(self.state)
-        self._view.show(self.state)
+            return self._view.frame(self.state, self.task)
+        self._view.show(self.state, self.task)
         return None
 
     def close(self):

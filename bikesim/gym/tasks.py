@@ -137,6 +137,7 @@ class Balance:
         self.status = np.zeros(self.n, dtype=np.int64)
         self.normals = np.zeros((self.n, 2))
         self.fell = np.zeros(self.n, dtype=bool)
+        self.episodes = np.zeros(self.n, dtype=np.int64)     # started, per bicycle
 
     # --- spaces (bounds; the environments wrap them in gymnasium Boxes)
     @property
@@ -167,6 +168,7 @@ class Balance:
         self.u0[i, core.IN_SPEED] = v
         self.steps[i] = 0
         self.fell[i] = False
+        self.episodes[i] += 1
 
     def _push_schedule(self, rng):
         """The lateral force (N) of each control step of an episode."""
@@ -301,6 +303,18 @@ class PathFollow(Balance):
         self.errors = np.zeros((self.n, 2))
         self.preview = np.zeros((self.n, self.n_preview, 2))
         self._length = length
+
+    def course(self, i):
+        """Bicycle i's path as a course to draw: a road 2 m wide, whose
+        edges are where the reward reaches zero (1 m off the path)."""
+        from bikesim.world.course import Course
+        from bikesim.world.path import Path
+        x, y, th = self.path_x[i], self.path_y[i], self.path_heading[i]
+        s = np.arange(len(x)) * self.DS
+        road = Path(s, x.copy(), y.copy(), th.copy(), np.gradient(th, self.DS), False,
+                    "random path")
+        return Course("PathFollow", None, "a random path", float(self.speed[i]), "farthest",
+                      road, 2.0, road.length)
 
     def reset_one(self, i, rng):
         v = float(rng.uniform(*self.speed_range))

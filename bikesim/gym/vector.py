@@ -86,7 +86,7 @@ class BikeVectorEnv(VectorEnv):
         frames = []
         for i, camera in enumerate(cameras):      # one context, a camera each
             view.off.camera = camera
-            frames.append(view.frame(self.task.ys[i]))
+            frames.append(view.frame(self.task.ys[i], self.task, i))
         return tuple(frames)
 
     def close_extras(self, **kwargs):
