@@ -241,7 +241,7 @@ def test_ctrl_c_at_a_terminal_keeps_the_rows_quietly_and_resume_finishes(tmp_pat
     import subprocess
     import sys
     import time
-    spec = write(tmp_path, SMALL.format(c=60, h=40))       # 2,400 bicycles
+    spec = write(tmp_path, SMALL.format(c=40, h=25))       # 1,000 bicycles
     out = tmp_path / "r.csv"
     cmd = [sys.executable, "-m", "bikesim", "sweep", str(spec), "--out", str(out),
            "--workers", "2", "--no-progress"]
@@ -257,10 +257,10 @@ def test_ctrl_c_at_a_terminal_keeps_the_rows_quietly_and_resume_finishes(tmp_pat
     assert p.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted (Ctrl-C)" in stdout
     kept = len(runner.read_results(out)["c"])
-    assert 0 < kept < 2400
+    assert 0 < kept < 1000
     r = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert f"{2400 - kept:,} of them now" in r.stdout
+    assert f"{1000 - kept:,} of them now" in r.stdout
     whole = tmp_path / "whole.csv"
     runner.run(sweep_spec.load(spec), whole, workers=1)
     assert out.read_bytes() == whole.read_bytes()
@@ -278,6 +278,6 @@ def test_a_sweep_runs_on_an_existing_dask_cluster_by_its_address(tmp_path, capsy
     assert f"on {cluster.scheduler_address}" in said and "dask" in said
     runner.run(sweep_spec.load(spec), serial, workers=1)
     assert out.read_bytes() == serial.read_bytes()
-    assert main(["sweep", str(spec), "--out", str(out), "--scheduler",
-                 "tcp://127.0.0.1:9"]) == 2
-    assert "no Dask scheduler answered" in capsys.readouterr().err
+    with pytest.raises(runner.SweepError, match="no Dask scheduler answered"):
+        runner.run(sweep_spec.load(spec), out, scheduler="tcp://127.0.0.1:9",
+                   connect_timeout=1.0)

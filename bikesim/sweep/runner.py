@@ -190,9 +190,10 @@ def read_results(path) -> dict:
 
 # --- running
 def run(spec: Spec, results, workers=None, backend="dask", scheduler=None, resume=False,
-        progress=None, say=print) -> dict:
-    """Run the sweep (or what is left of it) and write the results.
-    Returns {"rows", "seconds", "workers", "backend", "interrupted"}."""
+        progress=None, connect_timeout=10.0) -> dict:
+    """Run the sweep (or what is left of it) and write the results;
+    connect_timeout: s to wait for a scheduler's answer. Returns {"rows",
+    "ran" (this time), "seconds", "workers", "backend", "interrupted"}."""
     if backend not in BACKENDS:
         raise SweepError(f"backend {backend!r}: expected one of {', '.join(BACKENDS)}")
     workers = workers or os.cpu_count() or 1
@@ -224,7 +225,7 @@ def run(spec: Spec, results, workers=None, backend="dask", scheduler=None, resum
         elif backend == "processes":
             _run_processes(spec, chunks, points, workers, take)
         else:
-            _run_dask(spec, chunks, points, workers, scheduler, take)
+            _run_dask(spec, chunks, points, workers, scheduler, take, connect_timeout)
     except KeyboardInterrupt:
         interrupted = True
         raise
@@ -274,7 +275,7 @@ def _run_processes(spec, chunks, points, workers, take):
             raise
 
 
-def _run_dask(spec, chunks, points, workers, scheduler, take):
+def _run_dask(spec, chunks, points, workers, scheduler, take, connect_timeout):
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -284,7 +285,7 @@ def _run_dask(spec, chunks, points, workers, scheduler, take):
     try:
         if scheduler:
             try:
-                client = Client(scheduler, timeout="10s")
+                client = Client(scheduler, timeout=f"{connect_timeout:g}s")
             except (OSError, TimeoutError) as e:
                 raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answered "
                                  f"({e})") from None
