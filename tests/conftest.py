@@ -38,3 +38,21 @@ def bare_model():
     from bikesim.physics.model import Model
     from bikesim.physics.parameters import NO_RIDER, ModelParameters
     return Model(ModelParameters(rider=NO_RIDER))
+
+
+def pytest_configure(config):
+    """Compile the model and the gym's kernels once, here, before any test
+    (and before pytest-xdist starts its workers): in a fresh clone every
+    worker and every test's subprocess would otherwise compile them at the
+    same time, each for a minute or more. Cached, this takes a second."""
+    if hasattr(config, "workerinput"):        # an xdist worker: done already
+        return
+    import numpy as np
+
+    from bikesim.gym import tasks
+    from bikesim.physics import jit
+    jit.prepare()
+    for task in (tasks.Balance, tasks.PathFollow):
+        t = task(1)
+        t.reset_one(0, np.random.default_rng(0))
+        t.act(np.zeros((1, 1)), np.ones(1, dtype=bool))

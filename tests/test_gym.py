@@ -41,7 +41,7 @@ print(frame.shape, frame.dtype, frame.std() > 10)
 def test_check_env_passes(env_id):
     env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy")
     r = subprocess.run([sys.executable, "-c", CHECK, env_id], capture_output=True,
-                       text=True, cwd=ROOT, env=env, timeout=300)
+                       text=True, cwd=ROOT, env=env, timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.strip().splitlines()[-1] == "(360, 640, 3) uint8 True"
 
@@ -211,7 +211,7 @@ def test_human_mode_shows_a_window(tmp_path):
             "env.close()")
     env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       cwd=ROOT, env=env, timeout=300)
+                       cwd=ROOT, env=env, timeout=900)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "(640, 360)"
 

@@ -22,6 +22,33 @@ from bikesim.physics import core
 MAX_UPPER_LEAN_RATE = 2.0
 
 
+@njit(**core.HOT)
+def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force, upper_aim,
+                dt, substeps, method, status, normals):
+    """One bicycle's period through the model's own compiled stepping loop
+    (core.simulate, from numba's cache: a step inlined here again would
+    cost a 40 s compile of its own), outputs at the last step."""
+    y = ys[i]
+    ul0 = y[core.UPPER_LEAN]
+    rate = (upper_aim[i] - ul0) / (dt * substeps)
+    rate = min(max(rate, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
+    for j in range(substeps):
+        for c in range(core.N_INPUT):
+            inputs[j, c] = u0[i, c]
+        inputs[j, core.IN_STEER_TORQUE] = steer_torque[i]
+        inputs[j, core.IN_LATERAL_FORCE] = force[i]
+        inputs[j, core.IN_UPPER_LEAN] = ul0 + rate * j * dt
+        inputs[j, core.IN_UPPER_LEAN_RATE] = rate
+        inputs[j, core.IN_UPPER_LEAN_ACCEL] = 0.0
+    done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps, 1)
+    if done < substeps:
+        status[i] = int(outs[done, core.OUT_STATUS])
+    else:
+        status[i] = core.STATUS_OK
+    normals[i, 0] = outs[substeps - 1, core.OUT_REAR_NORMAL]
+    normals[i, 1] = outs[substeps - 1, core.OUT_FRONT_NORMAL]
+
+
 @njit(cache=True, parallel=True)
 def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, substeps,
                    method, status, normals):
@@ -36,25 +63,11 @@ def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, sub
         if not active[i]:
             continue
         work = core.make_work()
-        out = np.zeros(core.N_OUT)
-        u = u0[i].copy()
-        u[core.IN_STEER_TORQUE] = steer_torque[i]
-        u[core.IN_LATERAL_FORCE] = force[i]
-        y = ys[i]
-        ul0 = y[core.UPPER_LEAN]
-        rate = (upper_aim[i] - ul0) / (dt * substeps)
-        rate = min(max(rate, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
-        s = core.STATUS_OK
-        for j in range(substeps):
-            u[core.IN_UPPER_LEAN] = ul0 + rate * j * dt
-            u[core.IN_UPPER_LEAN_RATE] = rate
-            u[core.IN_UPPER_LEAN_ACCEL] = 0.0
-            s = core.step(y, u, pars[i], dt, out, work, method, j == substeps - 1)
-            if s != core.STATUS_OK:
-                break
-        status[i] = s
-        normals[i, 0] = out[core.OUT_REAR_NORMAL]
-        normals[i, 1] = out[core.OUT_FRONT_NORMAL]
+        inputs = np.zeros((substeps, core.N_INPUT))
+        states = np.zeros((substeps + 1, core.N_STATE))
+        outs = np.full((substeps, core.N_OUT), np.nan)
+        _period_one(np.int64(i), work, inputs, states, outs, ys, pars, u0, steer_torque,
+                    force, upper_aim, dt, substeps, method, status, normals)
 
 
 @njit(cache=True)
