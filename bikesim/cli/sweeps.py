@@ -9,7 +9,6 @@ from bikesim.cli.common import UserError, interrupted_code, interrupted_name, nu
 
 RESULT_SUFFIXES = (".csv", ".parquet")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
-DEFAULT_BACKEND = "processes"     # measured faster here than a LocalCluster (README)
 
 
 def _summary(spec, rows_file) -> list:
@@ -66,8 +65,7 @@ def cmd_sweep(args) -> int:
     if not args.resume and journal.exists():
         raise UserError(f"{journal} is the journal of an interrupted sweep: --resume "
                         "to finish it, or remove it to start afresh")
-    backend = args.backend or ("dask" if args.scheduler else DEFAULT_BACKEND)
-    if args.scheduler and backend == "processes":
+    if args.scheduler and args.backend == "processes":
         raise UserError("--scheduler is a Dask scheduler's address: it goes with "
                         "--backend dask")
     if spec.description:
@@ -89,7 +87,7 @@ def cmd_sweep(args) -> int:
     bar = (lambda done, total, wall: progress.count(done, total, wall, "bicycles")) \
         if progress else None
     try:
-        result = runner.run(spec, out, workers=workers, backend=backend,
+        result = runner.run(spec, out, workers=workers, backend=args.backend,
                             scheduler=args.scheduler, resume=args.resume, progress=bar)
     except KeyboardInterrupt as e:
         if progress:

@@ -189,11 +189,14 @@ def read_results(path) -> dict:
 
 
 # --- running
-def run(spec: Spec, results, workers=None, backend="dask", scheduler=None, resume=False,
+def run(spec: Spec, results, workers=None, backend=None, scheduler=None, resume=False,
         progress=None, connect_timeout=10.0) -> dict:
     """Run the sweep (or what is left of it) and write the results;
-    connect_timeout: s to wait for a scheduler's answer. Returns {"rows",
+    backend: None for "dask" with a scheduler, else "processes" (measured
+    the faster here); connect_timeout: s to wait for a scheduler's answer. Returns {"rows",
     "ran" (this time), "seconds", "workers", "backend", "interrupted"}."""
+    if backend is None:
+        backend = "dask" if scheduler else "processes"
     if backend not in BACKENDS:
         raise SweepError(f"backend {backend!r}: expected one of {', '.join(BACKENDS)}")
     workers = workers or os.cpu_count() or 1

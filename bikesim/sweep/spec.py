@@ -264,8 +264,6 @@ def load(name_or_path) -> Spec:
             v = getattr(ride, k)
             if v and not pathlib.Path(v).is_absolute() and (path.parent / v).exists():
                 ride = dataclasses.replace(ride, **{k: str(path.parent / v)})
-    elif task == "ride":
-        pass                      # the defaults: 10 s at 4 m/s with the balance rider
     spec = Spec(str(path), text, str(data.get("description", "")), bicycle, task,
                 tuple(params), samples, seed, speeds, ride)
     if spec.count() > MAX_BICYCLES:
