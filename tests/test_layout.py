@@ -17,7 +17,7 @@ PACKAGE = ROOT / "bikesim"
 # rank of each layer: a module may import its own package and lower ranks
 # (equal ranks only without a cycle between the packages)
 RANKS = {
-    "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0,
+    "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0, "errors": 0,
     "physics": 1, "loop": 2, "world": 3, "rider": 3,
     "render": 4, "teach": 4, "devices": 4, "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
 }
@@ -89,7 +89,7 @@ def test_no_import_cycle_between_packages():
     assert not cycles, cycles
 
 
-@pytest.mark.parametrize("module", ["resources", "files", "jitcache"])
+@pytest.mark.parametrize("module", ["resources", "files", "jitcache", "errors"])
 def test_the_base_modules_import_nothing_of_the_project(module):
     assert _imports(PACKAGE / f"{module}.py") == set()
 

@@ -17,9 +17,10 @@ import sys
 import traceback
 
 from bikesim.cli import hardware, riding, sweeps, teaching, tools
-from bikesim.cli.common import (EXIT_BUG, EXIT_USAGE, Parser, UserError,
+from bikesim.cli.common import (EXIT_BUG, EXIT_USAGE, Parser,
                                 add_common_options, install_signal_handlers,
                                 interrupted_code, interrupted_name, join_negative_values)
+from bikesim.errors import InputError
 
 GROUPS = (riding, teaching, sweeps, hardware, tools)
 
@@ -56,7 +57,7 @@ def main(argv=None) -> int:
         args = parser.parse_args(join_negative_values(
             parser, sys.argv[1:] if argv is None else argv))
         return args.func(args)
-    except UserError as e:
+    except InputError as e:        # every reader's, in one place
         print(f"bikesim: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt as e:       # Ctrl-C, SIGTERM, SIGHUP
@@ -69,8 +70,7 @@ def main(argv=None) -> int:
         return e.code if isinstance(e.code, int) else EXIT_USAGE
     except Exception as e:
         from bikesim.jitcache import CacheUnavailable
-        from bikesim.loop.config import ConfigError
-        if isinstance(e, (CacheUnavailable, ConfigError)):   # found late, still the user's
+        if isinstance(e, CacheUnavailable):   # found late, still the user's
             print(f"bikesim: {e}", file=sys.stderr)
             return EXIT_USAGE
         traceback.print_exc()

@@ -11,14 +11,16 @@ import signal
 import sys
 
 from bikesim import files
+from bikesim.errors import InputError
 
 CAMERAS = ("chase", "first_person", "orbit", "top_down")
 MAX_SECONDS = 1e6       # s of simulated time a command may be asked to run
 EXIT_USAGE, EXIT_STOPPED, EXIT_BUG = 2, 1, 70
 
 
-class UserError(Exception):
-    """A mistake in the user's input: printed without a traceback, exit 2."""
+class UserError(InputError):
+    """A mistake in the command line itself (an option's value): the CLI's
+    own kind of ``InputError``."""
 
 
 class Terminated(KeyboardInterrupt):

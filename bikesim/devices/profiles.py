@@ -20,6 +20,7 @@ import sys
 import tomllib
 from dataclasses import dataclass, field
 
+from bikesim.errors import InputError
 from bikesim.files import read_text
 from bikesim.physics import core
 from bikesim.resources import config_file
@@ -42,7 +43,7 @@ AXIS_KEYS = ("axis", "range", "invert", "centre", "deadzone", "curve", "expo",
              "cutoff", "rest")
 
 
-class ProfileError(ValueError):
+class ProfileError(InputError):
     """A malformed profile, or one naming what the device lacks: the message
     names the file and the key."""
 

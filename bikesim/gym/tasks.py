@@ -53,12 +53,13 @@ import math
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.gym import kernel
 from bikesim.physics import bicycles, core
 from bikesim.physics.model import Model
 
 
-class TaskError(ValueError):
+class TaskError(InputError):
     """An option a task cannot take: the message names it."""
 
 

@@ -12,13 +12,14 @@ import math
 import pathlib
 import tomllib
 
+from bikesim.errors import InputError
 from bikesim.files import read_text, shown
 from bikesim.resources import config_file
 
 DEFAULT_FILE = config_file("default.toml")
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A configuration that cannot be used; the message names file and key."""
 
 

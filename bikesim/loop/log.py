@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.loop.engine import Listener
 from bikesim.physics import core
 from bikesim.physics.model import STATE_NAMES
@@ -183,7 +184,7 @@ class NpzLog(_Sampler):
                                               allow_pickle=False)
 
 
-class LogError(ValueError):
+class LogError(InputError):
     """A log that cannot be written as asked: the message names the file
     and the option or key."""
 
@@ -214,7 +215,7 @@ def open_log(path, cfg, fmt: str | None = None, extras=()):
                cfg["log"]["flush_interval"], extras)
 
 
-class LogReadError(ValueError):
+class LogReadError(InputError):
     """A log file that cannot be read back: the message names the file, and
     the line and column where it can."""
 

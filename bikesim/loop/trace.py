@@ -40,6 +40,7 @@ from array import array
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.files import number, text_lines
 from bikesim.physics import core
 
@@ -99,7 +100,7 @@ MODE_COLUMNS = {
 INTERPOLATIONS = ("linear", "hold", "cubic")
 
 
-class TraceError(ValueError):
+class TraceError(InputError):
     """A trace file that cannot be used: the message names file, line and
     column."""
 

@@ -9,6 +9,7 @@ import math
 import pathlib
 import tomllib
 
+from bikesim.errors import InputError
 from bikesim.files import read_text
 from bikesim.physics.parameters import (BENCHMARK_NAMES, NO_RIDER, Bicycle,
                                         ModelParameters, ParameterError, Rider, SteerStop)
@@ -17,7 +18,7 @@ from bikesim.resources import config_file
 BICYCLE_DIR = config_file("bicycles")
 
 
-class BicycleFileError(ValueError):
+class BicycleFileError(InputError):
     """A bicycle file that cannot be used; the message names file and key."""
 
 

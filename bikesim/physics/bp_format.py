@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pathlib
 
+from bikesim.errors import InputError
 from bikesim.files import number, read_text
 from bikesim.physics.parameters import BENCHMARK_NAMES, Bicycle
 
@@ -13,7 +14,7 @@ from bikesim.physics.parameters import BENCHMARK_NAMES, Bicycle
 FILE_NAMES = {("lam" if n == "lambda" else n): n for n in BENCHMARK_NAMES}
 
 
-class FormatError(ValueError):
+class FormatError(InputError):
     """A malformed parameter file: the message names the file and line."""
 
 

@@ -19,12 +19,14 @@ import numpy as np
 
 from generated_eom.whipple import PARAMETER_NAMES
 
+from bikesim.errors import InputError
+
 
 # after the generated ones in ModelParameters.as_array() (core.P_STEER_STOP)
 EXTRA_PARAMETER_NAMES = ("steer_stop_angle", "steer_stop_stiffness", "steer_stop_damping")
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter set that does not describe a physical bicycle."""
 
 

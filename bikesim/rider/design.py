@@ -47,10 +47,11 @@ from dataclasses import astuple, dataclass, fields
 import numpy as np
 import scipy.linalg as sla
 
+from bikesim.errors import InputError
 from bikesim.physics.linear import canonical_matrices
 
 
-class DesignError(ValueError):
+class DesignError(InputError):
     """No controller for these weights and this bicycle: the message says
     which settings to look at."""
 

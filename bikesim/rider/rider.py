@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.rider import kernel as K
 from bikesim.rider.design import DesignError, Tuning, design
 
@@ -22,7 +23,7 @@ MODES = {"balance": K.BALANCE, "heading": K.HEADING, "path": K.PATH}
 TARGET_NAMES = ("target_heading", "target_lean", "target_speed", "target_yaw_rate")
 
 
-class RiderError(ValueError):
+class RiderError(InputError):
     """A rider that cannot ride as asked: the message says why."""
 
 

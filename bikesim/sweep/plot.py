@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from bikesim.errors import InputError
+
 UNITS = {"head_angle": "deg", "lambda": "rad"}
 WORDS = {"c": "trail c", "w": "wheelbase w", "lambda": "steer axis tilt lambda",
          "head_angle": "head angle", "rR": "rear wheel radius rR",
@@ -20,7 +22,7 @@ WORDS = {"c": "trail c", "w": "wheelbase w", "lambda": "steer axis tilt lambda",
          "IRyy": "rear wheel spin inertia IRyy", "rider.mass": "upper body mass"}
 
 
-class PlotError(ValueError):
+class PlotError(InputError):
     """A map that cannot be drawn: the message says why."""
 
 

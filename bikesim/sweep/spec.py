@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.files import read_text, toml_number, toml_table
 from bikesim.physics import bicycles
 from bikesim.physics.parameters import BENCHMARK_NAMES, ModelParameters, ParameterError
@@ -59,7 +60,7 @@ SECTIONS = {"rider": ("mass", "x", "z", "Ixx", "Iyy", "Izz", "Ixz", "hip_x", "hi
             "steer_stop": ("angle", "stiffness", "damping")}
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """A sweep that cannot run: the message names the file and key."""
 
 

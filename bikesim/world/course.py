@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.files import read_text, toml_number, toml_table
 from bikesim.resources import config_file, named
 from bikesim.world import path as world_path
@@ -55,7 +56,7 @@ CONE_RADIUS = 0.14            # m at the base (render/meshes.cone)
 TREE_CLEARANCE = 2.5          # m from the road's edge to any tree or post
 
 
-class CourseError(ValueError):
+class CourseError(InputError):
     """A course that cannot be used: the message names the file and key."""
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bikesim.errors import InputError
 from bikesim.files import number, text_lines
 from bikesim.resources import config_file, named
 from bikesim.world.spline import CubicSpline
@@ -30,7 +31,7 @@ MAX_COORDINATE = 1e6
 PATH_DIR = config_file("paths")
 
 
-class PathError(ValueError):
+class PathError(InputError):
     """A path that cannot be used: the message names the file, line and
     column, or what is wrong with the points."""
 
