@@ -26,9 +26,13 @@ import pathlib
 import tempfile
 
 _PACKAGE = pathlib.Path(__file__).resolve().parent
+# the generated equations: inside the package in a wheel, beside it in a checkout
+_EOM = _PACKAGE / "_data" / "generated_eom"
+if not _EOM.is_dir():
+    _EOM = _PACKAGE.parent / "generated_eom"
 # the folders whose modules hold cached numba functions
 SOURCE_DIRS = (_PACKAGE / "physics", _PACKAGE / "loop", _PACKAGE / "cli",
-               _PACKAGE / "rider", _PACKAGE / "gym", _PACKAGE.parent / "generated_eom")
+               _PACKAGE / "rider", _PACKAGE / "gym", _EOM)
 DIGEST_FILE = "bikesim-sources.sha1"     # beside numba's index files
 
 chosen: str | None = None     # the fallback folder, when one was needed

@@ -4,7 +4,7 @@ import pathlib
 
 import pytest
 
-import generated_eom.whipple as gen
+import bikesim._data.generated_eom.whipple as gen
 from bikesim.physics import core as _core
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

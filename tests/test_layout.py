@@ -17,7 +17,8 @@ PACKAGE = ROOT / "bikesim"
 # rank of each layer: a module may import its own package and lower ranks
 # (equal ranks only without a cycle between the packages)
 RANKS = {
-    "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0, "errors": 0,
+    "generated_eom": 0, "_data": 0, "resources": 0, "files": 0, "jitcache": 0,
+    "errors": 0, "userdirs": 0,
     "physics": 1, "loop": 2, "world": 3, "rider": 3,
     "render": 4, "teach": 4, "devices": 4, "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
 }
@@ -26,7 +27,7 @@ RANKS = {
 def _unit(module: str) -> str | None:
     """The layer a dotted module name belongs to (None: the package face)."""
     parts = module.split(".")
-    if parts[0] == "generated_eom":
+    if parts[0] == "generated_eom" or parts[:3] == ["bikesim", "_data", "generated_eom"]:
         return "generated_eom"
     if parts[0] != "bikesim" or len(parts) == 1:
         return None
@@ -89,7 +90,8 @@ def test_no_import_cycle_between_packages():
     assert not cycles, cycles
 
 
-@pytest.mark.parametrize("module", ["resources", "files", "jitcache", "errors"])
+@pytest.mark.parametrize("module", ["resources", "files", "jitcache", "errors", "userdirs",
+                                    "_data/__init__"])
 def test_the_base_modules_import_nothing_of_the_project(module):
     assert _imports(PACKAGE / f"{module}.py") == set()
 
@@ -192,10 +194,16 @@ def test_a_wheel_installed_in_a_fresh_venv_renders_a_snapshot(tmp_path):
             if path.is_file():
                 rel = path.relative_to(ROOT / folder).as_posix()
                 assert f"{inside}/{rel}" in names, f"{path} not in the wheel"
+    # the equations travel inside the package: no top-level generated_eom
+    assert not [n for n in names if n.split("/")[0] == "generated_eom"]
+    for path in (ROOT / "generated_eom").glob("*.py"):
+        assert f"bikesim/_data/generated_eom/{path.name}" in names, f"{path} not in the wheel"
 
     py = _venv_with_our_dependencies(tmp_path / "venv")
+    # --force-reinstall: the venv sees this one's packages, where pip may
+    # find a bikesim of the same version (an editable install) and skip ours
     r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install",
-                        "-q", "--no-deps", "--no-index", str(wheel)],
+                        "-q", "--no-deps", "--no-index", "--force-reinstall", str(wheel)],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     where = subprocess.run(
@@ -213,6 +221,24 @@ def test_a_wheel_installed_in_a_fresh_venv_renders_a_snapshot(tmp_path):
                        env=_clean_env(), timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     _check_png(out, (320, 180))
+    # a second process loads the whole model from the wheel's numba cache,
+    # and jitcache stamped the equations' folder inside the package
+    loaded = subprocess.run(
+        [str(py), "-c", "import importlib.util, sysconfig\n"
+         "from bikesim.physics import jit\n"
+         "import bikesim._data.generated_eom.whipple as w\n"
+         "r = jit.cache_report()\n"
+         "print(importlib.util.find_spec('generated_eom') is None, len(r['cached']) == r['total'])\n"
+         "print(w.__file__); print(r['folder']); print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True, text=True, cwd=tmp_path, env=_clean_env(), timeout=300)
+    assert loaded.returncode == 0, loaded.stderr
+    flags, eom, folder, purelib = loaded.stdout.split("\n")[:4]
+    assert flags == "True True", loaded.stdout
+    assert not (pathlib.Path(purelib) / "generated_eom").exists()
+    assert pathlib.Path(eom) == pathlib.Path(purelib, "bikesim", "_data", "generated_eom",
+                                             "whipple.py")
+    assert pathlib.Path(folder).is_relative_to(pathlib.Path(purelib, "bikesim"))
+    assert (pathlib.Path(eom).parent / "__pycache__" / "bikesim-sources.sha1").is_file()
 
 
 def test_a_source_checkout_without_install_renders_a_snapshot(tmp_path):

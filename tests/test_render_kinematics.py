@@ -4,7 +4,7 @@ import pytest
 
 from bikesim.physics import core
 from bikesim.render.kinematics import NED_TO_WORLD, poses
-from generated_eom.whipple import points
+from bikesim._data.generated_eom.whipple import points
 
 
 @pytest.mark.parametrize("kw", [dict(), dict(lean=0.4, steer=-0.3, yaw=1.0, x=2, y=-1),

@@ -253,7 +253,7 @@ def rhs_operations() -> list:
     scalar code around them (core.rhs_of_trig, all four mode branches
     counted, so a bound), and for comparison the full path the outputs
     take. Rows (what, operations)."""
-    import generated_eom.whipple as whipple
+    import bikesim._data.generated_eom.whipple as whipple
     generated = operation_counts(pathlib.Path(whipple.__file__).read_text(),
                                  ("reduced", "eom", "constraint_jacobian"))
     scalar = operation_counts(inspect.getsource(core), ("rhs_of_trig",))["rhs_of_trig"][0]

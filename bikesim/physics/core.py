@@ -20,8 +20,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from generated_eom.whipple import PARAMETER_NAMES as _GENERATED_PARAMETERS
-from generated_eom.whipple import (BRAKE_SLIP_RATE, constraint_jacobian, contact,
+from bikesim._data.generated_eom.whipple import PARAMETER_NAMES as _GENERATED_PARAMETERS
+from bikesim._data.generated_eom.whipple import (BRAKE_SLIP_RATE, constraint_jacobian, contact,
                                    contact_of_trig, eom, points, potential_energy,
                                    reduced, vertical_row)
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from bikesim.physics import core
 from bikesim.physics.parameters import ModelParameters, ParameterError
-from generated_eom.whipple import reduced
+from bikesim._data.generated_eom.whipple import reduced
 
 STATE_NAMES = (
     "x", "y", "yaw", "lean", "pitch", "rear_wheel", "steer", "front_wheel",

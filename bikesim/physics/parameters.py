@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from generated_eom.whipple import PARAMETER_NAMES
+from bikesim._data.generated_eom.whipple import PARAMETER_NAMES
 
 from bikesim.errors import InputError
 

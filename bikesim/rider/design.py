@@ -47,6 +47,7 @@ from dataclasses import astuple, dataclass, fields
 import numpy as np
 import scipy.linalg as sla
 
+from bikesim import userdirs
 from bikesim.errors import InputError
 from bikesim.physics.linear import canonical_matrices
 
@@ -192,8 +193,8 @@ _SOURCES = ("rider/design.py", "physics/linear.py", "physics/model.py",
 
 
 def cache_dir() -> pathlib.Path:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return pathlib.Path(base) / "bikesim" / "gains"
+    """The gain tables' folder in the user's cache (bikesim.userdirs)."""
+    return userdirs.cache_dir() / "gains"
 
 
 @functools.cache
@@ -202,7 +203,7 @@ def _code_digest() -> bytes:
     h = hashlib.sha256()
     for name in _SOURCES:
         h.update((package / name).read_bytes())
-    from generated_eom import whipple
+    from bikesim._data.generated_eom import whipple
     h.update(pathlib.Path(whipple.__file__).read_bytes())
     return h.digest()
 
