@@ -6,7 +6,7 @@ import math
 import os
 import pathlib
 
-from bikesim import files
+from bikesim import files, userdirs
 from bikesim.cli.common import SECONDS, UserError, output
 
 
@@ -121,7 +121,8 @@ def register(sub, common) -> None:
 
     ca = sub.add_parser("calibrate", help="calibrate a device, write a profile",
                         description="Walks through centre, full left/right and the "
-                        "pedals, and writes a user profile (~/.config/bikesim/devices).")
+                        "pedals, and writes a user profile "
+                        f"({userdirs.shown(userdirs.config_dir() / 'devices')}).")
     ca.add_argument("--device", help="index or name (default: the first)")
     ca.add_argument("--steer", choices=("angle", "torque"), default="angle",
                     help="the wheel imposes the steer angle, or gives steer torque")

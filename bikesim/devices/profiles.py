@@ -14,12 +14,12 @@ recenter).
 from __future__ import annotations
 
 import math
-import os
 import pathlib
 import sys
 import tomllib
 from dataclasses import dataclass, field
 
+from bikesim import userdirs
 from bikesim.errors import InputError
 from bikesim.files import read_text
 from bikesim.physics import core
@@ -258,8 +258,8 @@ def shipped_profiles() -> list:
 
 
 def user_profile_dir() -> pathlib.Path:
-    base = os.environ.get("XDG_CONFIG_HOME") or str(pathlib.Path.home() / ".config")
-    return pathlib.Path(base) / "bikesim" / "devices"
+    """The user's device profiles, in the user's config folder (bikesim.userdirs)."""
+    return userdirs.config_dir() / "devices"
 
 
 def user_profiles() -> list:

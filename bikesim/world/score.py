@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import pathlib
 import time as _time
 
 import numpy as np
 
+from bikesim import userdirs
 from bikesim.loop.engine import Listener
 from bikesim.physics import core
 from bikesim.world.course import CONE_RADIUS, Course
@@ -231,11 +231,10 @@ def write_score(result: dict, path) -> None:
 
 
 def data_folder() -> pathlib.Path:
-    """Where a user's results are kept: $XDG_DATA_HOME/bikesim, else
-    ~/.local/share/bikesim."""
-    base = os.environ.get("XDG_DATA_HOME") or os.path.join(os.path.expanduser("~"),
-                                                            ".local", "share")
-    return pathlib.Path(base) / "bikesim"
+    """Where a user's results are kept: the user's data folder
+    (bikesim.userdirs; on Linux $XDG_DATA_HOME/bikesim, else
+    ~/.local/share/bikesim)."""
+    return userdirs.data_dir()
 
 
 def better(goal, a, b) -> bool:
