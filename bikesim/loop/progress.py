@@ -1,47 +1,115 @@
-"""A one-line progress bar for long headless runs (on stderr)."""
+"""A one-line progress bar for long headless runs (on stderr), drawn by tqdm.
+
+tqdm draws, throttles, clears and trims the line to the terminal; the
+numbers on it are the caller's: the engine measures its own wall time, and
+the rate and ETA are the average over the whole run so far (tqdm's default
+would be a smoothed rate on tqdm's own clock). Whether a bar is shown at all
+is the caller's choice (``bikesim run`` shows one on a terminal, or with
+``--progress``).
+"""
 
 from __future__ import annotations
 
+import math
 import sys
-import time
+
+from tqdm import tqdm
+
+# [####      ]  15.00 / 60.00 s      150x real time  ETA    0.3 s
+_TIME = ("[{bar:%d}] {n:8.2f} / {total:.2f} s  {speed:7.0f}x real time  "
+         "ETA {eta:6.1f} s ")
+# [####      ]     1,000 / 4,000 bicycles       250/s  ETA     12 s
+_COUNT = ("[{bar:%d}] {n:>9,} / {total:,} {unit}  {speed:8,.0f}/s  "
+          "ETA {eta:6.0f} s ")
+
+
+class _Bar(tqdm):
+    """tqdm on the caller's clock: ``wall`` (s) is the elapsed time."""
+
+    monitor_interval = 0        # no monitor thread (sweeps fork workers)
+
+    def __init__(self, *args, wall=0.0, **kwargs):
+        self.wall = wall
+        super().__init__(*args, **kwargs)
+
+    @property
+    def format_dict(self):
+        d = super().format_dict
+        n, total, wall = d["n"], d["total"] or 0, self.wall
+        speed = n / wall if wall > 0 else (math.inf if n > 0 else 0.0)
+        # when nothing is done yet the ETA is unknown (inf), as it always was
+        d.update(elapsed=wall, rate=speed, speed=speed,
+                 eta=(total - n) / speed if speed > 0 else math.inf)
+        return d
 
 
 class Progress:
+    """A progress bar of a run (simulated seconds) or a count (bicycles).
+
+    Parameters
+    ----------
+    stream : file-like, optional
+        Where the bar is written; ``sys.stderr`` by default.
+    interval : float, optional
+        The least wall time between two redraws, s (``force`` overrides).
+    width : int, optional
+        The bar's width in characters.
+    """
+
     def __init__(self, stream=None, interval=0.25, width=28):
         self.stream = stream or sys.stderr
         self.interval = interval
         self.width = width
-        self._last = -1e9
-        self._shown = False
+        self._bar = None            # made at the first update: nothing shown before
 
     def update(self, sim_time, total, wall, force=False):
-        """Simulated seconds done of total, after wall seconds."""
-        speed = sim_time / wall if wall > 0 else float("inf")
-        eta = (total - sim_time) / speed if speed > 0 else float("inf")
-        self.show(sim_time / total if total > 0 else 1.0,
-                  f"{sim_time:8.2f} / {total:.2f} s  {speed:7.0f}x real time  "
-                  f"ETA {eta:6.1f} s ", force)
+        """Show a run's progress.
+
+        Parameters
+        ----------
+        sim_time : float
+            Simulated time done, s.
+        total : float
+            Simulated time of the whole run, s.
+        wall : float
+            Wall time since the run began, s; the speed (times real time)
+            and the ETA (s) are the averages over it.
+        force : bool, optional
+            Redraw even within ``interval`` of the last redraw.
+        """
+        self._show(_TIME, sim_time, total, wall, force, unit="s")
 
     def count(self, done, total, wall, unit="items"):
-        """done of total things (a sweep's bicycles) after wall seconds."""
-        rate = done / wall if wall > 0 else 0.0
-        eta = (total - done) / rate if rate > 0 else float("inf")
-        self.show(done / total if total > 0 else 1.0,
-                  f"{done:>9,} / {total:,} {unit}  {rate:8,.0f}/s  ETA {eta:6.0f} s ",
-                  done >= total)
+        """Show how many things (a sweep's bicycles) are done.
 
-    def show(self, frac, text, force=False):
-        """The bar at frac (0 to 1) and text, at most every interval s."""
-        now = time.monotonic()
-        if not force and now - self._last < self.interval:
+        Parameters
+        ----------
+        done, total : int
+            Things done, and in all.
+        wall : float
+            Wall time since the work began, s; the rate (things per s) and
+            the ETA (s) are the averages over it.
+        unit : str, optional
+            What the things are called, plural.
+        """
+        self._show(_COUNT, done, total, wall, done >= total, unit=unit)
+
+    def _show(self, layout, n, total, wall, force, unit):
+        bar = self._bar
+        if bar is None:         # the first call draws at once, with its numbers
+            self._bar = _Bar(initial=n, total=total, wall=wall, file=self.stream,
+                             mininterval=self.interval, miniters=0, ascii=" #",
+                             unit=unit, leave=True, bar_format=layout % self.width)
             return
-        self._last = now
-        bar = "#" * int(self.width * min(1.0, max(0.0, frac)))
-        self.stream.write(f"\r[{bar:<{self.width}}] {text}")
-        self.stream.flush()
-        self._shown = True
+        bar.total, bar.wall = total, wall
+        if force:
+            bar.n = n
+            bar.refresh()
+        else:
+            bar.update(n - bar.n)        # tqdm throttles to mininterval
 
     def close(self):
-        if self._shown:
-            self.stream.write("\n")
-            self.stream.flush()
+        """End the line (if a bar was shown)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
