@@ -348,6 +348,7 @@ def test_failing_shader_compile_is_a_clear_error(gl):
 def test_video_without_an_encoder_says_which_is_needed(monkeypatch, tmp_path):
     from bikesim.render import offscreen
     monkeypatch.setattr(offscreen.shutil, "which", lambda name: None)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)    # nor the video extra's
     with pytest.raises(offscreen.VideoError, match="needs ffmpeg"):
         offscreen.check_video_encoder(tmp_path / "ride.mp4")
     with pytest.raises(offscreen.VideoError, match="unknown video type"):

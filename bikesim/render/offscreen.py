@@ -27,6 +27,16 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def ffmpeg_executable() -> str | None:
+    """The ffmpeg that writes videos: the one imageio-ffmpeg ships in its
+    wheel (the video extra), else one on the PATH, else None."""
+    try:
+        import imageio_ffmpeg
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):     # not installed / no binary for here
+        return shutil.which("ffmpeg")
+
+
 def check_video_encoder(path) -> str:
     """'gif' (Pillow) or 'ffmpeg' for path's suffix; VideoError if missing."""
     suffix = pathlib.Path(path).suffix.lower()
@@ -39,10 +49,11 @@ def check_video_encoder(path) -> str:
                              "pillow)") from None
         return "gif"
     if suffix in (".mp4", ".webm", ".mkv", ".mov"):
-        if shutil.which("ffmpeg") is None:
-            raise VideoError(f"--video {path}: {suffix} video needs ffmpeg on "
-                             "the PATH (Debian/Ubuntu: apt install ffmpeg); "
-                             "or write an animated .gif (needs Pillow)")
+        if ffmpeg_executable() is None:
+            raise VideoError(f"--video {path}: {suffix} video needs ffmpeg: "
+                             "pip install 'bikesim[video]' (imageio-ffmpeg brings "
+                             "one), or an ffmpeg on the PATH (Debian/Ubuntu: apt "
+                             "install ffmpeg); or write an animated .gif (needs Pillow)")
         return "ffmpeg"
     raise VideoError(f"--video {path}: unknown video type {suffix or '(none)'}: "
                      "expected .gif, .mp4, .webm, .mkv or .mov")
@@ -193,7 +204,7 @@ class FrameWriter(Listener):
             if self._ffmpeg is None:
                 h, w = img.shape[:2]
                 self._ffmpeg = subprocess.Popen(
-                    ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo",
+                    [ffmpeg_executable(), "-loglevel", "error", "-y", "-f", "rawvideo",
                      "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{self.fps:g}",
                      "-i", "-", "-pix_fmt", "yuv420p", str(self.video)],
                     stdin=subprocess.PIPE)
