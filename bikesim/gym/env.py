@@ -78,7 +78,45 @@ class _View:
 
 
 class BikeEnv(gym.Env):
-    """One bicycle on a task of tasks.py (a batch of one)."""
+    """One bicycle on a task of tasks.py (a batch of one).
+
+    Made by ``gymnasium.make("bikesim/Balance-v0")`` or
+    ``gymnasium.make("bikesim/PathFollow-v0")`` (``BalanceEnv``,
+    ``PathFollowEnv``); the task, its spaces and rewards are in
+    ``bikesim.gym.tasks``. SI units throughout.
+
+    Parameters
+    ----------
+    render_mode : {None, "rgb_array", "human"}, optional
+        ``"rgb_array"``: ``render()`` returns an offscreen frame (EGL, no
+        display needed); ``"human"``: frames are shown in a window at real
+        time on every ``reset`` and ``step``.
+    **options
+        The task's options (``tasks.Balance`` / ``tasks.PathFollow``), e.g.
+        ``bicycle`` (a shipped name or a file), ``speed_range`` (m/s, low,
+        high), ``fall_lean`` (rad), ``max_steer_torque`` (N m),
+        ``control_rate`` and ``physics_rate`` (Hz), ``max_episode_steps``
+        (control steps), ``integrator``.
+
+    Attributes
+    ----------
+    action_space : gymnasium.spaces.Box
+        ``[steer_torque]`` (N m), with ``upper_body=True`` also the
+        upper-body lean to aim at (rad).
+    observation_space : gymnasium.spaces.Box
+        float32: lean (rad), steer (rad), lean rate and steer rate (rad/s),
+        speed (m/s); PathFollow adds the path errors and the preview points
+        (m, rad). Names and units: ``task.observation_names``,
+        ``task.observation_units``.
+    metadata : dict
+        ``render_fps`` is the control rate (Hz).
+
+    Raises
+    ------
+    bikesim.gym.tasks.TaskError
+        An unknown render mode or a task option out of range (the message
+        names it).
+    """
 
     TASK = tasks.Balance
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -99,10 +137,28 @@ class BikeEnv(gym.Env):
 
     @property
     def state(self) -> np.ndarray:
-        """The model's state vector (bikesim.physics.model.STATE_NAMES)."""
+        """The model's state vector now (``bikesim.physics.model.STATE_NAMES``;
+        m, rad, m/s and rad/s)."""
         return self.task.ys[0]
 
     def reset(self, *, seed=None, options=None):
+        """Start an episode drawn from the environment's generator.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seeds the generator (the same seed, the same episode).
+        options : dict, optional
+            Unused (Gymnasium's interface).
+
+        Returns
+        -------
+        observation : numpy.ndarray of float32
+            As ``observation_space`` (units there).
+        info : dict
+            ``time`` (s into the episode), ``speed`` (m/s), ``push`` (the
+            lateral push now, N), ``fell`` (bool).
+        """
         super().reset(seed=seed)
         self.task.reset_one(0, self.np_random)
         if self.render_mode == "human":
@@ -110,6 +166,29 @@ class BikeEnv(gym.Env):
         return self.task.observe()[0], self._info()
 
     def step(self, action):
+        """Act for one control period (1 / ``control_rate`` s).
+
+        Parameters
+        ----------
+        action : array_like
+            As ``action_space``: steer torque (N m), and with
+            ``upper_body=True`` the upper-body lean to aim at (rad); clipped
+            to the bounds.
+
+        Returns
+        -------
+        observation : numpy.ndarray of float32
+            After the period.
+        reward : float
+            The period's reward (dimensionless, 0 to 1; see tasks.py).
+        terminated : bool
+            A fall, a wheel off the ground, a failed solve (or, following a
+            path, too far off it).
+        truncated : bool
+            ``max_episode_steps`` periods done.
+        info : dict
+            As ``reset``'s.
+        """
         reward, terminated, truncated = self.task.act(np.asarray(action)[None], self._active)
         if self.render_mode == "human":
             self.render()
@@ -123,6 +202,14 @@ class BikeEnv(gym.Env):
                 "fell": bool(t.fell[0])}
 
     def render(self):
+        """The bicycle now.
+
+        Returns
+        -------
+        numpy.ndarray of uint8, shape (360, 640, 3), or None
+            The frame for ``render_mode="rgb_array"``; None for ``"human"``
+            (shown in the window) and without a render mode (with a warning).
+        """
         if self.render_mode is None:
             gym.logger.warn("render() without a render_mode: make the environment "
                             "with render_mode='rgb_array' or 'human'")
@@ -135,6 +222,7 @@ class BikeEnv(gym.Env):
         return None
 
     def close(self):
+        """Let go of the frames' drawing context (the window is hidden)."""
         if self._view is not None:
             self._view.close()
             self._view = None

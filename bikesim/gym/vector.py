@@ -23,6 +23,41 @@ from bikesim.gym import tasks
 
 
 class BikeVectorEnv(VectorEnv):
+    """N bicycles on one task, stepped together by one compiled call.
+
+    Made by ``gymnasium.make_vec("bikesim/Balance-v0", num_envs=N)`` (or
+    ``PathFollow-v0``; ``BalanceVectorEnv``, ``PathFollowVectorEnv``).
+    Bicycle i behaves bit for bit as a single environment (``BikeEnv``)
+    reset with seed ``seed + i``. SI units throughout.
+
+    Parameters
+    ----------
+    num_envs : int, optional
+        Bicycles N (at least 1).
+    render_mode : {None, "rgb_array"}, optional
+        ``"rgb_array"``: ``render()`` returns a frame per bicycle.
+    max_episode_steps : int, optional
+        Control periods an episode lasts at most (default 1000, 10 s at
+        100 Hz).
+    **options
+        The task's options, as ``BikeEnv``'s (``bicycle``, ``speed_range``
+        in m/s, ``fall_lean`` in rad, ``max_steer_torque`` in N m,
+        ``control_rate`` and ``physics_rate`` in Hz, ...).
+
+    Attributes
+    ----------
+    single_action_space, single_observation_space : gymnasium.spaces.Box
+        One bicycle's, as ``BikeEnv``'s (N m, rad; rad, rad/s, m/s).
+    action_space, observation_space : gymnasium.spaces.Box
+        Batched: a first axis of N.
+
+    Raises
+    ------
+    bikesim.gym.tasks.TaskError
+        A render mode other than None or "rgb_array", or a task option
+        out of range.
+    """
+
     TASK = tasks.Balance
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -46,6 +81,28 @@ class BikeVectorEnv(VectorEnv):
         self._views = None
 
     def reset(self, *, seed=None, options=None):
+        """Start an episode on every bicycle.
+
+        Parameters
+        ----------
+        seed : int or sequence of int, optional
+            An int seeds bicycle i with ``seed + i``; a sequence gives one
+            seed per bicycle (None in it: keep that bicycle's generator).
+        options : dict, optional
+            Unused (Gymnasium's interface).
+
+        Returns
+        -------
+        observations : numpy.ndarray of float32, shape (N, ...)
+            As ``observation_space`` (units in ``BikeEnv``).
+        info : dict
+            Empty.
+
+        Raises
+        ------
+        ValueError
+            A sequence of seeds of another length than N.
+        """
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, int):
@@ -62,6 +119,28 @@ class BikeVectorEnv(VectorEnv):
         return self.task.observe(), {}
 
     def step(self, actions):
+        """Act for one control period on every bicycle.
+
+        A bicycle whose episode ended at the previous step is reset instead
+        (its action ignored; reward 0, neither flag set): Gymnasium's
+        ``AutoresetMode.NEXT_STEP``.
+
+        Parameters
+        ----------
+        actions : array_like, shape (N, ...)
+            As ``action_space``: steer torque (N m), and with
+            ``upper_body=True`` the upper-body lean to aim at (rad).
+
+        Returns
+        -------
+        observations : numpy.ndarray of float32, shape (N, ...)
+        rewards : numpy.ndarray, shape (N,)
+            Each period's reward (dimensionless, 0 to 1).
+        terminated, truncated : numpy.ndarray of bool, shape (N,)
+            As ``BikeEnv.step``'s, per bicycle.
+        info : dict
+            Empty.
+        """
         active = ~self._needs_reset
         reward, terminated, truncated = self.task.act(actions, active)
         for i in np.flatnonzero(self._needs_reset):
@@ -73,7 +152,14 @@ class BikeVectorEnv(VectorEnv):
         return self.task.observe(), reward, terminated, truncated, {}
 
     def render(self):
-        """The frames of every bicycle (a tuple of H x W x 3 arrays)."""
+        """The frames of every bicycle.
+
+        Returns
+        -------
+        tuple of numpy.ndarray of uint8, shape (360, 640, 3), or None
+            One frame per bicycle, each from its own chase camera; None
+            without a render mode.
+        """
         if self.render_mode is None:
             return None
         if self._views is None:
@@ -90,6 +176,7 @@ class BikeVectorEnv(VectorEnv):
         return tuple(frames)
 
     def close_extras(self, **kwargs):
+        """Let go of the frames' drawing context."""
         self._views = None
 
 

@@ -28,14 +28,57 @@ class RiderError(InputError):
 
 
 class Rider:
+    """A controller that rides the bicycle: balances it, holds a heading or
+    follows a path, and holds a speed, through steer, drive and brake
+    torques, with a reaction delay and a neuromuscular lag like a person's.
+
+    The engine steps the model through :meth:`simulate` in place of the
+    model's own; what the rider applies adds to what the input source gives.
+
+    Parameters
+    ----------
+    model : bikesim.physics.model.Model
+        The bicycle the gains are designed for (see :meth:`retune`).
+    mode : {"balance", "heading", "path"}
+        ``balance``: keep the bicycle up and let it go where it goes;
+        ``heading``: steer to a heading (or to the heading, lean or yaw-rate
+        targets the source commands); ``path``: follow ``path``.
+    tuning : bikesim.rider.design.Tuning, optional
+        Weights, limits and human-like options (default ``Tuning()``).
+    path : bikesim.world.path.Path, optional
+        The path to follow; required (and only used) in ``path`` mode.
+    speed : float or None, optional
+        The forward speed to hold, m/s, with the drive and brake torques;
+        None holds none (the source's or the free speed).
+    heading : float or None, optional
+        The heading to hold when no target comes, rad (the yaw angle:
+        positive turned right of the x axis); None: the heading at the first step.
+    keep_design : bool, optional
+        Look for the gains in the in-memory and on-disk caches and add them
+        there (``design.design``'s ``keep``).
+
+    Attributes
+    ----------
+    extras : tuple of str
+        The quantities it logs beside the state, each step:
+        ``path_error`` (m, positive right of the path) and ``path_progress``
+        (m along it) on a path; ``target_lean`` (rad) and ``target_speed``
+        (m/s) always.
+    finished : bool
+        A path rider has reached the end of an open path.
+    gains : bikesim.rider.design.Gains
+        The gain tables in use.
+
+    Raises
+    ------
+    RiderError
+        An unknown mode, a path mode without a path, or gains that cannot
+        be designed for this bicycle.
+    """
+
     def __init__(self, model, mode: str, tuning: Tuning | None = None, path=None,
                  speed: float | None = None, heading: float | None = None,
                  keep_design: bool = True):
-        """mode: balance, heading or path (then ``path``, a
-        bikesim.world.path.Path); speed: the speed to hold (m/s; None: do
-        not hold one); heading: the heading to hold when no target comes
-        (rad; None: the heading at the start); keep_design: look for the
-        gains in the caches and add them (design.design's keep)."""
         if mode not in MODES:
             raise RiderError(f"rider {mode!r}: expected one of {', '.join(MODES)}")
         if mode == "path" and path is None:
@@ -57,7 +100,18 @@ class Rider:
 
     # --- gains and parameters
     def retune(self, model):
-        """(Re)design the gains for this model (a parameter changed)."""
+        """(Re)design the gains for this model (a parameter changed).
+
+        Parameters
+        ----------
+        model : bikesim.physics.model.Model
+            The bicycle with its new parameters.
+
+        Raises
+        ------
+        RiderError
+            No stabilising gains for this bicycle (the message says why).
+        """
         t = self.tuning
         try:
             g = self.gains = design(model, t, path=self.path is not None,
@@ -122,9 +176,39 @@ class Rider:
 
     # --- the engine's side
     def simulate(self, model, state, inputs, dt, targets=None, output_every=1, phase=0):
-        """(states, outputs, completed, extras) for the steps of inputs
-        (which are changed to what was applied); outputs as
-        Model.simulate's."""
+        """Run ``len(inputs)`` steps with the rider in the loop.
+
+        Parameters
+        ----------
+        model : bikesim.physics.model.Model
+            The bicycle (the one the gains were designed for).
+        state : bikesim.physics.model.State
+            The state at the start; its time ``t`` (s) moves on.
+        inputs : numpy.ndarray, shape (n, N_IN)
+            The source's inputs per step (rows of ``Inputs.as_array()``, SI:
+            N m, N, m/s); changed in place to what was applied (the
+            rider's torques added).
+        dt : float
+            Step, s.
+        targets : numpy.ndarray, shape (n, 4), optional
+            Per step: target heading (rad), lean (rad), speed (m/s) and yaw
+            rate (rad/s), NaN where none is commanded (``TARGET_NAMES``).
+        output_every : int, optional
+            Outputs at every ``output_every``-th step only (NaN elsewhere).
+        phase : int, optional
+            Steps already counted towards ``output_every``.
+
+        Returns
+        -------
+        states : numpy.ndarray, shape (n + 1, N_STATE)
+            The state at the start of each step, and the final one.
+        outputs : numpy.ndarray, shape (n, N_OUT)
+            As ``Model.simulate``'s.
+        completed : int
+            Steps completed (< n if a step failed).
+        extras : dict of str to numpy.ndarray, shape (n,)
+            The quantities named in ``extras`` (units there).
+        """
         if not self._started:
             self._start(state, dt)
         n = inputs.shape[0]
@@ -143,19 +227,58 @@ class Rider:
 
     @property
     def steer_torque(self) -> float:
-        """The steer torque it applies now (N m)."""
+        """The steer torque it applies now, N m (positive turns the handlebar
+        right, as a positive steer angle)."""
         return float(self.rs[K.S_APPLIED])
 
 
 def targets_of(source, t0, dt, n):
-    """The targets a source commands for n steps (n x 4, NaN where none)."""
+    """The targets a source commands for n steps.
+
+    Parameters
+    ----------
+    source : object
+        An input source; one with a ``targets(t0, dt, n)`` method commands
+        targets (a trace with target columns, the window's keys).
+    t0 : float
+        Time of the first step, s.
+    dt : float
+        Step, s.
+    n : int
+        Steps.
+
+    Returns
+    -------
+    numpy.ndarray of shape (n, 4), or None
+        Target heading (rad), lean (rad), speed (m/s) and yaw rate (rad/s)
+        per step, NaN where none; None when the source commands none.
+    """
     fn = getattr(source, "targets", None)
     return fn(t0, dt, n) if fn is not None else None
 
 
 def from_config(model, cfg, mode, path=None, speed=None):
-    """A rider from the [rider] section; speed: None holds the configured
-    target (\"initial\": the initial speed), a number holds that."""
+    """A rider from the configuration's ``[rider]`` section.
+
+    Parameters
+    ----------
+    model : bikesim.physics.model.Model
+        The bicycle.
+    cfg : dict
+        The whole configuration (``bikesim.loop.config.load``).
+    mode : {"balance", "heading", "path"}
+        As :class:`Rider`'s.
+    path : bikesim.world.path.Path, optional
+        The path, in ``path`` mode.
+    speed : float or None, optional
+        The speed to hold, m/s; None holds the configured
+        ``rider.target_speed`` (``"initial"``: ``initial.speed``; ``"none"``:
+        no speed held).
+
+    Returns
+    -------
+    Rider
+    """
     table = cfg["rider"]
     if speed is None:
         aim = table["target_speed"]
@@ -172,11 +295,32 @@ ASSIST_R_TORQUE = 1.0
 
 
 def assist(model, cfg, name):
-    """The controller an assist puts in the loop (None for "off"):
-    "balance" keeps the bicycle up while the rider's torque adds to it;
-    "heading" steers to the heading the keys or stick command. Gains from
-    the [rider] section, but with r_torque = ASSIST_R_TORQUE, no reaction
-    delay or lag, and no speed held (the rider pedals and brakes)."""
+    """The controller an assist puts in the loop.
+
+    ``balance`` keeps the bicycle up while the rider's torque adds to it;
+    ``heading`` steers to the heading the keys or stick command. Gains from
+    the ``[rider]`` section, but with ``r_torque = ASSIST_R_TORQUE``, no
+    reaction delay or lag, and no speed held (the rider pedals and brakes).
+
+    Parameters
+    ----------
+    model : bikesim.physics.model.Model
+        The bicycle.
+    cfg : dict
+        The whole configuration.
+    name : {"off", "balance", "heading"}
+        The assist (``ASSISTS``).
+
+    Returns
+    -------
+    Rider or None
+        None for ``"off"``.
+
+    Raises
+    ------
+    RiderError
+        An unknown assist name.
+    """
     if name not in ASSISTS:
         raise RiderError(f"assist {name!r}: expected one of {', '.join(ASSISTS)}")
     if name == "off":
