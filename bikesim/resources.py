@@ -6,8 +6,11 @@ user reads, copies and edits (the default configuration, bicycles, device
 profiles, example traces). In a source checkout and an editable install both
 are the top-level folders of the project; a wheel carries copies inside the
 package as ``bikesim/_data/assets`` and ``bikesim/_data/config``
-(``pyproject.toml`` maps them there). This module imports nothing of the
-project, so every layer may use it.
+(``pyproject.toml`` maps them there). The generated equations of motion,
+``generated_eom/``, travel the same way but as code: they are imported as
+``bikesim._data.generated_eom`` everywhere (``bikesim/_data/__init__.py``
+loads a checkout's folder under that name). This module imports nothing of
+the project, so every layer may use it.
 """
 
 from __future__ import annotations
