@@ -29,7 +29,7 @@ def test_file_then_set_override(tmp_path):
     ("[run]\ntime_scale = 50\n", "run.time_scale = 50: expected a number <= 10.0"),
     ("[events]\non_fall = 'explode'\n", "events.on_fall = 'explode': expected one of 'stop', 'reset'"),
     ("[run]\nrealtime = 'yes'\n", "run.realtime = 'yes': expected true or false"),
-    ("physics = 3\n", "physics must be a table"),
+    ("physics = 3\n", "physics = 3: expected a table"),
     ("[physics\n", "my.toml: not valid TOML"),
 ])
 def test_bad_config_file_names_file_and_key(tmp_path, text, message):

@@ -18,6 +18,7 @@ PACKAGE = ROOT / "bikesim"
 # (equal ranks only without a cycle between the packages)
 RANKS = {
     "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0, "errors": 0,
+    "schema": 0,
     "physics": 1, "loop": 2, "world": 3, "rider": 3,
     "render": 4, "teach": 4, "devices": 4, "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
 }
@@ -92,6 +93,11 @@ def test_no_import_cycle_between_packages():
 @pytest.mark.parametrize("module", ["resources", "files", "jitcache", "errors"])
 def test_the_base_modules_import_nothing_of_the_project(module):
     assert _imports(PACKAGE / f"{module}.py") == set()
+
+
+def test_the_schema_imports_only_the_files_and_errors_modules():
+    imported = {m.split(".")[1] for m in _imports(PACKAGE / "schema.py")}
+    assert imported == {"files", "errors"}
 
 
 def test_physics_and_loop_load_without_pygame_moderngl_or_glm():
