@@ -121,10 +121,13 @@ def texts(doc, default=OPTIONAL, expected="a list of names") -> Key:
     return Key("texts", doc, default=default, expected=expected)
 
 
-def table(doc, keys, default=None, **kw) -> Key:
-    """A table [name]; default {} (absent: every key's default), REQUIRED,
-    or None (absent stays absent)."""
-    return Key("table", doc, keys=keys, default={} if default is None else default, **kw)
+_EMPTY = object()
+
+
+def table(doc, keys, default=_EMPTY, **kw) -> Key:
+    """A table [name]; absent, read as an empty one (every key's default),
+    unless default is REQUIRED or OPTIONAL (absent stays absent)."""
+    return Key("table", doc, keys=keys, default={} if default is _EMPTY else default, **kw)
 
 
 def tables(doc, keys) -> Key:

@@ -17,7 +17,7 @@ def test_shipped_benchmark_file_is_the_benchmark_with_default_rider():
 
 @pytest.mark.parametrize("text, message", [
     ("[bicycle]\nw = 1.0\n", "missing c"),
-    ("[bicycle]\nwheelbase = 1.0\n", "unknown key 'wheelbase'"),
+    ("[bicycle]\nwheelbase = 1.0\n", "unknown key bicycle.wheelbase"),
     ("[bike]\n", "unknown key 'bike'"),
     ("[bicycle\n", "not valid TOML"),
     ("name = 'x'\n", "missing table \\[bicycle\\]"),

@@ -97,8 +97,8 @@ def test_too_slow_a_rate_for_the_stop_is_refused_with_what_to_do(tmp_path):
 @pytest.mark.parametrize("table, message", [
     ("[steer_stop]\nangle = 0.01\n", "steer_stop.angle = 0.01 rad: out of range"),
     ("[steer_stop]\nstiffness = -5\n", "steer_stop.stiffness = -5"),
-    ("[steer_stop]\nstop = 1\n", "[steer_stop] unknown key 'stop'"),
-    ("[steer_stop]\ndamping = \"x\"\n", "[steer_stop] damping = 'x': expected a number"),
+    ("[steer_stop]\nstop = 1\n", "unknown key steer_stop.stop"),
+    ("[steer_stop]\ndamping = \"x\"\n", "steer_stop.damping = 'x': expected a number"),
 ])
 def test_a_bad_steer_stop_in_a_bicycle_file_names_the_key(tmp_path, table, message):
     text = config_file("bicycles/benchmark.toml").read_text()

@@ -1,16 +1,15 @@
 """Bicycle files: ``config/bicycles/NAME.toml`` (see benchmark.toml).
 
-Errors name the file and the key, and say what was expected."""
+The keys are declared in ``SCHEMA`` and read by ``bikesim.schema``: errors
+name the file, the key and the line, and say what was expected."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import pathlib
-import tomllib
 
+from bikesim import schema
 from bikesim.errors import InputError
-from bikesim.files import read_text
 from bikesim.physics.parameters import (BENCHMARK_NAMES, NO_RIDER, Bicycle,
                                         ModelParameters, ParameterError, Rider, SteerStop)
 from bikesim.resources import config_file
@@ -43,21 +42,50 @@ def resolve(name_or_path: str) -> pathlib.Path:
     return p
 
 
-def _numbers(path, table_name, table, allowed):
-    out = {}
-    for key, value in table.items():
-        if key not in allowed:
-            raise BicycleFileError(
-                f"{path}: [{table_name}] unknown key {key!r}: expected one of "
-                f"{', '.join(allowed)}")
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise BicycleFileError(
-                f"{path}: [{table_name}] {key} = {value!r}: expected a number")
-        if not math.isfinite(value):
-            raise BicycleFileError(
-                f"{path}: [{table_name}] {key} = {value!r}: expected a finite number")
-        out[key] = float(value)
-    return out
+_UNITS = {"w": ("m", "wheelbase"), "c": ("m", "trail"),
+          "lambda": ("rad", "steer axis tilt from vertical"), "g": ("m/s^2", "gravity"),
+          "rR": ("m", "rear wheel radius"), "mR": ("kg", "rear wheel mass"),
+          "xB": ("m", "rear frame mass centre, forward"),
+          "zB": ("m", "rear frame mass centre, down"), "mB": ("kg", "rear frame mass"),
+          "xH": ("m", "front frame mass centre, forward"),
+          "zH": ("m", "front frame mass centre, down"), "mH": ("kg", "front frame mass"),
+          "rF": ("m", "front wheel radius"), "mF": ("kg", "front wheel mass")}
+_BODIES = {"R": "rear wheel", "B": "rear frame", "H": "front frame", "F": "front wheel"}
+
+
+def _benchmark_key(name: str) -> schema.Key:
+    unit, doc = _UNITS.get(name) or ("kg m^2", f"{_BODIES[name[1]]} inertia {name[2:]}")
+    return schema.number(doc, unit, default=schema.REQUIRED)
+
+
+_RIDER_DOCS = {"mass": ("kg", "upper body mass (0: none)"),
+               "x": ("m", "upper body mass centre, forward"),
+               "z": ("m", "upper body mass centre, down"),
+               "Ixx": ("kg m^2", "upper body inertia xx"), "Iyy": ("kg m^2", "upper body inertia yy"),
+               "Izz": ("kg m^2", "upper body inertia zz"), "Ixz": ("kg m^2", "upper body inertia xz"),
+               "hip_x": ("m", "hip point, forward"), "hip_z": ("m", "hip point, down")}
+_STOP_DOCS = {"angle": ("rad", "the stop, from straight ahead"),
+              "stiffness": ("N m/rad", "spring of the stop (0: no stop)"),
+              "damping": ("N m s/rad", "damper of the stop")}
+
+# the bounds of each number (physical sense) are checked by
+# bikesim.physics.parameters with the whole bicycle
+SCHEMA = {
+    "name": schema.text("the bicycle's name", default_doc="the file's stem"),
+    "bicycle": schema.table("the 25 benchmark parameters of Meijaard et al. (2007), and g",
+                            {n: _benchmark_key(n) for n in BENCHMARK_NAMES},
+                            default=schema.REQUIRED),
+    "rider": schema.table("the rider's upper body, carved out of the rear frame", {
+        f.name: schema.number(_RIDER_DOCS[f.name][1], _RIDER_DOCS[f.name][0],
+                              default_doc=f"{f.default:g}")
+        for f in dataclasses.fields(Rider)}, default_doc="none"),
+    "push": schema.table("where a lateral push acts", {
+        "x": schema.number("push point, forward", "m", default=0.3),
+        "z": schema.number("push point, down", "m", default=-0.9)}),
+    "steer_stop": schema.table("the steering's mechanical stop", {
+        f.name: schema.number(_STOP_DOCS[f.name][1], _STOP_DOCS[f.name][0], default=f.default)
+        for f in dataclasses.fields(SteerStop)}),
+}
 
 
 def load_with_overrides(name_or_path: str, overrides: dict,
@@ -90,34 +118,13 @@ def load(name_or_path: str = "benchmark", tolerance: float = 0.0) -> ModelParame
             raise BicycleFileError(f"{name_or_path}: {e}" if isinstance(
                 e, ParameterError) else str(e)) from None
     path = resolve(name_or_path)
-    text = read_text(path, "bicycle file", BicycleFileError)
+    data, _ = schema.read(path, SCHEMA, "bicycle file", BicycleFileError)
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise BicycleFileError(f"{path}: not valid TOML: {e}") from None
-    for key, value in data.items():
-        if key not in ("name", "bicycle", "rider", "push", "steer_stop"):
-            raise BicycleFileError(f"{path}: unknown key {key!r}: expected "
-                                   "name, [bicycle], [rider], [push], [steer_stop]")
-        if key != "name" and not isinstance(value, dict):
-            raise BicycleFileError(f"{path}: {key} = {value!r}: expected a table [{key}]")
-    if "bicycle" not in data:
-        raise BicycleFileError(f"{path}: missing table [bicycle]")
-    b = _numbers(path, "bicycle", data["bicycle"], BENCHMARK_NAMES)
-    missing = [k for k in BENCHMARK_NAMES if k not in b]
-    if missing:
-        raise BicycleFileError(f"{path}: [bicycle] missing {', '.join(missing)}")
-    rider_keys = [f.name for f in dataclasses.fields(Rider)]
-    r = _numbers(path, "rider", data.get("rider", {}), rider_keys)
-    push = _numbers(path, "push", data.get("push", {}), ("x", "z"))
-    stop = _numbers(path, "steer_stop", data.get("steer_stop", {}),
-                    [f.name for f in dataclasses.fields(SteerStop)])
-    try:
-        rider = Rider(**r) if r else NO_RIDER
-        return ModelParameters(bicycle=Bicycle.from_benchmark(b), rider=rider,
-                               push_x=push.get("x", 0.3),
-                               push_z=push.get("z", -0.9),
-                               steer_stop=SteerStop(**stop),
+        # no [rider] (or an empty one): no separate upper body
+        rider = Rider(**data["rider"]) if data["rider"] else NO_RIDER
+        return ModelParameters(bicycle=Bicycle.from_benchmark(data["bicycle"]), rider=rider,
+                               push_x=data["push"]["x"], push_z=data["push"]["z"],
+                               steer_stop=SteerStop(**data["steer_stop"]),
                                inertia_tolerance=tolerance)
     except ParameterError as e:
         raise BicycleFileError(f"{path}: {e}") from None
