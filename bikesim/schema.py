@@ -105,16 +105,16 @@ def integer(doc, low=-math.inf, high=math.inf, default=OPTIONAL, unit="", **kw) 
     return Key("integer", doc, unit, low, high, default=default, **kw)
 
 
-def flag(doc, default=OPTIONAL) -> Key:
-    return Key("flag", doc, default=default)
+def flag(doc, default=OPTIONAL, **kw) -> Key:
+    return Key("flag", doc, default=default, **kw)
 
 
 def text(doc, default=OPTIONAL, **kw) -> Key:
     return Key("text", doc, default=default, **kw)
 
 
-def choice(doc, choices, default=OPTIONAL) -> Key:
-    return Key("choice", doc, choices=tuple(choices), default=default)
+def choice(doc, choices, default=OPTIONAL, **kw) -> Key:
+    return Key("choice", doc, choices=tuple(choices), default=default, **kw)
 
 
 def texts(doc, default=OPTIONAL, expected="a list of names") -> Key:
@@ -139,8 +139,8 @@ def entries(doc, item, names=(), noun="key", default=None) -> Key:
                default={} if default is None else default)
 
 
-def value(doc, check, expected, default=OPTIONAL, unit="") -> Key:
-    return Key("value", doc, unit, default=default, check=check, expected=expected)
+def value(doc, check, expected, default=OPTIONAL, unit="", **kw) -> Key:
+    return Key("value", doc, unit, default=default, check=check, expected=expected, **kw)
 
 
 # --- where each key is in the text: (key, ..., array index, ...) -> line

@@ -17,11 +17,10 @@ import math
 import os
 import pathlib
 import sys
-import tomllib
 from dataclasses import dataclass, field
 
+from bikesim import schema
 from bikesim.errors import InputError
-from bikesim.files import read_text
 from bikesim.physics import core
 from bikesim.resources import config_file
 
@@ -35,12 +34,6 @@ TARGETS = {
 }
 ACTIONS = ("pause", "reset", "steer_mode", "camera", "recenter")
 HAT_DIRECTIONS = {"up": (0, 1), "down": (0, -1), "left": (-1, 0), "right": (1, 0)}
-# an IMU seen as a joystick with raw axes: which axis, and the physical value
-# at full deflection (rad/s for the gyro's roll rate, m/s^2 for the
-# accelerometer's lateral and vertical axes)
-IMU_AXIS_KEYS = ("gyro", "acc_y", "acc_z", "gyro_range", "acc_range")
-AXIS_KEYS = ("axis", "range", "invert", "centre", "deadzone", "curve", "expo",
-             "cutoff", "rest")
 
 
 class ProfileError(InputError):
@@ -116,123 +109,95 @@ class Profile:
         return "angle" if "steer_angle" in self.axes else "torque"
 
 
-def _number(path, key, v, lo=None, hi=None, integer=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
-        raise ProfileError(f"{path}: {key} = {v!r}: expected {'an integer' if integer else 'a number'}")
-    if not math.isfinite(v):
-        raise ProfileError(f"{path}: {key} = {v!r}: expected a finite number")
-    if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise ProfileError(f"{path}: {key} = {v!r}: expected {lo} to {hi}")
-    return v
-
-
-def _table(path, key, v):
-    if not isinstance(v, dict):
-        raise ProfileError(f"{path}: {key} = {v!r}: expected a table [{key}]")
-    return v
-
-
 MAX_RANGE = 1e4     # the value at full deflection, SI (rad, N m, m/s)
-TABLES = ("axes", "buttons", "imu", "hats", "imu_axes")
+
+
+def _unit_sign(v):
+    ok = not isinstance(v, bool) and isinstance(v, (int, float)) and v in (-1, 1)
+    return None if ok else "1 or -1"
+
+
+def _hat(v):
+    ok = (isinstance(v, list) and len(v) == 2 and not isinstance(v[0], bool)
+          and isinstance(v[0], int) and 0 <= v[0] <= 255 and isinstance(v[1], str)
+          and v[1] in HAT_DIRECTIONS)
+    return None if ok else f"[hat, direction] with direction one of {', '.join(HAT_DIRECTIONS)}"
+
+
+def _pedal_rest(v):
+    ok = not isinstance(v, bool) and isinstance(v, (int, float)) and v in (-1, 1)
+    return None if ok else "-1 or 1 (where the pedal rests)"
+
+
+_AXIS = {
+    "axis": schema.integer("the device's axis", 0, 255, schema.REQUIRED),
+    "range": schema.number("the value at full deflection (rad, N m, m/s)", "SI",
+                           -MAX_RANGE, MAX_RANGE, schema.REQUIRED,
+                           check=lambda v: "the (nonzero) value at full deflection"
+                           if v == 0 else None),
+    "invert": schema.flag("reverse a centred axis", default_doc="false"),
+    "centre": schema.number("the raw value at rest", "", -1.0, 1.0, default_doc="0"),
+    "deadzone": schema.number("ignored around the centre (rescaled)", "", 0.0, 0.5,
+                              default_doc="0"),
+    "curve": schema.choice("the response curve", ("linear", "expo"), default_doc='"linear"'),
+    "expo": schema.number("with curve = \"expo\": (1-e) x + e x^3", "", 0.0, 1.0,
+                          default_doc="0"),
+    "cutoff": schema.number("low-pass filter (0: none)", "Hz", 0.0, 1000.0, default_doc="0"),
+    "rest": schema.value("a pedal resting at -1 or +1 maps to 0..1", _pedal_rest,
+                         "-1 or 1", default_doc="none (a centred axis)"),
+}
+SCHEMA = {
+    "name": schema.text("the profile's name", default_doc="the file's stem"),
+    "match": schema.texts("parts of device names it is for (none: any device)", []),
+    "guid": schema.texts("parts of SDL GUIDs it is for", [], "a list of hex strings"),
+    "axes": schema.entries("an axis driving an input (" + ", ".join(TARGETS) + ")",
+                           schema.table("", _AXIS, needs="needs axis and range"),
+                           TARGETS, "input"),
+    "buttons": schema.entries("the button for an action (" + ", ".join(ACTIONS) + ")",
+                              schema.integer("the button", 0, 255), ACTIONS, "action"),
+    "hats": schema.entries("the hat direction for an action: [hat, direction]",
+                           schema.value("[hat, direction]", _hat, "[hat, \"up\"|\"down\"|"
+                                        "\"left\"|\"right\"]"), ACTIONS, "action"),
+    "imu": schema.table("the IMU's calibration (bikesim calibrate --imu writes it)", {
+        "bias": schema.number("gyro bias", "rad/s", -10.0, 10.0),
+        "zero": schema.number("the accelerometer's upright zero", "rad", -10.0, 10.0),
+        "sign": schema.value("the lean's direction", _unit_sign, "1 or -1")}),
+    "imu_axes": schema.table("an IMU seen as a joystick with raw sensor axes", {
+        "gyro": schema.integer("the roll-rate gyro's axis", 0, 255),
+        "acc_y": schema.integer("the lateral accelerometer's axis", 0, 255),
+        "acc_z": schema.integer("the vertical accelerometer's axis", 0, 255),
+        "gyro_range": schema.number("the gyro at full deflection", "rad/s", 1e-3, 1e3),
+        "acc_range": schema.number("the accelerometers at full deflection", "m/s^2",
+                                   1e-3, 1e3)}),
+}
 
 
 def load_profile(path) -> Profile:
+    """A device profile read and checked (``SCHEMA``).
+
+    Raises
+    ------
+    ProfileError
+        Naming the file, the key and its line.
+    """
     path = pathlib.Path(path)
-    text = read_text(path, "device profile", ProfileError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ProfileError(f"{path}: not valid TOML: {e}") from None
-    for key in data:
-        if key not in ("name", "match", "guid") + TABLES:
-            raise ProfileError(f"{path}: unknown key {key!r}: expected name, match, guid, "
-                               "[axes.TARGET], [buttons], [hats], [imu], [imu_axes]")
-        if key in TABLES:
-            _table(path, key, data[key])
-    if not isinstance(data.get("name", ""), str):
-        raise ProfileError(f"{path}: name = {data['name']!r}: expected a string")
-    match = data.get("match", [])
-    if not isinstance(match, list) or not all(isinstance(m, str) for m in match):
-        raise ProfileError(f"{path}: match = {match!r}: expected a list of names")
+    data, text = schema.read(path, SCHEMA, "device profile", ProfileError)
     axes = {}
-    for target, table in data.get("axes", {}).items():
-        if target not in TARGETS:
-            raise ProfileError(f"{path}: axes.{target}: unknown input: expected one "
-                               f"of {', '.join(TARGETS)}")
-        _table(path, f"axes.{target}", table)
-        for k in table:
-            if k not in AXIS_KEYS:
-                raise ProfileError(f"{path}: axes.{target}.{k}: unknown key: expected "
-                                   f"one of {', '.join(AXIS_KEYS)}")
-        if "axis" not in table or "range" not in table:
-            raise ProfileError(f"{path}: axes.{target}: needs axis and range")
-        kw = dict(axis=_number(path, f"axes.{target}.axis", table["axis"], 0, 255, True),
-                  range=float(_number(path, f"axes.{target}.range", table["range"],
-                                      -MAX_RANGE, MAX_RANGE)))
-        if kw["range"] == 0:
-            raise ProfileError(f"{path}: axes.{target}.range = 0: expected the (nonzero) "
-                               "value at full deflection")
-        if "invert" in table:
-            if not isinstance(table["invert"], bool):
-                raise ProfileError(f"{path}: axes.{target}.invert: expected true or false")
-            kw["invert"] = table["invert"]
-        for k, lo, hi in (("centre", -1, 1), ("deadzone", 0, 0.5), ("expo", 0, 1),
-                          ("cutoff", 0, 1000)):
-            if k in table:
-                kw[k] = float(_number(path, f"axes.{target}.{k}", table[k], lo, hi))
-        if "curve" in table:
-            if table["curve"] not in ("linear", "expo"):
-                raise ProfileError(f"{path}: axes.{target}.curve = {table['curve']!r}: "
-                                   "expected linear or expo")
-            kw["curve"] = table["curve"]
+    for target, table in data["axes"].items():
         if "rest" in table:
-            if table["rest"] not in (-1, 1):
-                raise ProfileError(f"{path}: axes.{target}.rest = {table['rest']!r}: "
-                                   "expected -1 or 1 (where the pedal rests)")
-            kw["rest"] = float(table["rest"])
-        axes[target] = AxisMap(**kw)
-    buttons = {}
-    for action, b in data.get("buttons", {}).items():
-        if action not in ACTIONS:
-            raise ProfileError(f"{path}: buttons.{action}: unknown action: expected "
-                               f"one of {', '.join(ACTIONS)}")
-        buttons[action] = _number(path, f"buttons.{action}", b, 0, 255, True)
-    guid = data.get("guid", [])
-    if not isinstance(guid, list) or not all(isinstance(g, str) for g in guid):
-        raise ProfileError(f"{path}: guid = {guid!r}: expected a list of hex strings")
-    imu = {}
-    for k, v in data.get("imu", {}).items():
-        if k not in ("bias", "zero", "sign"):
-            raise ProfileError(f"{path}: imu.{k}: unknown key: expected bias, zero, sign")
-        imu[k] = float(_number(path, f"imu.{k}", v, *((-1, 1) if k == "sign" else (-10, 10))))
-        if k == "sign" and imu[k] not in (-1.0, 1.0):
-            raise ProfileError(f"{path}: imu.sign = {v!r}: expected 1 or -1")
-    hats = {}
-    for action, spec in data.get("hats", {}).items():
-        if action not in ACTIONS:
-            raise ProfileError(f"{path}: hats.{action}: unknown action: expected one "
-                               f"of {', '.join(ACTIONS)}")
-        if (not isinstance(spec, list) or len(spec) != 2 or isinstance(spec[0], bool)
-                or not isinstance(spec[0], int) or not 0 <= spec[0] <= 255
-                or not isinstance(spec[1], str) or spec[1] not in HAT_DIRECTIONS):
-            raise ProfileError(f"{path}: hats.{action} = {spec!r}: expected [hat, "
-                               f"direction] with direction one of {', '.join(HAT_DIRECTIONS)}")
-        hats[action] = (spec[0], spec[1])
-    imu_axes = {}
-    for k, v in data.get("imu_axes", {}).items():
-        if k not in IMU_AXIS_KEYS:
-            raise ProfileError(f"{path}: imu_axes.{k}: unknown key: expected "
-                               f"{', '.join(IMU_AXIS_KEYS)}")
-        integer = k in ("gyro", "acc_y", "acc_z")
-        imu_axes[k] = _number(path, f"imu_axes.{k}", v, 0 if integer else 1e-3,
-                              255 if integer else 1e3, integer)
+            table = dict(table, rest=float(table["rest"]))
+        axes[target] = AxisMap(**table)
+    imu = {k: float(v) for k, v in data["imu"].items()}
+    imu_axes = data["imu_axes"]
     if imu_axes and not {"gyro", "acc_y", "acc_z"} <= set(imu_axes):
-        raise ProfileError(f"{path}: imu_axes: needs gyro, acc_y and acc_z axes")
+        schema.refuse(ProfileError, path, text, ("imu_axes",),
+                      "imu_axes: needs gyro, acc_y and acc_z axes")
     if not axes and not imu_axes:
         raise ProfileError(f"{path}: no [axes.TARGET] table: a profile maps at least "
                            f"one axis (targets: {', '.join(TARGETS)})")
-    return Profile(str(data.get("name", path.stem)), path, tuple(match), axes, buttons,
-                   tuple(guid), imu, hats, imu_axes)
+    return Profile(data.get("name", path.stem), path, tuple(data["match"]), axes,
+                   data["buttons"], tuple(data["guid"]), imu,
+                   {a: tuple(h) for a, h in data["hats"].items()}, imu_axes)
 
 
 _REPORTED = set()

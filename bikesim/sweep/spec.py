@@ -36,17 +36,17 @@ units throughout (head_angle aside); every mistake names the file and key.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import hashlib
 import itertools
 import math
 import pathlib
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikesim import schema
 from bikesim.errors import InputError
-from bikesim.files import read_text, toml_number, toml_table
 from bikesim.physics import bicycles
 from bikesim.physics.parameters import BENCHMARK_NAMES, ModelParameters, ParameterError
 from bikesim.resources import config_file
@@ -151,6 +151,10 @@ def with_values(base: ModelParameters, names, values) -> ModelParameters:
         steer_stop=dataclasses.replace(base.steer_stop, **stop), **other)
 
 
+KNOWN = (*BENCHMARK_NAMES, "head_angle",
+         *(f"{s}.{k}" for s, ks in SECTIONS.items() for k in ks))
+
+
 def _known(name: str) -> bool:
     if name == "head_angle":
         return True
@@ -160,12 +164,37 @@ def _known(name: str) -> bool:
     return key in SECTIONS.get(section, ())
 
 
-def _number(file, key, value, lo=-math.inf, hi=math.inf, integer=False):
-    return toml_number(file, key, value, lo, hi, error=SpecError, integer=integer)
+_RANGE = {"from": schema.number("the first value", default=schema.REQUIRED),
+          "to": schema.number("the last value", default=schema.REQUIRED),
+          "steps": schema.integer("values from the first to the last (not with samples)",
+                                  1, MAX_BICYCLES)}
 
-
-def _table(file, key, value, allowed):
-    return toml_table(file, key, value, allowed, SpecError)
+SCHEMA = {
+    "description": schema.text("one line, said when it starts", default=""),
+    "bicycle": schema.text("a bicycle file by name (config/bicycles) or path",
+                           default="benchmark"),
+    "task": schema.choice("linear: stability over speeds; ride: a nonlinear run each",
+                          TASKS, "linear"),
+    "samples": schema.integer("random samples instead of grids", 1, MAX_BICYCLES),
+    "seed": schema.integer("of the random samples", 0, 2 ** 63 - 1, 0),
+    "vary": schema.entries("a bicycle-file parameter (w, c, lambda, mB, ..., rider.mass, "
+                           "push.z, steer_stop.angle, ...; head_angle in degrees from the "
+                           "ground) and its range", schema.table("", _RANGE), noun="parameter"),
+    "speeds": schema.table("task linear: the speeds swept", {
+        "from": schema.number("the first speed", "m/s", 0.0, 50.0, 0.0),
+        "to": schema.number("the last speed", "m/s", 0.0, 50.0, 10.0),
+        "step": schema.number("between speeds", "m/s", 1e-4, 50.0, 0.1)}),
+    "ride": schema.table("task ride: one nonlinear run per bicycle", {
+        "seconds": schema.number("how long", "s", 0.01, 3600.0, 10.0),
+        "speed": schema.number("at the start, held by the rider", "m/s", 0.0, 30.0, 4.0),
+        "rider": schema.choice("the rider controller", RIDERS,
+                               default_doc='"balance" ("none" with a trace)'),
+        "path": schema.text("with rider = \"path\": a config/paths name or a CSV file"),
+        "trace": schema.text("instead of a rider: an input trace"),
+        "push": schema.number("a push to the right", "N", -5000.0, 5000.0, 0.0),
+        "push_at": schema.number("when the push starts", "s", 0.0, 3600.0, 1.0),
+        "push_duration": schema.number("how long it lasts", "s", 0.0, 3600.0, 0.2)}),
+}
 
 
 def resolve(name_or_path) -> pathlib.Path:
@@ -177,100 +206,79 @@ def resolve(name_or_path) -> pathlib.Path:
     return path
 
 
+def _params(path, text, vary: dict, samples) -> list:
+    def refuse(key, message):
+        schema.refuse(SpecError, path, text, key, message)
+    if not vary:
+        refuse(("vary",), "nothing to vary: add a [vary.NAME] table "
+               "(NAME a bicycle-file parameter, e.g. [vary.c] for the trail)")
+    params = []
+    for name, table in vary.items():
+        key = f"vary.{name}"
+        if not _known(name):
+            near = difflib.get_close_matches(name, KNOWN, n=1)
+            refuse(("vary", name), f"[{key}]: {name!r} is not a bicycle parameter: "
+                   + (f"did you mean {near[0]}? " if near else "")
+                   + f"expected one of {', '.join(KNOWN)}")
+        if samples and "steps" in table:
+            refuse(("vary", name, "steps"), f"{key}.steps: not with samples (random draws "
+                   "from the range have no steps)")
+        if not samples and "steps" not in table:
+            refuse(("vary", name), f"[{key}] needs steps (or give samples = N for random draws)")
+        if table["to"] < table["from"]:
+            refuse(("vary", name, "to"), f"[{key}]: to = {table['to']:g} is below "
+                   f"from = {table['from']:g}")
+        params.append(Param(name, table["from"], table["to"], table.get("steps")))
+    names = [p.name for p in params]
+    if "head_angle" in names and ("lambda" in names or "bicycle.lambda" in names):
+        refuse(("vary", "head_angle"), "vary head_angle or lambda, not both (the same angle)")
+    return params
+
+
+def _ride(path, text, t: dict) -> Ride:
+    if "trace" in t and "rider" not in t:
+        t = dict(t, rider="none")
+    ride = Ride(**t)
+    if ride.rider == "path" and not ride.path:
+        schema.refuse(SpecError, path, text, ("ride", "rider"),
+                      "ride.rider = \"path\" needs ride.path")
+    for k in ("path", "trace"):
+        v = getattr(ride, k)
+        if v and not pathlib.Path(v).is_absolute() and (path.parent / v).exists():
+            ride = dataclasses.replace(ride, **{k: str(path.parent / v)})
+    return ride
+
+
 def load(name_or_path) -> Spec:
+    """A sweep file read and checked (``SCHEMA``; see the module's docstring).
+
+    Raises
+    ------
+    SpecError
+        Naming the file, the key and its line.
+    """
     path = resolve(name_or_path)
-    text = read_text(path, "sweep file", SpecError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError(f"{path}: not valid TOML: {e}") from None
-    allowed = ("description", "bicycle", "task", "samples", "seed", "vary", "speeds", "ride")
-    for k in data:
-        if k not in allowed:
-            raise SpecError(f"{path}: unknown key {k!r}: expected {', '.join(allowed)}")
-    task = data.get("task", "linear")
-    if task not in TASKS:
-        raise SpecError(f"{path}: task = {task!r}: expected {' or '.join(TASKS)}")
-    bicycle = data.get("bicycle", "benchmark")
-    if not isinstance(bicycle, str):
-        raise SpecError(f"{path}: bicycle = {bicycle!r}: expected a bicycle file name")
+    data, text = schema.read(path, SCHEMA, "sweep file", SpecError)
+    bicycle = data["bicycle"]
     if (path.parent / bicycle).is_file():          # a file beside the spec
         bicycle = str(path.parent / bicycle)
     try:
         base = bicycles.load(bicycle)
     except (bicycles.BicycleFileError, ParameterError) as e:
-        raise SpecError(f"{path}: bicycle = {bicycle!r}: {e}") from None
+        schema.refuse(SpecError, path, text, ("bicycle",), f"bicycle = {bicycle!r}: {e}")
     samples = data.get("samples")
-    if samples is not None:
-        samples = _number(path, "samples", samples, 1, MAX_BICYCLES, integer=True)
-    seed = _number(path, "seed", data.get("seed", 0), 0, 2 ** 63 - 1, integer=True)
-    vary = _table(path, "vary", data.get("vary", {}), tuple(data.get("vary", {})))
-    if not vary:
-        raise SpecError(f"{path}: nothing to vary: add a [vary.NAME] table "
-                        "(NAME a bicycle-file parameter, e.g. [vary.c] for the trail)")
-    params = []
-    for name, table in vary.items():
-        key = f"vary.{name}"
-        if not _known(name):
-            raise SpecError(f"{path}: [{key}]: {name!r} is not a bicycle parameter: "
-                            f"expected one of {', '.join(BENCHMARK_NAMES)}, head_angle, "
-                            + ", ".join(f"{s}.{k}" for s, ks in SECTIONS.items() for k in ks))
-        _table(path, key, table, ("from", "to") + (() if samples else ("steps",)))
-        for need in ("from", "to") + (() if samples else ("steps",)):
-            if need not in table:
-                raise SpecError(f"{path}: [{key}] needs {need}" + (
-                    "" if samples else " (or give samples = N for random draws)"))
-        lo = _number(path, f"{key}.from", table["from"])
-        hi = _number(path, f"{key}.to", table["to"])
-        steps = None
-        if not samples:
-            steps = _number(path, f"{key}.steps", table["steps"], 1, MAX_BICYCLES, integer=True)
-        if hi < lo:
-            raise SpecError(f"{path}: [{key}]: to = {hi:g} is below from = {lo:g}")
-        params.append(Param(name, float(lo), float(hi), steps))
-    names = [p.name for p in params]
-    if "head_angle" in names and ("lambda" in names or "bicycle.lambda" in names):
-        raise SpecError(f"{path}: vary head_angle or lambda, not both (the same angle)")
-    speeds = (0.0, 10.0, 0.1)
-    if "speeds" in data:
-        t = _table(path, "speeds", data["speeds"], ("from", "to", "step"))
-        speeds = (_number(path, "speeds.from", t.get("from", 0.0), 0.0, 50.0),
-                  _number(path, "speeds.to", t.get("to", 10.0), 0.0, 50.0),
-                  _number(path, "speeds.step", t.get("step", 0.1), 1e-4, 50.0))
-        if speeds[1] <= speeds[0]:
-            raise SpecError(f"{path}: speeds.to must be above speeds.from")
-    ride = Ride()
-    if "ride" in data:
-        t = _table(path, "ride", data["ride"], tuple(f.name for f in dataclasses.fields(Ride)))
-        kw = {}
-        for k, lo, hi in (("seconds", 0.01, 3600.0), ("speed", 0.0, 30.0),
-                          ("push", -5000.0, 5000.0), ("push_at", 0.0, 3600.0),
-                          ("push_duration", 0.0, 3600.0)):
-            if k in t:
-                kw[k] = float(_number(path, f"ride.{k}", t[k], lo, hi))
-        for k in ("rider", "path", "trace"):
-            if k in t:
-                if not isinstance(t[k], str):
-                    raise SpecError(f"{path}: ride.{k} = {t[k]!r}: expected a name")
-                kw[k] = t[k]
-        if "trace" in kw and "rider" not in kw:
-            kw["rider"] = "none"
-        ride = Ride(**kw)
-        if ride.rider not in RIDERS:
-            raise SpecError(f"{path}: ride.rider = {ride.rider!r}: expected one of "
-                            f"{', '.join(RIDERS)}")
-        if ride.rider == "path" and not ride.path:
-            raise SpecError(f"{path}: ride.rider = \"path\" needs ride.path")
-        for k in ("path", "trace"):
-            v = getattr(ride, k)
-            if v and not pathlib.Path(v).is_absolute() and (path.parent / v).exists():
-                ride = dataclasses.replace(ride, **{k: str(path.parent / v)})
-    spec = Spec(str(path), text, str(data.get("description", "")), bicycle, task,
-                tuple(params), samples, seed, speeds, ride)
+    params = _params(path, text, data["vary"], samples)
+    speeds = tuple(data["speeds"][k] for k in ("from", "to", "step"))
+    if speeds[1] <= speeds[0]:
+        schema.refuse(SpecError, path, text, ("speeds", "to"),
+                      "speeds.to must be above speeds.from")
+    spec = Spec(str(path), text, data["description"], bicycle, data["task"],
+                tuple(params), samples, data["seed"], speeds, _ride(path, text, data["ride"]))
     if spec.count() > MAX_BICYCLES:
         raise SpecError(f"{path}: {spec.count():,} bicycles: at most {MAX_BICYCLES:,}")
     # every corner of the ranges must be a bicycle at all (a single bad
     # point inside is reported in its row instead)
+    names = [p.name for p in params]
     for corner in itertools.product(*[(p.lo, p.hi) for p in params]):
         try:
             with_values(base, names, corner)

@@ -40,13 +40,12 @@ from __future__ import annotations
 
 import math
 import pathlib
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikesim import schema
 from bikesim.errors import InputError
-from bikesim.files import read_text, toml_number, toml_table
 from bikesim.resources import config_file, named
 from bikesim.world import path as world_path
 
@@ -120,98 +119,105 @@ def names() -> list[str]:
     return sorted(q.stem for q in COURSE_DIR.glob("*.toml"))
 
 
-def _number(file, key, value, low, high, unit):
-    return float(toml_number(file, key, value, low, high, unit, CourseError))
+_ALONG = "m along the road"
+_COORDINATE = dict(unit="m", low=-1e5, high=1e5, default=schema.REQUIRED)
+
+SCHEMA = {
+    "name": schema.text("the course's name", default_doc="the file's stem"),
+    "description": schema.text("one line, said when it loads", default=""),
+    "speed": schema.number("the speed the course is meant for (the start speed)", "m/s",
+                           0.0, 20.0, 5.0),
+    "goal": schema.choice("fastest; slowest (a slow race); farthest (stay on as far as "
+                          "you can)", GOALS, "fastest"),
+    "road": schema.table("the road", {
+        "path": schema.text("a path name (config/paths) or a CSV file beside the course "
+                            "file", schema.REQUIRED, expected="a path name or a CSV file "
+                            "(in quotes)"),
+        "width": schema.number("the road's width", "m", 0.05, 50.0, 3.0)},
+        default=schema.REQUIRED),
+    "finish": schema.table("the finish line", {
+        "at": schema.number("where the finish line is", _ALONG, 0.1,
+                            default_doc="1 m before the road's end; a closed road: one lap")}),
+    "gates": schema.tables("pairs of cones to ride between, in riding order", {
+        "at": schema.number("where the gate is", _ALONG, 0.0, default=schema.REQUIRED),
+        "width": schema.number("between the cones", "m", 0.3, 20.0, 1.5),
+        "offset": schema.number("right of the road's centre", "m", -50.0, 50.0, 0.0)}),
+    "cones": schema.tables("single cones", {
+        "x": schema.number("forward", **_COORDINATE),
+        "y": schema.number("right", **_COORDINATE)}),
+    "scenery": schema.table("trees and posts along the road", {
+        "trees": schema.number("between trees on both sides (0: none)", "m", 0.0, 1e3, 0.0),
+        "posts": schema.number("between distance posts on the right (0: none)", "m",
+                               0.0, 1e3, 0.0)}),
+    "buildings": schema.tables("houses to judge the speed by", {
+        "x": schema.number("centre, forward", **_COORDINATE),
+        "y": schema.number("centre, right", **_COORDINATE),
+        "width": schema.number("along x", "m", 0.5, 200.0, 6.0),
+        "depth": schema.number("along y", "m", 0.5, 200.0, 6.0),
+        "height": schema.number("height", "m", 0.5, 200.0, 5.0)}),
+}
 
 
-def _table(file, key, value, allowed):
-    return toml_table(file, key, value, allowed, CourseError)
-
-
-def _tables(file, key, value, allowed):
-    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-        raise CourseError(f"{file}: {key}: expected tables [[{key}]]")
-    return [_table(file, f"{key}[{i + 1}]", v, allowed) for i, v in enumerate(value)]
-
-
-TOP_KEYS = ("name", "description", "speed", "goal", "road", "finish", "gates", "cones",
-            "scenery", "buildings")
-
-
-def load(name_or_path) -> Course:
-    """Read a course file (see the module's docstring)."""
-    file = resolve(name_or_path)
-    text = read_text(file, "course file", CourseError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise CourseError(f"{file}: not valid TOML: {e}") from None
-    for k in data:
-        if k not in TOP_KEYS:
-            raise CourseError(f"{file}: unknown key {k!r}: expected {', '.join(TOP_KEYS)}")
-    name = data.get("name", file.stem)
-    description = data.get("description", "")
-    if not isinstance(name, str) or not isinstance(description, str):
-        raise CourseError(f"{file}: name and description are text (in quotes)")
-    speed = _number(file, "speed", data.get("speed", 5.0), 0.0, 20.0, "m/s")
-    goal = data.get("goal", "fastest")
-    if goal not in GOALS:
-        raise CourseError(f"{file}: goal = {goal!r}: expected one of {', '.join(GOALS)}")
-    if "road" not in data:
-        raise CourseError(f"{file}: missing table [road] (path and width)")
-    road_t = _table(file, "road", data["road"], ("path", "width"))
-    if not isinstance(road_t.get("path"), str):
-        raise CourseError(f"{file}: road.path: expected a path name or a CSV file "
-                          "(in quotes)")
-    width = _number(file, "road.width", road_t.get("width", 3.0), 0.05, 50.0, "m")
-    ref = road_t["path"]
+def _road(file, text, ref) -> world_path.Path:
     local = file.parent / ref
     try:
-        road = world_path.load(local if (local.suffix and local.exists()) else ref)
+        return world_path.load(local if (local.suffix and local.exists()) else ref)
     except world_path.PathError as e:
-        raise CourseError(f"{file}: road.path: {e}") from None
-    finish_t = _table(file, "finish", data.get("finish", {}), ("at",))
-    # an open road's finish line is a metre before its end, which a rider
-    # following the road reaches (a closed road's is one lap round)
-    last = road.length if road.closed else road.length - 0.5
-    finish = _number(file, "finish.at", finish_t.get("at", road.length if road.closed
-                                                     else road.length - 1.0),
-                     0.1, last, "m along the road")
+        schema.refuse(CourseError, file, text, ("road", "path"), f"road.path: {e}")
+
+
+def _gates(file, text, road, tables) -> list:
+    at = schema.number("", _ALONG, 0.0, road.length)
     gates = []
-    for i, g in enumerate(_tables(file, "gates", data.get("gates", []),
-                                  ("at", "width", "offset"))):
-        key = f"gates[{i + 1}]"
-        if "at" not in g:
-            raise CourseError(f"{file}: {key}.at: missing: metres along the road")
-        s = _number(file, f"{key}.at", g["at"], 0.0, road.length, "m along the road")
-        w = _number(file, f"{key}.width", g.get("width", 1.5), 0.3, 20.0, "m")
-        off = _number(file, f"{key}.offset", g.get("offset", 0.0), -50.0, 50.0, "m")
+    for i, g in enumerate(tables):
+        s = schema.check_number(CourseError, file, text, ("gates", i, "at"), g["at"], at)
+        w, off = g["width"], g["offset"]
         x, y, heading, _ = road.point_at(s)
         rx, ry = -math.sin(heading), math.cos(heading)          # to the right
         cx, cy = x + off * rx, y + off * ry
         gates.append(Gate(i + 1, s, (cx, cy), (cx - w / 2 * rx, cy - w / 2 * ry),
                           (cx + w / 2 * rx, cy + w / 2 * ry), w))
     if [g.s for g in gates] != sorted(g.s for g in gates):
-        raise CourseError(f"{file}: gates: expected in riding order (increasing at)")
-    cones = []
-    for i, c in enumerate(_tables(file, "cones", data.get("cones", []), ("x", "y"))):
-        cones.append(tuple(_number(file, f"cones[{i + 1}].{k}", c.get(k), -1e5, 1e5, "m")
-                           for k in ("x", "y")))
-    scenery = _table(file, "scenery", data.get("scenery", {}), ("trees", "posts"))
-    tree_gap = _number(file, "scenery.trees", scenery.get("trees", 0.0), 0.0, 1e3, "m")
-    post_gap = _number(file, "scenery.posts", scenery.get("posts", 0.0), 0.0, 1e3, "m")
-    buildings = []
-    for i, b in enumerate(_tables(file, "buildings", data.get("buildings", []),
-                                  ("x", "y", "width", "depth", "height"))):
-        key = f"buildings[{i + 1}]"
-        vals = {k: _number(file, f"{key}.{k}", b.get(k, d), lo, hi, "m") for k, d, lo, hi in (
-            ("x", None, -1e5, 1e5), ("y", None, -1e5, 1e5), ("width", 6.0, 0.5, 200.0),
-            ("depth", 6.0, 0.5, 200.0), ("height", 5.0, 0.5, 200.0))}
-        buildings.append(Building(**vals))
-    trees = _along(road, width, tree_gap, (-1, 1), 4.0)
-    posts = _along(road, width, post_gap, (1,), 0.6, with_s=True)
-    return Course(name, file, description, speed, goal, road, width, finish, tuple(gates),
-                  tuple(cones), tuple(trees), tuple(posts), tuple(buildings))
+        schema.refuse(CourseError, file, text, ("gates",),
+                      "gates: expected in riding order (increasing at)")
+    return gates
+
+
+def load(name_or_path) -> Course:
+    """Read a course file (``SCHEMA``; see the module's docstring).
+
+    Parameters
+    ----------
+    name_or_path : str or path
+        A shipped course's name (``config/courses/NAME.toml``) or a file.
+
+    Returns
+    -------
+    Course
+
+    Raises
+    ------
+    CourseError
+        Naming the file, the key and its line.
+    """
+    file = resolve(name_or_path)
+    data, text = schema.read(file, SCHEMA, "course file", CourseError)
+    road = _road(file, text, data["road"]["path"])
+    width = data["road"]["width"]
+    # an open road's finish line is a metre before its end, which a rider
+    # following the road reaches (a closed road's is one lap round)
+    at = schema.number("", _ALONG, 0.1, road.length if road.closed else road.length - 0.5)
+    finish = schema.check_number(
+        CourseError, file, text, ("finish", "at"),
+        data["finish"].get("at", road.length if road.closed else road.length - 1.0), at)
+    gates = _gates(file, text, road, data["gates"])
+    cones = [(c["x"], c["y"]) for c in data["cones"]]
+    buildings = [Building(**b) for b in data["buildings"]]
+    trees = _along(road, width, data["scenery"]["trees"], (-1, 1), 4.0)
+    posts = _along(road, width, data["scenery"]["posts"], (1,), 0.6, with_s=True)
+    return Course(data.get("name", file.stem), file, data["description"], data["speed"],
+                  data["goal"], road, width, finish, tuple(gates), tuple(cones),
+                  tuple(trees), tuple(posts), tuple(buildings))
 
 
 def _along(road, width, gap, sides, beyond, with_s=False):
