@@ -238,7 +238,9 @@ def show(v) -> str:
     return repr(v)
 
 
-def _bound(x) -> str:
+def _bound(x, whole=False) -> str:
+    if whole:
+        return str(int(x))
     return repr(float(x)) if abs(x) < 1e16 else f"{x:g}"
 
 
@@ -246,13 +248,15 @@ def range_expected(key: Key, side: str = "both") -> str:
     """The bounds of a number key as a message says them (side "low" or
     "high": that bound alone, the one a value broke)."""
     unit = f" {key.unit}" if key.unit else ""
-    lo = f"{'>' if key.low_open else '>='} {_bound(key.low)}" if key.low > -math.inf else ""
-    hi = f"{'<' if key.high_open else '<='} {_bound(key.high)}" if key.high < math.inf else ""
+    whole = key.kind == "integer"
+    low, high = _bound(key.low, whole), _bound(key.high, whole)
+    lo = f"{'>' if key.low_open else '>='} {low}" if key.low > -math.inf else ""
+    hi = f"{'<' if key.high_open else '<='} {high}" if key.high < math.inf else ""
     if side != "both":
         return (lo if side == "low" else hi) + unit
     if lo and hi:
-        return f"from {_bound(key.low)}{' (exclusive)' if key.low_open else ''} to " \
-               f"{_bound(key.high)}{' (exclusive)' if key.high_open else ''}{unit}"
+        return f"from {low}{' (exclusive)' if key.low_open else ''} to " \
+               f"{high}{' (exclusive)' if key.high_open else ''}{unit}"
     return (lo or hi) + unit if (lo or hi) else unit.strip()
 
 
@@ -507,7 +511,10 @@ def main(argv=None) -> int:
     parser.add_argument("--markdown", action="store_true", help="the README's table (default)")
     args = parser.parse_args(argv)
     module, _, name = args.schema.partition(":")
-    print(markdown(getattr(importlib.import_module(module), name or "SCHEMA")))
+    # run as __main__, this file is a second module: the readers' keys are
+    # declared with bikesim.schema's, so its markdown reads them
+    me = importlib.import_module("bikesim.schema")
+    print(me.markdown(getattr(importlib.import_module(module), name or "SCHEMA")))
     return 0
 
 
