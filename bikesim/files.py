@@ -195,28 +195,3 @@ def check_output_folder(path, what: str = "folder", error=ValueError) -> pathlib
 def write_error(path, what: str, e: OSError) -> str:
     """The message for a write that failed part way (a full disk, say)."""
     return f"{path}: writing the {what} failed: {e.strerror or e}"
-
-
-# --- values read from a TOML file: the file and the key in every message
-def toml_table(file, key, value, allowed, error=ValueError) -> dict:
-    """value, a table [key] whose keys are all in allowed."""
-    if not isinstance(value, dict):
-        raise error(f"{file}: {key} = {value!r}: expected a table [{key}]")
-    for k in value:
-        if k not in allowed:
-            raise error(f"{file}: unknown key {key}.{k}: expected {', '.join(allowed)}")
-    return value
-
-
-def toml_number(file, key, value, low=-math.inf, high=math.inf, unit="", error=ValueError,
-                integer=False):
-    """value, a finite number (a whole one with integer) from low to high."""
-    kind = "a whole number" if integer else "a number"
-    ok = isinstance(value, int) if integer else isinstance(value, (int, float))
-    if isinstance(value, bool) or not ok or not math.isfinite(value):
-        raise error(f"{file}: {key} = {value!r}: expected {kind}"
-                    + (f" of {unit}" if unit else ""))
-    if not low <= value <= high:
-        raise error(f"{file}: {key} = {value:g}{' ' + unit if unit else ''}: out of range: "
-                    f"expected {low:g} to {high:g}")
-    return value

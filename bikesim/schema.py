@@ -44,37 +44,24 @@ class Key:
     Parameters
     ----------
     kind : str
-        ``number`` (a float), ``integer``, ``flag`` (true/false), ``text``,
-        ``choice`` (one of ``choices``), ``texts`` (a list of text),
-        ``table``, ``tables`` (an array of tables), ``entries`` (a table of
-        user-named entries, each as ``item``) or ``value`` (checked by
-        ``check`` alone).
-    doc : str
-        One line for the README.
-    unit : str
-        SI unit of a number ("" for none).
+        ``number`` (read as float), ``integer``, ``flag``, ``text``,
+        ``choice``, ``texts`` (a list of text), ``table``, ``tables`` (an
+        array of tables), ``entries`` (user-named entries, each as
+        ``item``) or ``value`` (checked by ``check`` alone).
+    doc, unit : str
+        One line for the README; a number's SI unit.
     low, high : float
-        Bounds of a number (inclusive unless ``low_open``/``high_open``).
+        A number's bounds (inclusive unless ``low_open``/``high_open``).
     default : object
-        The value when absent; ``REQUIRED``: must be given; ``None``: stays
-        absent.
-    keys : dict
-        A table's keys (``table``, ``tables``, the ``item`` of entries).
-    item : Key
-        The declaration every entry of an ``entries`` table follows.
-    names : tuple
-        The entry names an ``entries`` table allows (empty: any).
-    noun : str
-        What an entry's name is ("input", "action"), for messages.
+        The value when absent; ``REQUIRED``; ``OPTIONAL`` (stays absent).
+    keys, item, names, noun
+        A table's keys; an entries table's declaration for each entry, the
+        names it allows (empty: any) and what a name is ("input").
     check : callable
-        value -> None when valid, else what was expected (an extra check,
-        or the whole check of a ``value``).
-    expected : str
-        What a ``value`` is, for messages and the README.
-    needs : str
-        The message when a required key of this table is missing.
-    default_doc : str
-        The default as the README says it, where it is not a constant.
+        value -> None when valid, else what was expected.
+    expected, needs, default_doc : str
+        A ``value``'s or text's kind in words; the message for a table
+        missing a required key; the default as the README says it.
     """
     kind: str
     doc: str = ""
@@ -109,7 +96,7 @@ def flag(doc, default=OPTIONAL, **kw) -> Key:
     return Key("flag", doc, default=default, **kw)
 
 
-def text(doc, default=OPTIONAL, **kw) -> Key:
+def text(doc, default=OPTIONAL, **kw) -> Key:  # no control characters
     return Key("text", doc, default=default, **kw)
 
 
@@ -193,8 +180,7 @@ def key_lines(text: str) -> dict:
 # --- checking
 @dataclass
 class _Reading:
-    """What a message needs: the source (file, or --set), its key lines and
-    the caller's error class."""
+    """What a message needs: the source (file, --set), key lines, error."""
     source: str
     error: type
     lines: dict
@@ -229,13 +215,8 @@ def show(v) -> str:
     """A value as a message shows it: short, on one line."""
     if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10 ** 20:
         return f"a {len(str(abs(v)))}-digit integer"
-    if isinstance(v, str):
-        text_ = repr(v)
-        return text_ if len(text_) <= 60 else text_[:50] + "...'"
-    if isinstance(v, (dict, list)):
-        text_ = repr(v)
-        return text_ if len(text_) <= 60 else text_[:50] + "..."
-    return repr(v)
+    text_ = repr(v)
+    return text_ if len(text_) <= 60 else text_[:50] + ("...'" if isinstance(v, str) else "...")
 
 
 def _bound(x, whole=False) -> str:
@@ -410,9 +391,7 @@ def parse(path, what: str, error=InputError) -> tuple[dict, str]:
     text_ = read_text(path, what, error)
     try:
         return tomllib.loads(text_), text_
-    except tomllib.TOMLDecodeError as e:
-        raise error(f"{path}: not valid TOML: {e}") from None
-    except ValueError as e:         # an integer of more than 4300 digits
+    except ValueError as e:      # TOMLDecodeError, or an integer of 4300+ digits
         raise error(f"{path}: not valid TOML: {e}") from None
 
 
@@ -482,14 +461,10 @@ def _default_text(key: Key) -> str:
 
 
 def _type_text(key: Key) -> str:
-    if key.kind == "choice":
-        return " or ".join(f'"{c}"' for c in key.choices)
     if key.kind in ("number", "integer"):
-        bounds = range_expected(dataclasses.replace(key, unit=""))
-        return f"{_TYPES[key.kind]} {bounds}".strip()
-    if key.kind == "value":
-        return key.expected
-    return _TYPES[key.kind]
+        return f"{key.kind} {range_expected(dataclasses.replace(key, unit=''))}".strip()
+    return " or ".join(f'"{c}"' for c in key.choices) if key.kind == "choice" else (
+        key.expected if key.kind == "value" else _TYPES[key.kind])
 
 
 def markdown(schema: dict) -> str:

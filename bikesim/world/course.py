@@ -61,6 +61,19 @@ class CourseError(InputError):
 
 @dataclass(frozen=True)
 class Gate:
+    """A pair of cones to ride between.
+
+    Attributes
+    ----------
+    number : int
+        1, 2, ... in riding order.
+    s : float
+        Where it stands along the road, m.
+    centre, left, right : tuple of float
+        (x, y) of its centre and its cones, m, ground frame (x forward, y right).
+    width : float
+        Between the cones' centres, m.
+    """
     number: int               # 1, 2, ... in riding order
     s: float                  # m along the road
     centre: tuple             # (x, y), m
@@ -71,6 +84,8 @@ class Gate:
 
 @dataclass(frozen=True)
 class Building:
+    """A house beside the road: centre (x, y), width along x, depth along y
+    and height, all m."""
     x: float
     y: float
     width: float
@@ -80,6 +95,30 @@ class Building:
 
 @dataclass(frozen=True)
 class Course:
+    """A course as ``load`` reads it (``SCHEMA``).
+
+    Attributes
+    ----------
+    name, description : str
+    file : pathlib.Path
+    speed : float
+        The start speed, m/s.
+    goal : str
+        "fastest", "slowest" or "farthest".
+    road : bikesim.world.path.Path
+    width : float
+        The road's width, m.
+    finish : float
+        The finish line, m along the road.
+    gates : tuple of Gate
+    cones : tuple of (x, y)
+        Single cones, m.
+    trees : tuple of (x, y)
+        m.
+    posts : tuple of (x, y, s)
+        Distance posts, m, and m along the road.
+    buildings : tuple of Building
+    """
     name: str
     file: pathlib.Path
     description: str

@@ -43,6 +43,25 @@ SEARCH = 3.0                 # m either side of the last progress searched
 
 
 class Scorer(Listener):
+    """Scores a ride on a course as an engine listener (see the module).
+
+    Parameters
+    ----------
+    course : Course
+    model : bikesim.physics.model.Model
+        The model ridden (its parameters place the wheels' contacts).
+
+    Attributes
+    ----------
+    progress : float
+        m along the road, laps included.
+    time : float or None
+        s from the start to the finish line, once finished.
+    passed, missed : list of int
+        Gate numbers.
+    falls : int
+    """
+
     def __init__(self, course: Course, model):
         self.course = course
         self.par = model.par
