@@ -1,6 +1,7 @@
-"""A person at the keyboard, for tests that ride the app: a frame clock (a
-minute's ride in seconds, every frame 1/60 s of ride) and key presses that
-act on what was seen a reaction time ago, as a person's do."""
+"""A person at the keyboard, for tests that ride the ride controller (no
+window) or the window's app: a frame clock (a minute's ride in seconds,
+every frame 1/60 s of ride) and key presses that act on what was seen a
+reaction time ago, as a person's do."""
 from __future__ import annotations
 
 import math
@@ -24,8 +25,8 @@ class FrameClock:
 
 
 class Person:
-    """each_frame(app) for App.run: ticks the clock, watches the bicycle and
-    presses keys. policy(person, t, seen) -> a key to tap ("left"/"right"),
+    """each_frame(ride) for RideController.run or App.run: ticks the clock,
+    watches the bicycle and presses keys (posted to the ride). policy(person, t, seen) -> a key to tap ("left"/"right"),
     a key to hold, or None; seen is the (lean, yaw) of ``delay`` s ago.
     A tap lasts ``tap`` s."""
 
@@ -39,10 +40,10 @@ class Person:
         self.max_lean = 0.0
         self.fell = False
 
-    def key(self, kind, name):
+    def key(self, app, kind, name):
         pg = self.pg
         code = {"left": pg.K_LEFT, "right": pg.K_RIGHT, "b": pg.K_b}[name]
-        pg.event.post(pg.event.Event(kind, key=code, mod=0, unicode="", scancode=0))
+        app.post(pg.event.Event(kind, key=code, mod=0, unicode="", scancode=0))
 
     def __call__(self, app):
         self.clock.tick()
@@ -53,7 +54,7 @@ class Person:
         self.fell = self.fell or app.latest.fallen
         for name, until in list(self.down.items()):
             if t >= until:
-                self.key(self.pg.KEYUP, name)
+                self.key(app, self.pg.KEYUP, name)
                 del self.down[name]
         seen = next(((lean, yaw) for (ts, lean, yaw) in reversed(self.history)
                      if ts <= t - self.delay), None)
@@ -62,7 +63,7 @@ class Person:
         what = self.policy(self, t, seen)
         if what:
             name, hold = what if isinstance(what, tuple) else (what, self.tap)
-            self.key(self.pg.KEYDOWN, name)
+            self.key(app, self.pg.KEYDOWN, name)
             self.down[name] = t + hold
             self.taps += 1
 

@@ -19,7 +19,10 @@ PACKAGE = ROOT / "bikesim"
 RANKS = {
     "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0, "errors": 0,
     "physics": 1, "loop": 2, "world": 3, "rider": 3,
-    "render": 4, "teach": 4, "devices": 4, "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
+    # ride: the ride controller, beside the devices it drives and below
+    # render, so that nothing in it can draw
+    "render": 4, "teach": 4, "devices": 4, "ride": 4,
+    "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
 }
 
 

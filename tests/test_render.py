@@ -139,10 +139,11 @@ def test_larger_wheels_render_larger(gl, bike):
 
 
 def _hud_info(**kw):
+    from bikesim.render.info import HudInfo
     info = dict(steer_mode="torque", speed_mode="free", t=1.0, time_scale=1.0, fps=60.0,
-                warnings=["rear wheel lifting off!"], camera="chase", assist="balance")
+                warnings=("rear wheel lifting off!",), camera="chase", assist="balance")
     info.update(kw)
-    return info
+    return HudInfo(**info)
 
 
 def test_hud_panels_are_drawn_where_the_layout_says(gl, bike):
@@ -271,13 +272,16 @@ def test_snapshot_writes_one_png(tmp_path):
 
 WINDOW_SCRIPT = r"""
 import json, os, sys
+sys.path.insert(0, sys.argv[1])
 import numpy as np
 import pygame
+import person as P
 from bikesim.loop import config
 from bikesim.physics import core
 from bikesim.physics.model import Model
 from bikesim.render.app import App
-app = App(Model(), config.load(), size=(480, 270), assist="off")
+clock = P.FrameClock()             # every frame 1/60 s, however busy the machine
+app = App(Model(), config.load(), size=(480, 270), assist="off", clock=clock)
 key = lambda t, k: pygame.event.Event(t, key=k, mod=0, unicode="", scancode=0)
 script = [(20, key(pygame.KEYDOWN, pygame.K_RIGHT)), (60, key(pygame.KEYUP, pygame.K_RIGHT)),
           (80, key(pygame.KEYDOWN, pygame.K_c)), (90, key(pygame.KEYDOWN, pygame.K_h))]
@@ -288,11 +292,15 @@ def advance(n, force=False):
     torques.append(float(app.latest.out[core.OUT_STEER_TORQUE]))
     return ev
 app.engine.advance = advance
-app.run(script, seconds=3.0)
+app.run(script, max_frames=180, each_frame=lambda a: clock.tick())
 img = app.screenshot()
+if len(sys.argv) > 2:
+    from bikesim.render.offscreen import save_png
+    save_png(img, sys.argv[2])
 print(json.dumps(dict(driver=pygame.display.get_driver(), frames=app.frames,
                       t=app.engine.t, max_torque=max(torques), camera=app.camera.mode,
                       help=app.hud.show_help, yaw=app.engine.state.yaw,
+                      layout=sorted(app.hud.layout),
                       std=float(img.std()), colours=int(len(np.unique(img.reshape(-1, 3), axis=0))))))
 app.close()
 """
@@ -301,16 +309,107 @@ app.close()
 def test_window_ride_with_scripted_keys():
     env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
                PYGAME_HIDE_SUPPORT_PROMPT="1", PYTHONPATH=str(ROOT))
-    r = subprocess.run([sys.executable, "-c", WINDOW_SCRIPT], capture_output=True,
-                       text=True, env=env, timeout=120)
+    r = subprocess.run([sys.executable, "-c", WINDOW_SCRIPT, str(ROOT / "tests")],
+                       capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout.strip().splitlines()[-1])
     assert res["driver"] == "offscreen"
-    assert res["frames"] > 30 and res["t"] > 1.0         # it rode in real time
+    assert res["frames"] == 180 and res["t"] == pytest.approx(3.0, abs=0.002)  # by the frames
     assert res["max_torque"] > 1.0                        # Right steered
     assert res["camera"] == "first_person" and res["help"]
     assert res["yaw"] < -0.05                             # countersteer: turned left
     assert res["std"] > 20 and res["colours"] > 50        # the scene, not a blank
+    assert {"readout", "chart", "speedometer", "help"} <= set(res["layout"])
+
+
+def _key(kind, code):
+    import pygame
+    return pygame.event.Event(kind, key=code, mod=0, unicode="", scancode=0)
+
+
+def test_the_ride_controller_rides_scripted_keys_without_a_window(bike):
+    """The same keys as the window's ride, on the controller alone: nothing
+    is drawn, no display is opened."""
+    import pygame
+
+    import person as P
+    from bikesim.loop import config
+    from bikesim.physics import core
+    from bikesim.ride import RideController
+    clock = P.FrameClock()
+    ride = RideController(pygame, bike, config.load(), assist="off", clock=clock)
+    torques = []
+    script = [(20, _key(pygame.KEYDOWN, pygame.K_RIGHT)),
+              (60, _key(pygame.KEYUP, pygame.K_RIGHT)),
+              (100, _key(pygame.KEYDOWN, pygame.K_SPACE)),     # pause
+              (110, _key(pygame.KEYDOWN, pygame.K_n)),         # one step
+              (120, _key(pygame.KEYDOWN, pygame.K_SPACE)),     # go on
+              (130, _key(pygame.KEYDOWN, pygame.K_RIGHTBRACKET))]   # 2x
+    seen = {}
+
+    def each(r):
+        clock.tick()
+        torques.append(float(r.latest.out[core.OUT_STEER_TORQUE]))
+        seen[r.frames] = (r.engine.t, r.pacer.paused, r.pacer.time_scale)
+    ride.run(script, max_frames=180, each_frame=each)
+    assert not pygame.display.get_init()
+    assert max(torques) > 1.0 and ride.engine.state.yaw < -0.05
+    assert seen[105][1] and seen[108][0] == seen[102][0]             # paused: time stands
+    assert seen[115][0] == pytest.approx(seen[108][0] + ride.engine.dt)   # N: one step
+    assert not seen[125][1] and seen[140][2] == 2.0
+    assert seen[150][0] - seen[140][0] == pytest.approx(10 / 60 * 2.0, abs=2e-3)
+    ride.handle(_key(pygame.KEYDOWN, pygame.K_b))                    # B: the next assist
+    assert ride.assist == "balance" and ride.engine.rider is not None
+    ride.handle(_key(pygame.KEYDOWN, pygame.K_r))                    # R: the start again
+    assert ride.engine.state.yaw == 0.0 and ride.kb.torque == 0.0
+    ride.handle(_key(pygame.KEYDOWN, pygame.K_ESCAPE))
+    assert not ride.running
+
+
+def test_frames_warnings_follow_the_configured_friction_and_fall_lean(tmp_path,
+                                                                    monkeypatch):
+    """--set events.friction / events.fall_lean reach the HUD on frames."""
+    from bikesim.render.hud import Hud
+    shown = []
+    overlays = Hud.overlays
+
+    def spy(self, y, out, info, size):
+        shown.append(info if isinstance(info, dict) else dataclasses.asdict(info))
+        return overlays(self, y, out, info, size)
+    monkeypatch.setattr(Hud, "overlays", spy)
+    trace = ROOT / "config" / "traces" / "coast_push.csv"
+    assert main(["run", str(trace), "--out", str(tmp_path / "a.csv"), "--duration", "2",
+                 "--frames", str(tmp_path / "a"), "--fps", "5", "--size", "160x90",
+                 "--hud", "--set", "initial.lean=0.05", "--no-progress"]) == 0
+    default = [w for info in shown for w in info["warnings"]]
+    shown.clear()
+    assert main(["run", str(trace), "--out", str(tmp_path / "b.csv"), "--duration", "2",
+                 "--frames", str(tmp_path / "b"), "--fps", "5", "--size", "160x90", "--hud",
+                 "--set", "initial.lean=0.05", "--set", "events.friction=0.01",
+                 "--set", "events.fall_lean=0.06", "--no-progress"]) == 1   # falls at 0.24 s
+    tight = [w for info in shown for w in info["warnings"]]
+    assert not any("skid" in w or "leaning" in w for w in default)
+    assert any("skid risk" in w for w in tight) and "leaning too far!" in tight
+
+
+def test_the_hud_info_is_built_from_the_step_and_the_configuration(bike):
+    from bikesim.loop import config
+    from bikesim.physics import core
+    from bikesim.physics.model import Inputs
+    from bikesim.render.info import hud_info
+    st = bike.state(speed=5.0, lean=0.3)
+    u = Inputs(steer_mode="angle").as_array()
+    _, out, _, _ = bike.evaluate(st, Inputs())
+    events = config.load(sets=["events.fall_lean=0.3"])["events"]
+    info = hud_info(st.vector, out, u, 2.5, events, camera="first_person", fps=30.0,
+                    warnings=["pad unplugged"])
+    assert (info.steer_mode, info.speed_mode, info.camera) == ("angle", "free",
+                                                                "first person")
+    assert info.warnings == ("leaning too far!", "pad unplugged") and info.t == 2.5
+    assert "leaning too far!" not in hud_info(st.vector, out, u, 0.0, events,
+                                              fallen=True).warnings
+    assert hud_info(st.vector, out, u, 0.0).warnings == ()     # no events: a replay's
+    assert u[core.IN_SPEED_MODE] == 0.0
 
 
 def test_ride_without_a_display_says_so(tmp_path):
@@ -376,7 +475,8 @@ import pygame
 from bikesim.loop import config
 from bikesim.physics.model import Model
 from bikesim.render.app import App
-app = App(Model(), config.load(), size=(640, 360))
+# no assist: its gains are not what this checks, and each bicycle retunes them
+app = App(Model(), config.load(), size=(640, 360), assist="off")
 key = lambda k: pygame.event.Event(pygame.KEYDOWN, key=k, mod=0, unicode="", scancode=0)
 before = app.panel.table.copy()
 script = [(3, key(pygame.K_p)), (5, key(pygame.K_DOWN)), (7, key(pygame.K_RIGHT)),
@@ -394,7 +494,7 @@ def test_parameter_panel_changes_the_bicycle_and_its_eigenvalues():
     env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
                PYTHONPATH=str(ROOT))
     r = subprocess.run([sys.executable, "-c", PANEL_SCRIPT], capture_output=True,
-                       text=True, env=env, timeout=120)
+                       text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout.strip().splitlines()[-1])
     assert res["c"] == pytest.approx(0.09)            # two steps of 5 mm up

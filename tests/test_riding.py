@@ -1,13 +1,11 @@
-"""Riding the app as a person would: key presses with a reaction time,
-through the window (SDL offscreen), paced by a frame clock so that a
-minute's ride takes seconds. The assists keep a novice up below the weave
-speed, the heading assist turns on command, and raw keyboard steering is
-gentle enough that a tap does not throw the bicycle over."""
-import json
-import os
+"""Riding as a person would: key presses with a reaction time, on the
+ride controller (no window: tests/test_render.py rides the window), paced
+by a frame clock so that a minute's ride takes seconds. The assists keep
+a novice up below the weave speed, the heading assist turns on command,
+and raw keyboard steering is gentle enough that a tap does not throw the
+bicycle over."""
+import math
 import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -25,54 +23,39 @@ RIDES = {
     "off_tap": (5.0, "off", "tap", 8.0),
 }
 
-SCRIPT = r"""
-import json, math, sys
-sys.path.insert(0, sys.argv[1])
-import person as P
-from bikesim.loop import config
-from bikesim.physics.model import Model
-from bikesim.render.app import App
-rides = json.loads(sys.argv[2])
-model = Model()
-for name, (speed, assist, policy, seconds) in rides.items():
+def _ride(model, speed, assist, policy, seconds):
+    """One ride on the ride controller (no window), paced by a frame clock."""
+    import pygame
+
+    import person as P
+    from bikesim.loop import config
+    from bikesim.ride import RideController
     clock = P.FrameClock()
     cfg = config.load(sets=[f"initial.speed={speed}", "initial.lean_rate=0.3"])
-    app = App(model, cfg, size=(160, 90), assist=assist, clock=clock)
+    ride = RideController(pygame, model, cfg, assist=assist, clock=clock)
     pol = {"hands_off": P.hands_off, "random_taps": P.random_taps(seed=3),
            "correcting": P.correcting(), "turn": P.hold("right", 1.0, math.pi / 2 / 0.5),
            "tap": P.hold("right", 3.0, 0.3)}[policy]
     person = P.Person(clock, pol, delay=0.2)
-    lean_before = []
-    app.run(sim_seconds=seconds, each_frame=person, max_frames=int(seconds * 90))
+    ride.run(sim_seconds=seconds, each_frame=person, max_frames=int(seconds * 90))
     hist = person.history
-    after_tap = [abs(l) for t, l, y in hist if t >= 3.0]
-    print(json.dumps(dict(name=name, t=app.engine.t, fell=person.fell, taps=person.taps,
-                          max_lean=math.degrees(person.max_lean),
-                          lean_after_tap=math.degrees(max(after_tap)) if after_tap else None,
-                          lean_at_tap=math.degrees(abs(next(l for t, l, y in hist if t >= 3.0))),
-                          yaws=[math.degrees(y) for t, y in
-                                [(t, y) for t, l, y in hist][::30]],
-                          assist=app.assist, stopped=app.engine.stopped)), flush=True)
-    app.close()
-"""
+    after_tap = [abs(lean) for t, lean, _ in hist if t >= 3.0]
+    return dict(t=ride.engine.t, fell=person.fell, taps=person.taps,
+                max_lean=math.degrees(person.max_lean),
+                lean_after_tap=math.degrees(max(after_tap)) if after_tap else None,
+                lean_at_tap=math.degrees(abs(next(lean for t, lean, _ in hist if t >= 3.0))),
+                yaws=[math.degrees(yaw) for _, _, yaw in hist][::30],
+                assist=ride.assist, stopped=ride.engine.stopped)
 
 
 @pytest.fixture(scope="module")
 def rides():
-    """Each ride in a process of its own (one window per process), all at
-    once."""
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
-               PYGAME_HIDE_SUPPORT_PROMPT="1", PYTHONPATH=str(ROOT))
-    procs = {name: subprocess.Popen(
-        [sys.executable, "-c", SCRIPT, str(ROOT / "tests"), json.dumps({name: ride})],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-        for name, ride in RIDES.items()}
-    found = {}
-    for name, proc in procs.items():
-        out, err = proc.communicate(timeout=600)
-        assert proc.returncode == 0, f"{name}: {err}"
-        found[name] = json.loads([line for line in out.splitlines() if line.startswith("{")][-1])
-    return found
+    """Each ride on the ride controller, in this process."""
+    import sys
+    sys.path.insert(0, str(ROOT / "tests"))
+    from bikesim.physics.model import Model
+    model = Model()
+    return {name: _ride(model, *ride) for name, ride in RIDES.items()}
 
 
 @pytest.mark.parametrize("name", ["balance_hands_off", "balance_tapping", "balance_correcting"])

@@ -134,7 +134,8 @@ def cmd_run(args) -> int:
             listeners.append(FrameWriter(model.params, args.frames, args.video,
                                          args.fps, size, args.camera, trace.markers,
                                          course=course, hud=args.hud,
-                                         arrows=args.arrows, labels=args.labels))
+                                         arrows=args.arrows, labels=args.labels,
+                                         events=cfg["events"]))
         except RenderError as e:
             listeners[0].close()
             raise UserError(str(e)) from None

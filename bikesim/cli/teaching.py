@@ -117,7 +117,8 @@ def cmd_demo(args) -> int:
                                              args.fps, size, args.camera, captions=demo,
                                              hud=args.hud, arrows=args.arrows,
                                              slow_motion=args.slow_motion,
-                                             labels=args.labels))
+                                             labels=args.labels,
+                                             events=cfg["events"]))
             except RenderError as e:
                 raise UserError(str(e)) from None
         engine = Engine(model, cfg, trace, listeners, rider=rider)

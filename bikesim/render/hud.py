@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from bikesim.physics import core
+from bikesim.render.info import HudInfo, as_info, warnings_for  # noqa: F401 (the HUD's face)
 
 KEYS = (
     ("Left / Right", "steer torque (angle mode: angle; heading assist: turn)"),
@@ -104,10 +105,19 @@ class Hud:
 
     # --- the frame
     def overlays(self, y, out, info, window_size):
-        """y: state, out: its outputs; info: steer_mode, speed_mode, assist,
-        t, time_scale, fps, paused, camera, warnings (list of str), and
-        optionally stopped (what ended the ride, for the banner) and
-        keep_clear (x, y, w, h: an open panel the banner stays left of)."""
+        """The HUD's overlays for one frame.
+
+        Parameters
+        ----------
+        y, out : ndarray
+            The state (angles in rad) and its outputs.
+        info : HudInfo
+            What the text says (bikesim.render.info.hud_info builds it; a
+            dict of its fields is taken too).
+        window_size : tuple of int
+            (width, height) px.
+        """
+        info = as_info(info)
         W, H = window_size
         s = self.scale(window_size)
         m = int(10 * s)
@@ -118,18 +128,18 @@ class Hud:
             f"lean {math.degrees(y[core.LEAN]):6.1f} deg   steer "
             f"{math.degrees(y[core.STEER]):6.1f} deg",
             f"steer torque {out[core.OUT_STEER_TORQUE]:6.2f} N m "
-            f"({'required' if info['steer_mode'] == 'angle' else 'applied'})",
-            f"modes: steer {info['steer_mode']}, speed {info['speed_mode']}",
-            f"assist: {info.get('assist', 'off')}",
-            f"t {info['t']:7.2f} s   time x{info['time_scale']:g}",
-            f"{info.get('fps', 0):4.0f} fps   camera {info.get('camera', '')}",
-        ] + list(info.get("course_lines", ()))
+            f"({'required' if info.steer_mode == 'angle' else 'applied'})",
+            f"modes: steer {info.steer_mode}, speed {info.speed_mode}",
+            f"assist: {info.assist}",
+            f"t {info.t:7.2f} s   time x{info.time_scale:g}",
+            f"{info.fps:4.0f} fps   camera {info.camera}",
+        ] + list(info.course_lines)
         readout = self._text_box(lines, 21 * s, max_w=W * 0.45, max_h=H * 0.3)
         self._emit("readout", readout, (m, m), result)
         # top right: the help hint (not on pictures: they have no keys)
         hint = self._text_box(["H: help"], 18 * s, max_w=W * 0.2, max_h=H * 0.1, alpha=120)
         hint_pos = (W - hint.get_width() - m, m)
-        if info.get("hint", True):
+        if info.hint:
             self._emit("hint", hint, hint_pos, result)
         # bottom right: the strip chart; bottom left: the gauges
         chart_w = int(min(420 * s, W * 0.42))
@@ -142,16 +152,16 @@ class Hud:
         self._emit("speedometer", self._speedometer(gauge, s, speed), (m, H - gauge - m), result)
         self._emit("lean_gauge", self._lean_gauge(gauge, s, y[core.LEAN]),
                    (2 * m + gauge, H - gauge - m), result)
-        keep_clear = info.get("keep_clear")
+        keep_clear = info.keep_clear
         right_edge = hint_pos[0]
-        if info.get("minimap") is not None and keep_clear is None:
+        if info.minimap is not None and keep_clear is None:
             # top right, under the hint: the course and where the bicycle is
             size = int(min(180 * s, H * 0.28, W * 0.22))
             pos = (W - size - m, hint_pos[1] + hint.get_height() + m)
-            self._emit("minimap", self._minimap(size, s, *info["minimap"]), pos, result)
+            self._emit("minimap", self._minimap(size, s, *info.minimap), pos, result)
             right_edge = pos[0]
         # top centre: the warnings, between the readout and the hint
-        warnings = list(info.get("warnings", ()))
+        warnings = list(info.warnings)
         if warnings and keep_clear is None:
             left = m + readout.get_width() + m
             room = right_edge - m - left
@@ -166,17 +176,16 @@ class Hud:
                                  max_h=H - gauge - 2 * m - top, colour=WARN, alpha=170)
             self._emit("warnings", box, (m, top), result)
         # centred banners
-        stopped = info.get("stopped")
+        stopped = info.stopped
         if stopped:
             self._banner(result, "banner", [stopped, "R to restart"], s, window_size,
-                         colour=WARN, keep_clear=info.get("keep_clear"))
-        elif info.get("finished"):
-            self._banner(result, "banner", list(info["finished"]), s, window_size,
-                         colour=GOOD, keep_clear=info.get("keep_clear"))
-        elif info.get("paused"):
-            self._banner(result, "banner", ["PAUSED", info.get("pause_hint",
-                                                          "Space to go on, N one step")], s,
-                         window_size, keep_clear=info.get("keep_clear"))
+                         colour=WARN, keep_clear=info.keep_clear)
+        elif info.finished:
+            self._banner(result, "banner", list(info.finished), s, window_size,
+                         colour=GOOD, keep_clear=info.keep_clear)
+        elif info.paused:
+            self._banner(result, "banner", ["PAUSED", info.pause_hint], s,
+                         window_size, keep_clear=info.keep_clear)
         if self.show_help:
             self._emit_centred(result, "help", self._help(s, window_size), window_size)
         return result
@@ -462,18 +471,3 @@ class Hud:
         pos = (left, H - h - int(10 * s))
         self.layout["progress"] = (pos[0], pos[1], w, h)
         return (pg.image.tobytes(box, "RGBA"), (w, h), pos)
-
-
-def warnings_for(out, friction, fall_lean, y, fallen=False):
-    """Warning texts for one step's outputs (the fall itself is a banner)."""
-    warn = []
-    for wheel, n_idx, l_idx in (("rear", core.OUT_REAR_NORMAL, core.OUT_REAR_LATERAL),
-                                ("front", core.OUT_FRONT_NORMAL, core.OUT_FRONT_LATERAL)):
-        normal, lateral = out[n_idx], out[l_idx]
-        if normal < 0:
-            warn.append(f"{wheel} wheel lifting off!")
-        elif abs(lateral) > 0.8 * friction * normal:
-            warn.append(f"{wheel} wheel: skid risk ({abs(lateral) / normal:.2f})")
-    if not fallen and abs(y[core.LEAN]) > 0.8 * fall_lean:
-        warn.append("leaning too far!")
-    return warn

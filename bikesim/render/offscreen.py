@@ -101,12 +101,14 @@ class FrameWriter(Listener):
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
                  camera="chase", markers=(), captions=None, course=None, hud=False,
-                 arrows=False, slow_motion=False, labels=False):
+                 arrows=False, slow_motion=False, labels=False, events=None):
         """hud: draw the HUD (readout, gauges, strip chart, warnings) on
         every frame, as the window shows it; arrows: the force arrows
         (arrows.py); slow_motion: a demo's (captions') key moment at a
         quarter speed: four times the frames per simulated second; labels:
-        name the parts (labels.py)."""
+        name the parts (labels.py); events: the configuration's events
+        table (friction, fall_lean rad), which the HUD's warnings follow
+        (None: the default configuration's)."""
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
@@ -119,6 +121,10 @@ class FrameWriter(Listener):
         self.show_arrows = arrows
         self.slow_motion = slow_motion and captions is not None
         self.show_labels = labels
+        if events is None:
+            from bikesim.loop import config
+            events = config.load()["events"]
+        self.events = events
         self._hud = None
         self._chart_next = 0.0
         self.count = 0
@@ -170,17 +176,12 @@ class FrameWriter(Listener):
     def _overlays(self, batch, k, t):
         """The window's HUD for step k of a batch (no key hint: a picture
         has no keys)."""
-        import math
-
-        from bikesim.physics import core
-        from bikesim.render.hud import warnings_for
-        y, out, u = batch.states[k], batch.output_at(k), batch.inputs[k]
-        info = dict(steer_mode="angle" if u[core.IN_STEER_MODE] > 0.5 else "torque",
-                    speed_mode="imposed" if u[core.IN_SPEED_MODE] > 0.5 else "free",
-                    t=t, time_scale=self._scale(t), fps=self.fps, hint=False,
-                    camera=self.off.camera.mode.replace("_", " "),
-                    assist="demo" if self.captions is not None else "(a run)",
-                    warnings=warnings_for(out, 0.8, math.radians(60.0), y))
+        from bikesim.render.info import hud_info
+        y, out = batch.states[k], batch.output_at(k)
+        info = hud_info(y, out, batch.inputs[k], t, self.events,
+                        camera=self.off.camera.mode, time_scale=self._scale(t),
+                        fps=self.fps, hint=False,
+                        assist="demo" if self.captions is not None else "(a run)")
         return self._hud.overlays(y, out, info, self.off.size)
 
     def _write(self, img):

@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from bikesim.physics import core
+from bikesim.ride.frames import run_frames
 
 SPEEDS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 REPLAY_KEYS = (
@@ -31,16 +32,27 @@ REPLAY_KEYS = (
 
 
 class LogPlayer:
+    """A logged ride in the window, played back at a speed, paused and
+    scrubbed (no physics runs).
+
+    Parameters
+    ----------
+    log : bikesim.loop.log.LoadedLog
+        The ride.
+    params : bikesim.physics.parameters.ModelParameters
+        The bicycle it was ridden on.
+    size, samples, camera, fullscreen
+        The window's (width, height) px, MSAA samples, first camera, fullscreen.
+    clock : callable
+        The playback clock (s).
+    """
+
     def __init__(self, log, params, size=(1280, 720), samples=None, camera="chase",
                  fullscreen=False, clock=time.monotonic):
-        """log: a bikesim.loop.log.LoadedLog; params: the bicycle it was
-        ridden on (ModelParameters); clock: the playback clock."""
         import pygame
 
-        from bikesim.render.app import open_window
-        from bikesim.render.camera import Camera, MouseOrbit
-        from bikesim.render.hud import Hud
-        from bikesim.render.scene import Renderer
+        from bikesim.render.view import View
+        from bikesim.render.window import open_window
         self.pg = pygame
         self.log, self.params = log, params
         self.times = log.times
@@ -48,10 +60,8 @@ class LogPlayer:
         self.outputs = log.outputs()
         self.inputs = log.inputs()
         self.ctx, self.vsync = open_window(size, fullscreen)
-        self.size = pygame.display.get_window_size()
-        self.renderer = Renderer(self.ctx, params, self.size, samples)
-        self.camera = Camera(params, camera)
-        self.hud = Hud(keys=REPLAY_KEYS)
+        self.view = View(self.ctx, params, pygame.display.get_window_size(), samples,
+                         camera, keys=REPLAY_KEYS)
         self.clock = clock
         self.t = float(self.times[0])
         self.speed = 1.0
@@ -60,7 +70,14 @@ class LogPlayer:
         self.frames = 0
         self.fps = 60.0
         self._last = None
-        self.mouse = MouseOrbit()
+
+    @property
+    def camera(self):
+        return self.view.camera
+
+    @property
+    def hud(self):
+        return self.view.hud
 
     @property
     def end(self) -> float:
@@ -96,36 +113,36 @@ class LogPlayer:
         pg = self.pg
         if ev.type == pg.QUIT:
             self.running = False
-        elif ev.type in (pg.WINDOWSIZECHANGED, pg.VIDEORESIZE):
-            self.size = pg.display.get_window_size()
-            self.renderer.resize(self.size)
-        elif ev.type == pg.KEYDOWN:
-            shift = bool(getattr(ev, "mod", 0) & pg.KMOD_SHIFT)
-            if ev.key == pg.K_ESCAPE:
-                self.running = False
-            elif ev.key == pg.K_SPACE:
-                self.paused = not self.paused
-                if not self.paused and self.t >= self.end:
-                    self.seek(self.times[0])          # play again from the start
-            elif ev.key in (pg.K_LEFT, pg.K_RIGHT):
-                jump = (10.0 if shift else 1.0) * (1 if ev.key == pg.K_RIGHT else -1)
-                self.seek(self.t + jump)
-            elif ev.key in (pg.K_COMMA, pg.K_PERIOD) and self.paused:
-                self.step_row(1 if ev.key == pg.K_PERIOD else -1)
-            elif ev.key == pg.K_HOME:
-                self.seek(self.times[0])
-            elif ev.key == pg.K_END:
-                self.seek(self.end)
-            elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
-                i = min(range(len(SPEEDS)), key=lambda k: abs(SPEEDS[k] - self.speed))
-                i = max(0, i - 1) if ev.key == pg.K_LEFTBRACKET else min(len(SPEEDS) - 1, i + 1)
-                self.speed = SPEEDS[i]
-            elif ev.key == pg.K_c:
-                self.camera.cycle()
-            elif ev.key in (pg.K_h, pg.K_F1):
-                self.hud.show_help = not self.hud.show_help
-        elif self.mouse.handle(pg, ev, self.camera):
+        elif ev.type == pg.KEYDOWN and self._key(ev):
             pass
+        else:
+            self.view.handle(pg, ev)
+
+    def _key(self, ev) -> bool:
+        pg = self.pg
+        shift = bool(getattr(ev, "mod", 0) & pg.KMOD_SHIFT)
+        if ev.key == pg.K_ESCAPE:
+            self.running = False
+        elif ev.key == pg.K_SPACE:
+            self.paused = not self.paused
+            if not self.paused and self.t >= self.end:
+                self.seek(self.times[0])          # play again from the start
+        elif ev.key in (pg.K_LEFT, pg.K_RIGHT):
+            jump = (10.0 if shift else 1.0) * (1 if ev.key == pg.K_RIGHT else -1)
+            self.seek(self.t + jump)
+        elif ev.key in (pg.K_COMMA, pg.K_PERIOD) and self.paused:
+            self.step_row(1 if ev.key == pg.K_PERIOD else -1)
+        elif ev.key == pg.K_HOME:
+            self.seek(self.times[0])
+        elif ev.key == pg.K_END:
+            self.seek(self.end)
+        elif ev.key in (pg.K_LEFTBRACKET, pg.K_RIGHTBRACKET):
+            i = min(range(len(SPEEDS)), key=lambda k: abs(SPEEDS[k] - self.speed))
+            i = max(0, i - 1) if ev.key == pg.K_LEFTBRACKET else min(len(SPEEDS) - 1, i + 1)
+            self.speed = SPEEDS[i]
+        else:
+            return False
+        return True
 
     # --- the frame
     def advance(self):
@@ -145,49 +162,40 @@ class LogPlayer:
         return [(t, kind) for t, kind in self.log.events if self.t - window <= t <= self.t]
 
     def draw(self, real_dt=0.0):
-        from bikesim.render import kinematics
+        from bikesim.render.info import hud_info
         y = self.state()
         k = self.row()
         out, u = self.outputs[k], self.inputs[k]
-        self.camera.update(kinematics.poses(y, self.params), real_dt)
+        self.view.look(y, real_dt)
         self.hud.record(self.t, y[core.LEAN], y[core.STEER])
-        info = dict(steer_mode="angle" if u[core.IN_STEER_MODE] > 0.5 else "torque",
-                    speed_mode="imposed" if u[core.IN_SPEED_MODE] > 0.5 else "free",
-                    t=self.t, time_scale=self.speed, fps=self.fps, paused=self.paused,
-                    pause_hint="Space to play, comma/period one row",
-                    camera=self.camera.mode.replace("_", " "), assist="(replay)",
-                    warnings=[f"{kind} at {t:.2f} s" for t, kind in self.events_near()])
-        overlays = self.hud.overlays(y, out, info, self.size)
+        info = hud_info(y, out, u, self.t, camera=self.camera.mode, time_scale=self.speed,
+                        fps=self.fps, paused=self.paused,
+                        pause_hint="Space to play, comma/period one row", assist="(replay)",
+                        warnings=[f"{kind} at {t:.2f} s" for t, kind in self.events_near()])
+        size = self.view.size
+        overlays = self.hud.overlays(y, out, info, size)
         overlays.append(self.hud.progress(self.t, float(self.times[0]), self.end,
-                                          f"replay {self.log.path.name}", self.size))
-        self.renderer.render(y, self.camera, self.ctx.screen, hud=overlays)
+                                          f"replay {self.log.path.name}", size))
+        self.view.draw(y, self.ctx.screen, overlays)
+
+    def frame(self, _dt):
+        """One frame at the playback clock's time, drawn and shown."""
+        self.draw(self.advance())
+        self.pg.display.flip()
 
     def run(self, script=(), max_frames=None, each_frame=None):
-        pg = self.pg
-        script = sorted(script, key=lambda s: s[0])
+        """Play until Esc or max_frames; script and each_frame as for App.run."""
         self.advance()
-        while self.running:
-            while script and script[0][0] <= self.frames:
-                pg.event.post(script.pop(0)[1])
-            if each_frame is not None:
-                each_frame(self)
-            for ev in pg.event.get():
-                self.handle(ev)
-            real_dt = self.advance()
-            self.draw(real_dt)
-            pg.display.flip()
-            self.frames += 1
-            if not self.vsync:
-                pg.time.Clock().tick(120)
-            if max_frames is not None and self.frames >= max_frames:
-                break
-        return self
+        tick = self.pg.time.Clock()
+        return run_frames(self, self.pg.event, script, max_frames, each_frame=each_frame,
+                          clock=self.clock,
+                          pace=None if self.vsync else lambda: tick.tick(120))
 
     def screenshot(self):
         from bikesim.render.scene import read_pixels
         self.draw(0.0)
         self.ctx.finish()
-        return read_pixels(self.ctx.screen, self.size)
+        return read_pixels(self.ctx.screen, self.view.size)
 
     def close(self):
         self.pg.display.quit()

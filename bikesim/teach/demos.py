@@ -240,3 +240,42 @@ def trace_of(demo: Demo):
     path = pathlib.Path(tempfile.mkdtemp()) / f"{demo.name}.csv"
     path.write_text(demo.trace)
     return Trace.load(path)
+
+
+class DemoTimeline(Listener):
+    """A demo as the ride goes on: the caption of the moment and, given a
+    pacer, its key moment at a quarter speed (SLOW_MOTION).
+
+    Parameters
+    ----------
+    demo : Demo
+        The demo shown.
+    pacer : bikesim.loop.engine.Pacer, optional
+        The window's pacer, whose time scale is slowed during the key
+        moment (None: no slow motion).
+    dt : float
+        The engine's step (s): a batch's last step ends dt after it starts.
+
+    Attributes
+    ----------
+    caption : str or None
+        The caption at the engine's time.
+    """
+
+    def __init__(self, demo, pacer=None, dt=0.0):
+        self.demo, self.pacer, self.dt = demo, pacer, dt
+        self._slowed = 1.0          # the slow motion's share of the time scale
+        self.caption = None
+        self._at(0.0)
+
+    def _at(self, t):
+        self.caption = caption_at(self.demo, t)
+        if self.pacer is not None:
+            scale = time_scale_at(self.demo, t)
+            if scale != self._slowed:
+                self.pacer.time_scale *= scale / self._slowed
+                self._slowed = scale
+
+    def on_batch(self, batch):
+        if len(batch.times):
+            self._at(float(batch.times[-1]) + self.dt)     # the engine's time now
