@@ -77,49 +77,38 @@ def test_demo_in_the_window():
     assert "shown: " in r.stdout and "Traceback" not in r.stderr
 
 
-SLOW_WINDOW = r"""
-import json, sys
-sys.path.insert(0, sys.argv[1])
-import person as P
-from bikesim.loop import config
-from bikesim.loop.trace import Trace
-from bikesim.physics.model import Model
-from bikesim.render.app import App
-from bikesim.teach import demos
-import pathlib, tempfile
-demo = demos.DEMOS["countersteer"]
-f = pathlib.Path(tempfile.mkdtemp()) / "t.csv"
-f.write_text(demo.trace)
-clock = P.FrameClock()
-app = App(Model(), config.load(sets=list(demo.sets)), size=(160, 90), clock=clock,
-          source=Trace.load(f), captions=demo, slow_motion=True)
-times = []
-def each(a):
-    clock.tick()
-    times.append(a.engine.t)
-app.run(each_frame=each, max_frames=240)
-print(json.dumps(times))
-app.close()
-"""
-
-
-def test_a_demos_key_moment_is_slowed_on_frames_and_in_the_window(tmp_path):
-    import os
+def test_a_demos_key_moment_is_slowed_on_frames_and_on_the_ride(tmp_path):
     import pathlib
-    import subprocess
     import sys
+
+    import pygame
+
+    from bikesim.loop import config
+    from bikesim.physics.model import Model
+    from bikesim.ride import RideController
     frames = tmp_path / "f"
     assert main(["demo", "countersteer", "--frames", str(frames), "--fps", "2",
                  "--size", "160x90", "--no-hud"]) == 0
     # 0 and 0.5 s, then the key moment 0.5-1.5 s at 8 frames a second, then
     # 1.5 to 3.5 s at 2 again
     assert len(list(frames.glob("*.png"))) == 1 + 8 + 5
-    root = pathlib.Path(__file__).resolve().parents[1]
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy")
-    r = subprocess.run([sys.executable, "-c", SLOW_WINDOW, str(root / "tests")],
-                       capture_output=True, text=True, env=env, timeout=300)
-    assert r.returncode == 0, r.stderr[-2000:]
-    t = np.array(json.loads(r.stdout.strip().splitlines()[-1]))
+    # the window's ride controller, paced by a frame clock (no window)
+    sys.path.insert(0, str(pathlib.Path(__file__).parent))
+    import person as P
+    demo = demos.DEMOS["countersteer"]
+    clock = P.FrameClock()
+    ride = RideController(pygame, Model(), config.load(sets=list(demo.sets)), clock=clock,
+                          source=demos.trace_of(demo), demo=demo, slow_motion=True)
+    times, captions = [], []
+
+    def each(r):
+        clock.tick()
+        times.append(r.engine.t)
+        captions.append((r.engine.t, r.timeline.caption))
+    ride.run(each_frame=each, max_frames=240)
+    t = np.array(times)
     rate = np.diff(t) * 60                                   # simulated s per real s
     assert np.allclose(rate[(t[1:] > 0.1) & (t[1:] < 0.45)], 1.0, atol=0.07)
     assert np.allclose(rate[(t[1:] > 0.6) & (t[1:] < 1.4)], 0.25, atol=0.05)
+    for when, text in captions:                              # the caption of the moment
+        assert text == demos.caption_at(demo, when)

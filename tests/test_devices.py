@@ -320,8 +320,10 @@ for a in (2, 3):
 pygame.event.pump()
 # the held steer tips the bicycle over after about 1.1 s: reset and go on,
 # so that a fall cannot stop the clock this test watches
+import person as P
+clock = P.FrameClock()          # every frame 1/60 s: the ride does not race the wall clock
 app = App(Model(), config.load(sets=['modes.speed="imposed"', 'events.on_fall="reset"']),
-          size=(320, 180), device="G29", force_feedback=True)
+          size=(320, 180), device="G29", force_feedback=True, clock=clock)
 log = {}
 state = {"wheel": wheel}
 def script(frame):
@@ -346,7 +348,7 @@ def frame(dt):
     script(app.frames)
     orig(dt)
 app.frame = frame
-app.run(max_frames=140)
+app.run(max_frames=140, each_frame=lambda a: clock.tick())
 log["resumed"] = not app.pacer.paused and not app.device.paused
 log["t_end"] = app.engine.t
 log["ff"] = app.ff is not None
@@ -537,61 +539,42 @@ def test_handlebar_torque_profile_reaches_the_model(joy, tmp_path):
         v.unplug()
 
 
-APP_CALIBRATION_SCRIPT = r"""
-import json, sys
-sys.path.insert(0, "tests")
-import pygame
-pygame.init()
-from sdl_virtual import Virtual, sdl
-from bikesim.loop import config
-from bikesim import devices
-from bikesim.physics.model import Model
-from bikesim.render.app import App
-lib = sdl()
-w = Virtual(lib, "Unknown Racing Wheel 3000", axes=4, buttons=8)
-for a, x in ((1, 0.0), (2, 1.0), (3, 1.0)):
-    w.axis(a, x)
-pygame.event.pump()
-app = App(Model(), config.load(), size=(320, 180), device="Unknown Racing")
-key = lambda k: pygame.event.Event(pygame.KEYDOWN, key=k, mod=0, unicode="", scancode=0)
-plan = {5: ("k", None), 8: ("enter", None), 11: ("enter", {1: 1.0}),
-        14: ("enter", {1: -1.0}), 17: ("enter", {1: 0.0, 2: -1.0}),
-        20: ("enter", {2: 1.0, 3: -1.0})}
-orig = app.frame
-def frame(dt):
-    if app.frames in plan:
-        what, moves = plan[app.frames]
-        for a, x in (moves or {}).items():
+def test_calibration_inside_the_ride(joy, tmp_path, monkeypatch):
+    """K, then Enter at each step, on the ride controller (no window): the
+    calibrated profile is written and ridden."""
+    from bikesim.ride import RideController
+    pygame, make = joy
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path))
+    w = make("Unknown Racing Wheel 3000", axes=4, buttons=8)
+    try:
+        for a, x in ((1, 0.0), (2, 1.0), (3, 1.0)):
             w.axis(a, x)
         pygame.event.pump()
-        pygame.event.post(key(pygame.K_k if what == "k" else pygame.K_RETURN))
-    orig(dt)
-app.frame = frame
-app.run(max_frames=30)
-p = app.device.profile
-steer = p.axes.get("steer_angle") or p.axes["steer_torque"]   # keeps the device's strategy
-print(json.dumps(dict(steer_axis=steer.axis, inverted=steer.invert,
-                      drive=p.axes["drive_torque"].axis, message=app.device_message,
-                      running=not app.pacer.paused)))
-"""
+        ride = RideController(pygame, Model(), config.load(), device="Unknown Racing")
+        key = lambda k: pygame.event.Event(pygame.KEYDOWN, key=k, mod=0,  # noqa: E731
+                                           unicode="", scancode=0)
+        plan = {5: ("k", None), 8: ("enter", None), 11: ("enter", {1: 1.0}),
+                14: ("enter", {1: -1.0}), 17: ("enter", {1: 0.0, 2: -1.0}),
+                20: ("enter", {2: 1.0, 3: -1.0})}
+        paused = {}
 
-
-def test_calibration_inside_the_app(tmp_path):
-    import json
-    import pathlib
-    import subprocess
-    import sys
-    root = pathlib.Path(__file__).resolve().parents[1]
-    env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
-               SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS="1", PYTHONPATH=str(root),
-               PYGAME_HIDE_SUPPORT_PROMPT="1", XDG_CONFIG_HOME=str(tmp_path))
-    r = subprocess.run([sys.executable, "-c", APP_CALIBRATION_SCRIPT], capture_output=True,
-                       text=True, env=env, timeout=120, cwd=root)
-    assert r.returncode == 0, r.stderr
-    res = json.loads(r.stdout.strip().splitlines()[-1])
-    assert res["steer_axis"] == 1 and res["inverted"] and res["drive"] == 2
-    assert res["message"].startswith("calibrated: ") and res["running"]
-    assert list((tmp_path / "bikesim" / "devices").glob("*.toml"))
+        def each(r):
+            if r.frames in plan:
+                what, moves = plan[r.frames]
+                for a, x in (moves or {}).items():
+                    w.axis(a, x)
+                pygame.event.pump()
+                r.post(key(pygame.K_k if what == "k" else pygame.K_RETURN))
+            paused[r.frames] = r.pacer.paused
+        ride.run(max_frames=30, each_frame=each)
+        p = ride.device.profile
+        steer = p.axes.get("steer_angle") or p.axes["steer_torque"]   # keeps its strategy
+        assert steer.axis == 1 and steer.invert and p.axes["drive_torque"].axis == 2
+        assert ride.device_message.startswith("calibrated: ") and not ride.pacer.paused
+        assert paused[7] and not paused[4]              # paused while it calibrated
+        assert list((tmp_path / "bikesim" / "devices").glob("*.toml"))
+    finally:
+        w.unplug()
 
 
 def test_hats_trigger_actions_and_a_joystick_imu_leans_the_rider(joy, tmp_path):
