@@ -1,6 +1,4 @@
 """Every demo runs headless and its claim holds; captions reach the frames."""
-import json
-
 import numpy as np
 import pytest
 

@@ -118,10 +118,8 @@ class App:
             ``each_frame(app)`` before each frame's events are read: it may
             post more (a scripted rider that looks at the state).
         """
-        until = None
-        if sim_seconds is not None:
-            def until():
-                return self.controller.engine.t >= sim_seconds - 1e-9
+        until = None if sim_seconds is None else (
+            lambda: self.controller.engine.t >= sim_seconds - 1e-9)
         self.controller.pacer.frame()
         return run_frames(self, self.pg.event, script, max_frames, seconds, until,
                           each_frame, clock=self.clock,

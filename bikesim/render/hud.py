@@ -160,21 +160,9 @@ class Hud:
             pos = (W - size - m, hint_pos[1] + hint.get_height() + m)
             self._emit("minimap", self._minimap(size, s, *info.minimap), pos, result)
             right_edge = pos[0]
-        # top centre: the warnings, between the readout and the hint
-        warnings = list(info.warnings)
-        if warnings and keep_clear is None:
-            left = m + readout.get_width() + m
-            room = right_edge - m - left
-            box = self._text_box(warnings, 22 * s, max_w=room, max_h=H - chart_h - 3 * m - m,
-                                 colour=WARN, alpha=170)
-            self._emit("warnings", box, (left + max(0, (room - box.get_width()) // 2), m),
-                       result)
-        elif warnings:
-            # an open panel takes the top right: the warnings go under the readout
-            top = self.layout["readout"][1] + self.layout["readout"][3] + m
-            box = self._text_box(warnings, 22 * s, max_w=keep_clear[0] - 2 * m,
-                                 max_h=H - gauge - 2 * m - top, colour=WARN, alpha=170)
-            self._emit("warnings", box, (m, top), result)
+        if info.warnings:
+            self._warnings(result, list(info.warnings), keep_clear, right_edge,
+                           (chart_h, gauge), s, H)
         # centred banners
         stopped = info.stopped
         if stopped:
@@ -191,6 +179,25 @@ class Hud:
         return result
 
     # --- pieces
+    def _warnings(self, result, warnings, keep_clear, right_edge, bottoms, s, H):
+        """Top centre, between the readout and the hint; under the readout
+        while an open panel takes the top right."""
+        m = int(10 * s)
+        chart_h, gauge = bottoms
+        readout = self.layout["readout"]
+        if keep_clear is None:
+            left = m + readout[2] + m
+            room = right_edge - m - left
+            box = self._text_box(warnings, 22 * s, max_w=room, max_h=H - chart_h - 3 * m - m,
+                                 colour=WARN, alpha=170)
+            self._emit("warnings", box, (left + max(0, (room - box.get_width()) // 2), m),
+                       result)
+        else:
+            top = readout[1] + readout[3] + m
+            box = self._text_box(warnings, 22 * s, max_w=keep_clear[0] - 2 * m,
+                                 max_h=H - gauge - 2 * m - top, colour=WARN, alpha=170)
+            self._emit("warnings", box, (m, top), result)
+
     def _minimap(self, size, s, course, x, y, yaw):
         """The course from above (x forward at the start pointing up), its
         gates, and the bicycle as a dot with its heading."""

@@ -49,36 +49,46 @@ def check_video_encoder(path) -> str:
 
 
 class Offscreen:
-    """A renderer on a standalone context with its own target."""
+    """A view (scene, camera, HUD) on a standalone context with its own
+    target.
+
+    Parameters
+    ----------
+    params : bikesim.physics.parameters.ModelParameters
+        The bicycle drawn.
+    size : tuple of int
+        (width, height) px.
+    camera, samples, markers, course
+        As for bikesim.render.view.View.
+    """
 
     def __init__(self, params, size=(1280, 720), camera="chase", samples=None,
                  markers=(), course=None):
-        from bikesim.render.camera import Camera
-        from bikesim.render.scene import Renderer, create_offscreen_context
+        from bikesim.render.scene import create_offscreen_context
+        from bikesim.render.view import View
         self.ctx = create_offscreen_context()
         self.size = size
-        self.renderer = Renderer(self.ctx, params, size, samples, markers)
-        self.renderer.set_course(course)
+        self.view = View(self.ctx, params, size, samples, camera, markers, course)
+        self.renderer = self.view.renderer
         self.target = self.ctx.framebuffer(
             color_attachments=[self.ctx.texture(size, 3)])
-        self.camera = Camera(params, camera)
-        self._labels_hud = None
+
+    @property
+    def camera(self):
+        return self.view.camera
+
+    @camera.setter
+    def camera(self, camera):           # a vector environment's camera per bicycle
+        self.view.camera = camera
 
     def image(self, y, hud=None, dt=0.0, labels=False, **kw) -> np.ndarray:
         """The picture of state y; hud: overlays; labels: name the parts
         (placed with the camera as it is for this picture)."""
-        from bikesim.render import kinematics
         from bikesim.render.scene import read_pixels
-        poses = kinematics.poses(y, self.renderer.params)
-        self.camera.update(poses, dt)
+        poses = self.view.look(y, dt)
         if labels:
-            from bikesim.render.hud import Hud
-            from bikesim.render.labels import label_overlays
-            self._labels_hud = self._labels_hud or Hud()
-            hud = list(hud or []) + label_overlays(self._labels_hud, poses,
-                                                   self.renderer.params, self.camera,
-                                                   self.size)
-        self.renderer.render(y, self.camera, self.target, hud=hud, **kw)
+            hud = list(hud or []) + self.view.labels(poses)
+        self.view.draw(y, self.target, hud, **kw)
         return read_pixels(self.target, self.size)
 
 

@@ -478,10 +478,8 @@ class RideController:
         clock : callable, optional
             The frame's dt clock (default: the pacer's).
         """
-        until = None
         self.pacer.frame()              # the pacer's clock starts now
-        if sim_seconds is not None:
-            def until():
-                return self.engine.t >= sim_seconds - 1e-9
+        until = None if sim_seconds is None else (
+            lambda: self.engine.t >= sim_seconds - 1e-9)
         return run_frames(self, self.queue, script, max_frames, until=until,
                           each_frame=each_frame, clock=clock or self.pacer.clock)
