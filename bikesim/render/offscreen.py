@@ -60,36 +60,46 @@ def check_video_encoder(path) -> str:
 
 
 class Offscreen:
-    """A renderer on a standalone context with its own target."""
+    """A view (scene, camera, HUD) on a standalone context with its own
+    target.
+
+    Parameters
+    ----------
+    params : bikesim.physics.parameters.ModelParameters
+        The bicycle drawn.
+    size : tuple of int
+        (width, height) px.
+    camera, samples, markers, course
+        As for bikesim.render.view.View.
+    """
 
     def __init__(self, params, size=(1280, 720), camera="chase", samples=None,
                  markers=(), course=None):
-        from bikesim.render.camera import Camera
-        from bikesim.render.scene import Renderer, create_offscreen_context
+        from bikesim.render.scene import create_offscreen_context
+        from bikesim.render.view import View
         self.ctx = create_offscreen_context()
         self.size = size
-        self.renderer = Renderer(self.ctx, params, size, samples, markers)
-        self.renderer.set_course(course)
+        self.view = View(self.ctx, params, size, samples, camera, markers, course)
+        self.renderer = self.view.renderer
         self.target = self.ctx.framebuffer(
             color_attachments=[self.ctx.texture(size, 3)])
-        self.camera = Camera(params, camera)
-        self._labels_hud = None
+
+    @property
+    def camera(self):
+        return self.view.camera
+
+    @camera.setter
+    def camera(self, camera):           # a vector environment's camera per bicycle
+        self.view.camera = camera
 
     def image(self, y, hud=None, dt=0.0, labels=False, **kw) -> np.ndarray:
         """The picture of state y; hud: overlays; labels: name the parts
         (placed with the camera as it is for this picture)."""
-        from bikesim.render import kinematics
         from bikesim.render.scene import read_pixels
-        poses = kinematics.poses(y, self.renderer.params)
-        self.camera.update(poses, dt)
+        poses = self.view.look(y, dt)
         if labels:
-            from bikesim.render.hud import Hud
-            from bikesim.render.labels import label_overlays
-            self._labels_hud = self._labels_hud or Hud()
-            hud = list(hud or []) + label_overlays(self._labels_hud, poses,
-                                                   self.renderer.params, self.camera,
-                                                   self.size)
-        self.renderer.render(y, self.camera, self.target, hud=hud, **kw)
+            hud = list(hud or []) + self.view.labels(poses)
+        self.view.draw(y, self.target, hud, **kw)
         return read_pixels(self.target, self.size)
 
 
@@ -112,12 +122,14 @@ class FrameWriter(Listener):
 
     def __init__(self, params, folder=None, video=None, fps=30.0, size=(640, 360),
                  camera="chase", markers=(), captions=None, course=None, hud=False,
-                 arrows=False, slow_motion=False, labels=False):
+                 arrows=False, slow_motion=False, labels=False, events=None):
         """hud: draw the HUD (readout, gauges, strip chart, warnings) on
         every frame, as the window shows it; arrows: the force arrows
         (arrows.py); slow_motion: a demo's (captions') key moment at a
         quarter speed: four times the frames per simulated second; labels:
-        name the parts (labels.py)."""
+        name the parts (labels.py); events: the configuration's events
+        table (friction, fall_lean rad), which the HUD's warnings follow
+        (None: the default configuration's)."""
         self.folder = pathlib.Path(folder) if folder else None
         self.video = pathlib.Path(video) if video else None
         self.encoder = check_video_encoder(video) if video else None
@@ -130,6 +142,10 @@ class FrameWriter(Listener):
         self.show_arrows = arrows
         self.slow_motion = slow_motion and captions is not None
         self.show_labels = labels
+        if events is None:
+            from bikesim.loop import config
+            events = config.load()["events"]
+        self.events = events
         self._hud = None
         self._chart_next = 0.0
         self.count = 0
@@ -181,17 +197,12 @@ class FrameWriter(Listener):
     def _overlays(self, batch, k, t):
         """The window's HUD for step k of a batch (no key hint: a picture
         has no keys)."""
-        import math
-
-        from bikesim.physics import core
-        from bikesim.render.hud import warnings_for
-        y, out, u = batch.states[k], batch.output_at(k), batch.inputs[k]
-        info = dict(steer_mode="angle" if u[core.IN_STEER_MODE] > 0.5 else "torque",
-                    speed_mode="imposed" if u[core.IN_SPEED_MODE] > 0.5 else "free",
-                    t=t, time_scale=self._scale(t), fps=self.fps, hint=False,
-                    camera=self.off.camera.mode.replace("_", " "),
-                    assist="demo" if self.captions is not None else "(a run)",
-                    warnings=warnings_for(out, 0.8, math.radians(60.0), y))
+        from bikesim.render.info import hud_info
+        y, out = batch.states[k], batch.output_at(k)
+        info = hud_info(y, out, batch.inputs[k], t, self.events,
+                        camera=self.off.camera.mode, time_scale=self._scale(t),
+                        fps=self.fps, hint=False,
+                        assist="demo" if self.captions is not None else "(a run)")
         return self._hud.overlays(y, out, info, self.off.size)
 
     def _write(self, img):
