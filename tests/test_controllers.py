@@ -305,7 +305,7 @@ def test_run_rides_a_path_file_and_logs_the_riders_columns(tmp_path, capsys):
                  "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert "max |error|" in printed and "to the end of the path" in printed
-    rows = list(csv.DictReader(open(out)))
+    rows = list(csv.DictReader(line for line in open(out) if not line.startswith("#")))
     for name in ("path_error", "path_progress", "target_lean", "target_speed"):
         assert name in rows[0]
     assert float(rows[-1]["path_progress"]) > 84.0
@@ -320,7 +320,7 @@ def test_run_adds_a_rider_to_a_trace(tmp_path, capsys):
     assert main(["run", str(t), "--rider", "heading", "--out", str(out),
                  "--no-progress"]) == 0
     import csv
-    rows = list(csv.DictReader(open(out)))
+    rows = list(csv.DictReader(line for line in open(out) if not line.startswith("#")))
     assert float(rows[-1]["yaw"]) == pytest.approx(-0.8, abs=0.03)
 
 

@@ -182,7 +182,7 @@ from bikesim.rider.rider import from_config
 from bikesim.world import course as world_course
 course = world_course.load(sys.argv[2])
 clock = P.FrameClock()
-cfg = config.load(sets=course_start(course))
+cfg = config.load(overrides=course_start(course))
 model = Model()
 rider = from_config(model, cfg, "path", course.road)
 app = App(model, cfg, size=(480, 270), clock=clock, rider=rider, course=course)

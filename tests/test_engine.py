@@ -73,7 +73,9 @@ def test_fall_stops_the_run_and_keeps_the_log(tmp_path, capsys):
     assert rc == 1
     printed = capsys.readouterr().out
     assert "fall" in printed
-    log = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    # the log's "# set:" lines (its bicycle and settings) above the header
+    log = np.genfromtxt([line for line in open(out) if not line.startswith("#")],
+                        delimiter=",", names=True, dtype=None, encoding="utf-8")
     assert log["time"][-1] < 20
     assert "fall" in log["events"][-1]
     assert abs(log["lean"][-1]) > 0.5 - 0.01
@@ -184,7 +186,8 @@ def test_interrupted_run_keeps_its_partial_log(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
-    lines = out.read_text().splitlines()
+    # past the "# set:" lines (the log's bicycle and settings)
+    lines = [line for line in out.read_text().splitlines() if not line.startswith("#")]
     assert len(lines) > 20 and lines[0].startswith("time,")
     # every line complete
     assert all(line.count(",") == lines[0].count(",") for line in lines)

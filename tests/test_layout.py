@@ -19,7 +19,7 @@ PACKAGE = ROOT / "bikesim"
 RANKS = {
     "generated_eom": 0, "resources": 0, "files": 0, "jitcache": 0, "errors": 0,
     "physics": 1, "loop": 2, "world": 3, "rider": 3,
-    "render": 4, "teach": 4, "devices": 4, "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
+    "render": 4, "teach": 4, "devices": 4, "gym": 5, "sweep": 5, "bench": 6, "cli": 6, "__main__": 6,
 }
 
 

@@ -23,8 +23,8 @@ ENV = dict(os.environ, PYTHONPATH=str(ROOT), PYGAME_HIDE_SUPPORT_PROMPT="1",
 
 
 def rows(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
+    with open(path) as f:      # past the "# set:" lines of a log
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
 
 def test_a_failed_solve_is_in_the_logs_events_column(tmp_path, capsys):
@@ -297,7 +297,7 @@ def test_ten_seconds_in_the_window_with_the_wheel_unplugged_every_second():
 
 
 def test_a_long_ridden_and_logged_run_holds_its_memory(tmp_path):
-    from bikesim.cli.bench import soak
+    from bikesim.bench.loop import soak
     rows = soak(240.0, every=60.0, out=tmp_path, say=lambda text: None)
     assert len(rows) == 4 and rows[-1][0] == pytest.approx(240.0)
     # the Python heap after the first minute stays where it was

@@ -405,7 +405,7 @@ def test_parameter_panel_changes_the_bicycle_and_its_eigenvalues():
 
 
 def test_the_render_benchmark_measures_frames_and_the_first_frame():
-    from bikesim.cli.bench import first_frame_benchmark, render_benchmark
+    from bikesim.bench.render import first_frame_benchmark, render_benchmark
     renderer, rows = render_benchmark(size=(320, 180), frames=2)
     assert "llvmpipe" in renderer or renderer
     assert [r[0] for r in rows][-1] == 0 and len(rows) == 2       # with and without MSAA

@@ -160,15 +160,17 @@ def test_a_file_that_is_not_a_log_is_named_with_what_was_expected(tmp_path, caps
 
 def test_a_damaged_row_is_named_by_line_and_column(tmp_path, ride_log, capsys):
     lines = ride_log.read_text().splitlines(keepends=True)
-    cells = lines[5].split(",")
+    # the fifth row of numbers, past the "# set:" lines and the header
+    k = next(i for i, line in enumerate(lines) if not line.startswith("#")) + 5
+    cells = lines[k].split(",")
     cells[3] = "oops"
-    lines[5] = ",".join(cells)
+    lines[k] = ",".join(cells)
     bad = tmp_path / "bad.csv"
     bad.write_text("".join(lines))
-    with pytest.raises(LogReadError, match=r"bad.csv:6: column .*'oops' is not a number"):
+    with pytest.raises(LogReadError, match=rf"bad.csv:{k + 1}: column .*'oops' is not a number"):
         read_log(bad)
     assert main(["replay", str(bad)]) == 2
-    assert "bad.csv:6" in capsys.readouterr().err
+    assert f"bad.csv:{k + 1}" in capsys.readouterr().err
 
 
 def test_replay_without_a_display_says_so(ride_log):

@@ -17,8 +17,9 @@ def run_trace(tmp_path, name, *extra):
     out = tmp_path / f"{name}.csv"
     rc = main(["run", str(TRACES / f"{name}.csv"), "--out", str(out),
                "--no-progress", *extra])
-    log = np.genfromtxt(out, delimiter=",", names=True, dtype=None,
-                        encoding="utf-8")
+    # the log's "# set:" lines (its bicycle and settings) above the header
+    log = np.genfromtxt([line for line in open(out) if not line.startswith("#")],
+                        delimiter=",", names=True, dtype=None, encoding="utf-8")
     return rc, log
 
 

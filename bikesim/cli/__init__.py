@@ -20,7 +20,10 @@ from bikesim.cli import hardware, riding, sweeps, teaching, tools
 from bikesim.cli.common import (EXIT_BUG, EXIT_USAGE, Parser,
                                 add_common_options, install_signal_handlers,
                                 interrupted_code, interrupted_name, join_negative_values)
-from bikesim.errors import InputError
+from bikesim.errors import InputError, SetupError
+# no folder for numba's cache: the user's too, but jitcache imports nothing of
+# the project (not even errors.py), so it keeps a class of its own
+from bikesim.jitcache import CacheUnavailable
 
 GROUPS = (riding, teaching, sweeps, hardware, tools)
 
@@ -57,7 +60,7 @@ def main(argv=None) -> int:
         args = parser.parse_args(join_negative_values(
             parser, sys.argv[1:] if argv is None else argv))
         return args.func(args)
-    except InputError as e:        # every reader's, in one place
+    except (InputError, SetupError, CacheUnavailable) as e:   # the user's to fix
         print(f"bikesim: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt as e:       # Ctrl-C, SIGTERM, SIGHUP
@@ -68,11 +71,7 @@ def main(argv=None) -> int:
         return 0
     except SystemExit as e:          # argparse: usage mistakes (2), --help (0)
         return e.code if isinstance(e.code, int) else EXIT_USAGE
-    except Exception as e:
-        from bikesim.jitcache import CacheUnavailable
-        if isinstance(e, CacheUnavailable):   # found late, still the user's
-            print(f"bikesim: {e}", file=sys.stderr)
-            return EXIT_USAGE
+    except Exception:
         traceback.print_exc()
         print("bikesim: internal error: this is a bug in bikesim, not a mistake "
               "of yours. Please report it with the command line and the text "

@@ -9,6 +9,7 @@ import argparse
 import re
 import signal
 import sys
+from dataclasses import dataclass, field
 
 from bikesim import files
 from bikesim.errors import InputError
@@ -127,49 +128,73 @@ def say(text, end="\n"):
     print(text, end=end, file=sys.stderr, flush=True)
 
 
-def setup(args):
-    """Configuration and model, or UserError with a message naming the
-    file and key. The model's compile (first run only) happens here, said
-    once, before any command starts its clocks. Returns (cfg, model,
-    seconds spent compiling)."""
+@dataclass
+class Settings:
+    """What configures a command's model, as a plan: configuration files,
+    ``section.key=value`` texts as the user wrote them (``--set``, a
+    trace's or a demo's ``# set:`` lines) and values the command itself
+    chose (``--speed``, a course's start, ``--bike``), which are never
+    turned back into text.
+
+    Later wins: files, then ``sets``, then ``user_sets`` (the ``--set``
+    options), then ``overrides``. ``defaults`` are values below the
+    user's ``--set``: they give way to a ``--set`` of the same key.
+    """
+    files: list = field(default_factory=list)
+    sets: list = field(default_factory=list)
+    user_sets: list = field(default_factory=list)
+    defaults: dict = field(default_factory=dict)
+    overrides: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, args) -> "Settings":
+        """The common options (--config, --set, --bike, --strict)."""
+        s = cls(files=list(getattr(args, "config", [])),
+                user_sets=list(getattr(args, "set", [])))
+        if getattr(args, "bike", None):
+            s.overrides["model.bicycle"] = args.bike
+        if getattr(args, "strict", False):
+            s.overrides["model.strict"] = True
+        return s
+
+    def load(self) -> dict:
+        """The configuration in force (ConfigError naming file and key)."""
+        from bikesim.loop import config
+        named = {item.split("=", 1)[0].strip() for item in self.user_sets}
+        values = {k: v for k, v in self.defaults.items() if k not in named}
+        # a command's own values win over a default of the same key
+        values.update(self.overrides)
+        return config.load(self.files, self.sets + self.user_sets, values)
+
+
+def setup(settings: Settings):
+    """Configuration and model (an InputError naming the file and key if
+    either cannot be used; the initial state checked, see
+    ``check_initial_state``). The model's compile (first run only) happens
+    here, said once, before any command starts its clocks. Returns (cfg,
+    model, seconds spent compiling)."""
     import bikesim.rider.kernel  # noqa: F401  (its loop joins the compile step)
-    from bikesim.loop import config
     from bikesim.physics import bicycles, jit
     from bikesim.physics.model import Model
     from bikesim.physics.parameters import ParameterError
-    bike_option(args)
-    if getattr(args, "strict", False):
-        args.set.append("model.strict=true")
-    try:
-        cfg = config.load(args.config, args.set)
-        tolerance = 0.0 if cfg["model"]["strict"] else cfg["model"]["inertia_tolerance"]
-        params = bicycles.load_with_overrides(cfg["model"]["bicycle"], cfg["bicycle"],
-                                              tolerance)
-    except (config.ConfigError, bicycles.BicycleFileError, ParameterError) as e:
-        raise UserError(str(e)) from None
+    cfg = settings.load()
+    tolerance = 0.0 if cfg["model"]["strict"] else cfg["model"]["inertia_tolerance"]
+    params = bicycles.load_with_overrides(cfg["model"]["bicycle"], cfg["bicycle"],
+                                          tolerance)
     for w in params.warnings:
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     compiled = jit.prepare(say)
     try:
         model = Model(params, integrator=cfg["physics"]["integrator"])
         model.check_step(1.0 / cfg["physics"]["rate"])
-    except ParameterError as e:
+    except ParameterError as e:     # adds the bicycle's name
         raise UserError(f"{cfg['model']['bicycle']}: {e}") from None
     except ValueError as e:          # a physics rate too slow for the bicycle
         raise UserError(f"{cfg['model']['bicycle']} at physics.rate = "
                         f"{cfg['physics']['rate']:g} Hz: {e}") from None
+    from bikesim.loop.initial import check_initial_state
+    check_initial_state(model, cfg)
     return cfg, model, compiled
-
-
-def bike_option(args):
-    """--bike X is --set model.bicycle=X (once)."""
-    if getattr(args, "bike", None) and not getattr(args, "_bike_set", False):
-        args.set.append("model.bicycle=" + _toml_string(args.bike))
-        args._bike_set = True
-
-
-def _toml_string(text):
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def add_common_options(parser) -> None:
@@ -206,55 +231,102 @@ def add_rider_options(parser, speed=False) -> None:
 
 
 def load_path(args):
-    """The --path option's path (UserError naming the file and line)."""
+    """The --path option's path (a PathError naming the file and line)."""
     if not getattr(args, "path", None):
         return None
-    from bikesim.world.path import PathError, load
-    try:
-        return load(args.path)
-    except PathError as e:
-        raise UserError(str(e)) from None
+    from bikesim.world.path import load
+    return load(args.path)
 
 
 def load_course(args):
-    """The --course option's course, or None (UserError naming the file
-    and key)."""
+    """The --course option's course, or None (a CourseError naming the
+    file and key)."""
     if not getattr(args, "course", None):
         return None
-    from bikesim.world.course import CourseError, load
-    try:
-        return load(args.course)
-    except CourseError as e:
-        raise UserError(str(e)) from None
+    from bikesim.world.course import load
+    return load(args.course)
 
 
-def course_start(course, speed=None) -> list:
-    """--set entries that start a ride at a course's start, at its speed
-    (or the given one)."""
+def course_start(course, speed=None) -> dict:
+    """Configuration values that start a ride at a course's start (x, y in
+    m, heading in rad), at its speed (or the given one, m/s)."""
     if course is None:
-        return []
+        return {}
     x, y, heading = course.start
-    return [f"initial.x={x!r}", f"initial.y={y!r}", f"initial.heading={heading!r}",
-            f"initial.speed={speed if speed is not None else course.speed!r}"]
+    return {"initial.x": x, "initial.y": y, "initial.heading": heading,
+            "initial.speed": speed if speed is not None else course.speed}
 
 
-def start_on(args, path, speed=None):
-    """Start on the path's first point, heading along it (and at a speed)."""
+def path_start(path, speed=None) -> dict:
+    """Configuration values that start on a path's first point, heading
+    along it (and at a speed, m/s)."""
     x, y, heading = path.start
-    args.set += [f"initial.x={x!r}", f"initial.y={y!r}", f"initial.heading={heading!r}"]
+    values = {"initial.x": x, "initial.y": y, "initial.heading": heading}
     if speed is not None:
-        args.set.append(f"initial.speed={speed!r}")
+        values["initial.speed"] = speed
+    return values
 
 
-def make_rider(args, cfg, model, path):
-    """The rider the options ask for, or None."""
-    mode = getattr(args, "rider", None) or ("path" if path is not None else None)
+def make_rider(mode, cfg, model, path):
+    """The rider a command asks for (mode: "balance", "heading", "path" or
+    None), or None."""
     if mode is None:
         return None
-    from bikesim.rider.rider import RiderError, from_config
+    from bikesim.rider.rider import from_config
     if mode == "path" and path is None:
         raise UserError("--rider path needs --path FILE (a CSV of x,y points)")
+    return from_config(model, cfg, mode, path if mode == "path" else None)
+
+
+def rider_mode(args, path):
+    """--rider, or "path" when only --path is given."""
+    return getattr(args, "rider", None) or ("path" if path is not None else None)
+
+
+def frame_size(text: str) -> tuple:
+    """--size WIDTHxHEIGHT as (width, height) pixels (UserError if not)."""
+    from bikesim.render.offscreen import parse_size
     try:
-        return from_config(model, cfg, mode, path if mode == "path" else None)
-    except RiderError as e:
-        raise UserError(str(e)) from None
+        return parse_size(text)
+    except ValueError as e:
+        raise UserError(f"--size: {e}") from None
+
+
+# --- option groups shared by several commands (declared once)
+
+def add_camera_option(parser) -> None:
+    parser.add_argument("--camera", default="chase", choices=CAMERAS)
+
+
+def add_window_options(parser) -> None:
+    """A 3D window: --size, --msaa, --camera, --fullscreen."""
+    parser.add_argument("--size", default="1280x720", help="window size")
+    parser.add_argument("--msaa", type=int, choices=(0, 2, 4, 8, 16), help="MSAA "
+                        "samples (default: 4 on a GPU, none on a software renderer)")
+    add_camera_option(parser)
+    parser.add_argument("--fullscreen", action="store_true")
+
+
+def add_frames_options(parser, hud: bool, what="the ride") -> None:
+    """Pictures of a run: --frames, --video, --fps, --size, --camera, --hud."""
+    parser.add_argument("--frames", metavar="DIR", help=f"write PNG frames of {what} here")
+    parser.add_argument("--video", metavar="FILE", help="write a video: .gif (Pillow) "
+                        "or .mp4/.webm (ffmpeg)")
+    parser.add_argument("--fps", type=FPS, default=30.0, help="frames per simulated "
+                        "second (default 30)")
+    parser.add_argument("--size", default="640x360", help="frame size (default 640x360)")
+    add_camera_option(parser)
+    parser.add_argument("--hud", action=argparse.BooleanOptionalAction, default=hud,
+                        help="frames and video carry the HUD: readout, gauges, strip "
+                        f"chart, warnings (default: {'on' if hud else 'off'})")
+
+
+def add_picture_options(parser, where="on the frames", keys=False) -> None:
+    """--labels and --arrows on the 3D picture (keys: the window's L and F
+    toggle them)."""
+    parser.add_argument("--labels", action="store_true", help="name the parts (wheels, "
+                        f"contacts, frames, steer axis, upper body) {where}"
+                        + (" (L toggles them)" if keys else ""))
+    parser.add_argument("--arrows", action="store_true", help="show the contact forces, "
+                        f"the hands' steer torque and pushes as arrows {where}"
+                        + (" (F toggles them)" if keys else ""))

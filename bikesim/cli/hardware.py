@@ -26,12 +26,8 @@ def cmd_devices(args) -> int:
     import time as _time
 
     from bikesim import devices
-    from bikesim.devices import ProfileError
     pygame = _joysticks()
-    try:
-        rows = devices.describe(pygame)
-    except ProfileError as e:
-        raise UserError(str(e)) from None
+    rows = devices.describe(pygame)
     if not rows:
         print("no joysticks, wheels, pads or IMUs connected (SDL sees none)")
         return 0
@@ -42,7 +38,7 @@ def cmd_devices(args) -> int:
         try:
             js, profile = devices.open_device(pygame, args.device)
             src = devices.DeviceSource(js, profile)
-        except (ValueError, ProfileError) as e:
+        except ValueError as e:     # no such device (a ProfileError passes through as is)
             raise UserError(str(e)) from None
         print(f"watching {js.get_name()} with profile {profile.name} "
               f"(Ctrl-C stops): raw axes | mapped inputs")
@@ -64,13 +60,12 @@ def cmd_devices(args) -> int:
 
 def cmd_calibrate(args) -> int:
     from bikesim import devices
-    from bikesim.devices import ProfileError
     if args.out:
         output(args.out, "device profile", suffixes=(".toml",))
     pygame = _joysticks()
     try:
         js, _ = devices.open_device(pygame, args.device)
-    except (ValueError, ProfileError) as e:
+    except ValueError as e:         # no such device
         raise UserError(str(e)) from None
     print(f"calibrating {js.get_name()} ({js.get_numaxes()} axes, "
           f"{js.get_numbuttons()} buttons)")

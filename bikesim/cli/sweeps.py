@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+import pathlib
+from dataclasses import dataclass
 
 from bikesim import files
-from bikesim.cli.common import UserError, interrupted_code, interrupted_name, number, output
+from bikesim.cli.common import (UserError, interrupted_code, interrupted_name, number,
+                                output, say)
 
 RESULT_SUFFIXES = (".csv", ".parquet")
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -39,13 +42,26 @@ def _summary(spec, rows_file) -> list:
     return lines
 
 
-def cmd_sweep(args) -> int:
+@dataclass
+class SweepPlan:
+    """Everything ``bikesim sweep`` was asked for, read and checked."""
+    spec: object                     # bikesim.sweep.spec.Spec
+    out: pathlib.Path
+    plot: pathlib.Path | None
+    journal: pathlib.Path            # beside out: what an interrupted sweep leaves
+    workers: int | None              # None: one per core
+    backend: str | None
+    scheduler: str | None
+    resume: bool
+    progress: bool
+
+
+def plan_sweep(args) -> SweepPlan:
+    """The plan of ``bikesim sweep`` from its options: the spec read, the
+    outputs and the journal checked (nothing runs)."""
     from bikesim.sweep import runner
-    from bikesim.sweep.spec import SpecError, load
-    try:
-        spec = load(args.spec)
-    except SpecError as e:
-        raise UserError(str(e)) from None
+    from bikesim.sweep.spec import load
+    spec = load(args.spec)
     out = output(args.out, "results", [spec.file], suffixes=RESULT_SUFFIXES)
     plot = output(args.plot, "plot", [spec.file, args.out],
                   suffixes=PLOT_SUFFIXES) if args.plot else None
@@ -68,41 +84,56 @@ def cmd_sweep(args) -> int:
     if args.scheduler and args.backend == "processes":
         raise UserError("--scheduler is a Dask scheduler's address: it goes with "
                         "--backend dask")
+    return SweepPlan(spec, out, plot, journal, args.workers or None, args.backend,
+                     args.scheduler, args.resume, args.progress)
+
+
+def _say_what(plan):
+    spec = plan.spec
     if spec.description:
         print(spec.description)
-    workers = args.workers or None
     print(f"{spec.count():,} bicycles ({spec.task}: "
           + (f"{spec.speeds[0]:g} to {spec.speeds[1]:g} m/s every {spec.speeds[2]:g}"
              if spec.task == "linear" else
              f"{spec.ride.seconds:g} s at {spec.ride.speed:g} m/s, "
              + (f"the trace {spec.ride.trace}" if spec.ride.trace else
                 f"rider {spec.ride.rider}")) + ") varying " + ", ".join(spec.names)
-          + (f", on {args.scheduler}" if args.scheduler else ""))
-    if spec.task == "ride":         # compiled once here, not in every worker at once
-        from bikesim.cli.common import say
+          + (f", on {plan.scheduler}" if plan.scheduler else ""))
+
+
+def execute(plan: SweepPlan):
+    """Run the sweep: the runner's result dict, or the KeyboardInterrupt
+    that stopped it."""
+    from bikesim.loop.progress import Progress
+    from bikesim.sweep import runner
+    if plan.spec.task == "ride":      # compiled once here, not in every worker at once
         from bikesim.physics import jit
         jit.prepare(say)
-    from bikesim.loop.progress import Progress
-    progress = Progress() if args.progress else None
+    progress = Progress() if plan.progress else None
     bar = (lambda done, total, wall: progress.count(done, total, wall, "bicycles")) \
         if progress else None
     try:
-        result = runner.run(spec, out, workers=workers, backend=args.backend,
-                            scheduler=args.scheduler, resume=args.resume, progress=bar)
+        return runner.run(plan.spec, plan.out, workers=plan.workers, backend=plan.backend,
+                          scheduler=plan.scheduler, resume=plan.resume, progress=bar)
     except KeyboardInterrupt as e:
-        if progress:
-            progress.close()
-        done = len(runner.read_journal(spec, out)) if journal.exists() else 0
-        print(f"\ninterrupted ({interrupted_name(e)}): {done:,} of {spec.count():,} "
-              f"bicycles done, in {out}; `--resume` goes on from there")
-        return interrupted_code(e)
-    except runner.SweepError as e:
-        raise UserError(str(e)) from None
+        return e
     except OSError as e:
-        raise UserError(files.write_error(e.filename or str(out), "results", e)) from None
+        raise UserError(files.write_error(e.filename or str(plan.out), "results",
+                                          e)) from None
     finally:
         if progress:
             progress.close()
+
+
+def report(plan: SweepPlan, result) -> int:
+    """What the sweep did (and its map, drawn here); the exit code."""
+    from bikesim.sweep import runner
+    spec, out = plan.spec, plan.out
+    if isinstance(result, KeyboardInterrupt):
+        done = len(runner.read_journal(spec, out)) if plan.journal.exists() else 0
+        print(f"\ninterrupted ({interrupted_name(result)}): {done:,} of {spec.count():,} "
+              f"bicycles done, in {out}; `--resume` goes on from there")
+        return interrupted_code(result)
     rate = result["ran"] / result["seconds"] if result["seconds"] > 0 else math.inf
     resumed = f"{result['ran']:,} of them now, " if result["ran"] != result["rows"] else ""
     print(f"{result['rows']:,} rows in {out} ({resumed}{result['seconds']:.1f} s, {rate:,.0f} "
@@ -110,16 +141,21 @@ def cmd_sweep(args) -> int:
           f"{'s' if result['workers'] != 1 else ''})")
     for line in _summary(spec, out):
         print(line)
-    if plot:
-        from bikesim.sweep.plot import PlotError, stability_map
+    if plan.plot:
+        from bikesim.sweep.plot import stability_map
         try:
-            stability_map(spec, runner.read_results(out), plot)
-        except PlotError as e:
-            raise UserError(str(e)) from None
+            stability_map(spec, runner.read_results(out), plan.plot)
         except OSError as e:
-            raise UserError(files.write_error(e.filename or str(plot), "plot", e)) from None
-        print(f"plot: {plot}")
+            raise UserError(files.write_error(e.filename or str(plan.plot), "plot",
+                                              e)) from None
+        print(f"plot: {plan.plot}")
     return 0
+
+
+def cmd_sweep(args) -> int:
+    plan = plan_sweep(args)
+    _say_what(plan)
+    return report(plan, execute(plan))
 
 
 def register(sub, common) -> None:

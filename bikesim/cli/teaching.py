@@ -7,8 +7,9 @@ import math
 import sys
 
 from bikesim import files
-from bikesim.cli.common import (CAMERAS, EXIT_STOPPED, FPS, UserError, number, output,
-                                output_folder, setup, start_on)
+from bikesim.cli.common import (EXIT_STOPPED, Settings, UserError,
+                                add_frames_options, add_picture_options, frame_size,
+                                number, output, output_folder, path_start, setup)
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -23,38 +24,32 @@ def _check_outputs(args, **kinds):
 
 
 def _report(fn, *a):
-    """Run an analysis that writes files: missing plotters and failed
-    writes are the user's to fix."""
-    from bikesim.teach import analysis
+    """Run an analysis that writes files: a failed write is the user's to
+    fix (a missing plotter is a SetupError of its own)."""
     try:
         return fn(*a)
-    except analysis.PlotUnavailable as e:
-        raise UserError(str(e)) from None
     except OSError as e:
         raise UserError(files.write_error(e.filename or "output", "output", e)) from None
 
 
 def _frames_outputs(args):
-    from bikesim.cli.riding import check_video
-    from bikesim.render.offscreen import parse_size
+    """Frames and video checked before any work; the frame size."""
+    from bikesim.cli.run import check_video
     if args.frames:
         output_folder(args.frames, "frames folder")
     if args.video:
         check_video(args.video)
-    try:
-        return parse_size(args.size)
-    except ValueError as e:
-        raise UserError(f"--size: {e}") from None
+    return frame_size(args.size)
 
 
 def cmd_eig(args) -> int:
     from bikesim.teach import analysis
     try:
         speeds = analysis.parse_speeds(args.speeds)
-    except ValueError as e:
+    except ValueError as e:      # the option's own text (not a reader's error)
         raise UserError(str(e)) from None
     _check_outputs(args, csv="table", plot="plot")
-    _, model, _ = setup(args)
+    _, model, _ = setup(Settings.of(args))
     print(_report(analysis.eig_report, model, speeds, args.csv, args.plot))
     return 0
 
@@ -62,7 +57,7 @@ def cmd_eig(args) -> int:
 def cmd_linear(args) -> int:
     from bikesim.teach import analysis
     _check_outputs(args, json="JSON file")
-    _, model, _ = setup(args)
+    _, model, _ = setup(Settings.of(args))
     print(_report(analysis.linear_report, model, args.json))
     return 0
 
@@ -79,13 +74,14 @@ def cmd_demo(args) -> int:
                         f"{', '.join(demos.DEMOS)} (bikesim demo --list)")
     demo = demos.DEMOS[args.name]
     size = _frames_outputs(args) if (args.frames or args.video) else None
-    args.set[:0] = list(demo.sets)
+    settings = Settings.of(args)
+    settings.sets = list(demo.sets)
     path = None
     if demo.path:
         from bikesim.world.path import load
         path = load(demo.path)
-        start_on(args, path)
-    cfg, model, _ = setup(args)
+        settings.overrides.update(path_start(path))
+    cfg, model, _ = setup(settings)
     rider = None
     if demo.rider:
         from bikesim.rider.rider import from_config
@@ -100,7 +96,7 @@ def cmd_demo(args) -> int:
         try:
             app = App(model, cfg, source=trace, captions=demo, rider=rider,
                       arrows=args.arrows, slow_motion=args.slow_motion, labels=args.labels)
-        except (NoDisplayError, RenderError) as e:
+        except (NoDisplayError, RenderError) as e:    # says how to do without
             raise UserError(f"demo --window: no display ({e}); run it headless: "
                             f"bikesim demo {demo.name}") from None
         app.engine.listeners += listeners
@@ -111,15 +107,11 @@ def cmd_demo(args) -> int:
     else:
         if args.frames or args.video:
             from bikesim.render.offscreen import FrameWriter
-            from bikesim.render.scene import RenderError
-            try:
-                listeners.append(FrameWriter(model.params, args.frames, args.video,
-                                             args.fps, size, args.camera, captions=demo,
-                                             hud=args.hud, arrows=args.arrows,
-                                             slow_motion=args.slow_motion,
-                                             labels=args.labels))
-            except RenderError as e:
-                raise UserError(str(e)) from None
+            listeners.append(FrameWriter(model.params, args.frames, args.video,
+                                         args.fps, size, args.camera, captions=demo,
+                                         hud=args.hud, arrows=args.arrows,
+                                         slow_motion=args.slow_motion,
+                                         labels=args.labels))
         engine = Engine(model, cfg, trace, listeners, rider=rider)
         try:
             engine.run(demo.duration)
@@ -157,28 +149,28 @@ def cmd_modes(args) -> int:
     if args.animate and not (args.frames or args.video or args.window):
         raise UserError("--animate needs --frames DIR, --video FILE or --window")
     size = _frames_outputs(args) if (args.frames or args.video) else None
-    cfg, model, _ = setup(args)
+    cfg, model, _ = setup(Settings.of(args))
     print(_report(analysis.modes_report, model, args.speed, args.plot))
     if not args.animate:
         return 0
     try:
         states, omega = analysis.mode_animation_states(
             model, args.speed, args.animate, args.seconds, args.fps, args.slow)
-    except ValueError as e:
+    except ValueError as e:      # a mode that is not there (not a reader's error)
         raise UserError(str(e)) from None
     caption = (f"{args.animate} at {args.speed:g} m/s, slowed {args.slow:g}x"
                + (f" ({omega / (2 * math.pi):.2f} Hz)" if omega else "")
                + ", growth removed")
-    from bikesim.render.hud import Hud
-    from bikesim.render.scene import RenderError
     if args.window:
         return _animate_window(model, states, caption, args)
+    return _animate_frames(model, states, caption, size, args)
+
+
+def _animate_frames(model, states, caption, size, args):
+    from bikesim.render.hud import Hud
     from bikesim.render.offscreen import FrameWriter
-    try:
-        writer = FrameWriter(model.params, args.frames, args.video, args.fps,
-                             size, args.camera)
-    except RenderError as e:
-        raise UserError(str(e)) from None
+    writer = FrameWriter(model.params, args.frames, args.video, args.fps,
+                         size, args.camera)
     hud = Hud()
     show = sys.stderr.isatty()
     try:
@@ -237,7 +229,7 @@ def _animate_window(model, states, caption, args):
 def cmd_compare(args) -> int:
     from bikesim.teach import analysis
     _check_outputs(args, csv="table", plot="plot")
-    _, model, _ = setup(args)
+    _, model, _ = setup(Settings.of(args))
     print(_report(analysis.compare_report, model, args.speed, args.lean_rate,
                   args.seconds, args.csv, args.plot))
     return 0
@@ -268,20 +260,11 @@ def register(sub, common) -> None:
     dm.add_argument("name", nargs="?", help="the demo (see --list)")
     dm.add_argument("--list", action="store_true")
     dm.add_argument("--window", action="store_true", help="in the 3D window")
-    dm.add_argument("--hud", action=argparse.BooleanOptionalAction, default=True,
-                    help="frames and video carry the HUD and strip chart (default: on)")
     dm.add_argument("--slow-motion", action=argparse.BooleanOptionalAction, default=True,
                     help="show the demo's key moment (the push, the countersteer) at a "
                     "quarter speed, in the window and on frames (default: on)")
-    dm.add_argument("--labels", action="store_true", help="name the parts (wheels, "
-                    "contacts, frames, steer axis, upper body) on the frames")
-    dm.add_argument("--arrows", action="store_true", help="frames and video show the "
-                    "contact forces, the hands' steer torque and pushes as arrows")
-    dm.add_argument("--frames", metavar="DIR")
-    dm.add_argument("--video", metavar="FILE")
-    dm.add_argument("--fps", type=FPS, default=30.0)
-    dm.add_argument("--size", default="640x360")
-    dm.add_argument("--camera", default="chase", choices=CAMERAS)
+    add_picture_options(dm)
+    add_frames_options(dm, hud=True, what="the demo")
     dm.set_defaults(func=cmd_demo)
 
     mo = sub.add_parser("modes", parents=[common], help="mode shapes at a speed",
@@ -296,13 +279,7 @@ def register(sub, common) -> None:
                     help="slow motion factor")
     mo.add_argument("--seconds", type=number(0.0, 600.0, lo_open=True, unit="s"),
                     default=6.0, help="animation length")
-    mo.add_argument("--fps", type=FPS, default=30.0)
-    mo.add_argument("--size", default="640x360")
-    mo.add_argument("--camera", default="chase", choices=CAMERAS)
-    mo.add_argument("--hud", action=argparse.BooleanOptionalAction, default=True,
-                    help="frames and video carry the HUD and strip chart (default: on)")
-    mo.add_argument("--frames", metavar="DIR")
-    mo.add_argument("--video", metavar="FILE")
+    add_frames_options(mo, hud=True, what="the mode")
     mo.add_argument("--window", action="store_true")
     mo.set_defaults(func=cmd_modes)
 

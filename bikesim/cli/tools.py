@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import platform
 
-from bikesim.cli.common import number, setup
+from bikesim.cli.common import Settings, number, setup
 
 
 def cmd_info(args) -> int:
@@ -16,7 +16,7 @@ def cmd_info(args) -> int:
     from bikesim.physics import jit
     from bikesim.physics.parameters import _carve
     before = jit.cache_report()
-    cfg, model, compiled = setup(args)
+    cfg, model, compiled = setup(Settings.of(args))
     print(f"bikesim {bikesim.__version__}, Python {platform.python_version()}, "
           f"numpy {numpy.__version__}, numba {numba.__version__}", end="")
     try:
@@ -50,20 +50,18 @@ def cmd_info(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from bikesim.cli import bench as b
-    from bikesim.cli.common import say
+    """The benchmarks the options ask for (bikesim.bench), after the
+    model's compile (said as a step of its own)."""
+    from bikesim import bench
+    from bikesim.cli.common import load_course, say
     from bikesim.physics import jit
+    plan = bench.BenchPlan(
+        seconds=args.seconds, repeats=args.repeats, ride=args.ride, render=args.render,
+        course=load_course(args) if args.render else None, batch=args.batch,
+        accuracy=args.accuracy, ops=args.ops, gym=args.gym, sweep=args.sweep,
+        soak=args.soak)
     jit.prepare(say)
-    return b.main(["--seconds", str(args.seconds), "--repeats", str(args.repeats)]
-                  + (["--ride"] if args.ride else [])
-                  + (["--render"] if args.render else [])
-                  + (["--course", args.course] if args.course else [])
-                  + (["--batch"] if args.batch else [])
-                  + (["--accuracy"] if args.accuracy else [])
-                  + (["--ops"] if args.ops else [])
-                  + (["--gym"] if args.gym else [])
-                  + (["--sweep"] if args.sweep else [])
-                  + (["--soak", str(args.soak)] if args.soak else []))
+    return bench.run(plan)
 
 
 def register(sub, common) -> None:

@@ -182,9 +182,10 @@ def _parse_set(item: str) -> tuple[str, str, object]:
     return section, key, value
 
 
-def load(config_files=(), sets=()) -> dict:
+def load(config_files=(), sets=(), overrides: dict | None = None) -> dict:
     """The configuration in force: defaults, then each file, then each
-    --set (later ones win)."""
+    --set (later ones win), then overrides ("section.key" -> a Python
+    value, checked as a --set is)."""
     cfg = {s: {} for s in SCHEMA}
     _merge(cfg, _read(DEFAULT_FILE), str(DEFAULT_FILE))
     missing = [f"{s}.{k}" for s in SCHEMA for k in SCHEMA[s]
@@ -200,6 +201,10 @@ def load(config_files=(), sets=()) -> dict:
         section, key, value = _parse_set(item)
         _merge(cfg, {section: {key: value}}, f"--set {shown(item)}")
         given[f"{section}.{key}"] = f"--set {shown(item)}"
+    for name, value in (overrides or {}).items():
+        section, _, key = name.partition(".")
+        _merge(cfg, {section: {key: value}}, "overrides")
+        given[name] = f"the override {name} = {value!r}"
     _check_together(cfg, given)
     return copy.deepcopy(cfg)
 

@@ -3,7 +3,11 @@
 Columns (units in the README): time, the state, derived speeds, the inputs
 in force (steer and drive torque applied or, when imposed, required),
 contact forces, energy, constraint residuals, and the events since the
-previous row. A headless run's log is byte-identical across repeated runs
+previous row. The bicycle and the settings the run had (the sections a
+recording carries, as ``section.key=value``) head the file, so that a
+replay needs no ``--bike``: ``# set:`` comment lines above the CSV header
+(read the CSV with ``comment="#"`` in pandas, or skip lines starting with
+``#``), a ``settings`` array of strings in the NPZ. A headless run's log is byte-identical across repeated runs
 (floats written in Python's shortest round-trip form). The CSV is flushed
 every flush_interval seconds of wall time and on close, so an interrupted
 run keeps what it had; NPZ is written on close (Ctrl-C and SIGTERM
@@ -18,7 +22,7 @@ import io
 import pathlib
 import time
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -101,11 +105,20 @@ class _Sampler(Listener):
         return rows.astype(np.int64)
 
 
+HEADER = "# bikesim log: the bicycle and settings it ran with (bikesim replay reads them)"
+
+
 class CsvLog(_Sampler):
-    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=()):
+    """Rows as CSV text; settings ("section.key=value") as ``# set:``
+    lines above the column header."""
+
+    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=(),
+                 settings=()):
         super().__init__(physics_rate, log_rate, extras)
         self.path = pathlib.Path(path)
         self.file = open(self.path, "w", newline="")
+        if settings:
+            self.file.write(HEADER + "\n" + "".join(f"# set: {s}\n" for s in settings))
         self.file.write(",".join(self.names) + "\n")
         self.file.flush()
         self.flush_interval = flush_interval
@@ -147,11 +160,14 @@ class CsvLog(_Sampler):
 
 
 class NpzLog(_Sampler):
-    """Columns as arrays in a .npz (deterministic: fixed zip timestamps)."""
+    """Columns as arrays in a .npz (deterministic: fixed zip timestamps);
+    settings ("section.key=value") as the ``settings`` array of strings."""
 
-    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=()):
+    def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=(),
+                 settings=()):
         super().__init__(physics_rate, log_rate, extras)
         self.path = pathlib.Path(path)
+        self.settings = list(settings)
         self.tables = []
         self.event_log = []
         self._closed = False
@@ -175,6 +191,7 @@ class NpzLog(_Sampler):
         arrays["event_time"] = np.array([e[0] for e in self.event_log], float)
         arrays["event_kind"] = np.array([e[1] for e in self.event_log], str)
         arrays["event_message"] = np.array([e[2] for e in self.event_log], str)
+        arrays["settings"] = np.array(self.settings, str)
         with zipfile.ZipFile(self.path, "w", zipfile.ZIP_DEFLATED) as zf:
             for name, arr in arrays.items():
                 info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
@@ -208,11 +225,13 @@ def log_format(path, configured: str = "auto", option: str = "log.format") -> st
 
 def open_log(path, cfg, fmt: str | None = None, extras=()):
     """A CSV or NPZ log at path (fmt from log_format, else worked out here);
-    extras: a rider's columns (its ``extras``), after the standard ones."""
+    extras: a rider's columns (its ``extras``), after the standard ones.
+    The log names its bicycle and settings (those a recording carries)."""
+    from bikesim.loop.record import settings_of
     fmt = fmt or log_format(path, cfg["log"]["format"])
     cls = NpzLog if fmt == "npz" else CsvLog
     return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
-               cfg["log"]["flush_interval"], extras)
+               cfg["log"]["flush_interval"], extras, settings_of(cfg))
 
 
 class LogReadError(InputError):
@@ -223,10 +242,13 @@ class LogReadError(InputError):
 @dataclass
 class LoadedLog:
     """A log read back: columns (name -> array, rows with numbers only: an
-    event-only last row is left out) and events [(time, kind)]."""
+    event-only last row is left out), events [(time, kind)] and the
+    settings it names ("section.key=value", for ``config.load``'s sets;
+    none in a log from before logs named them)."""
     path: pathlib.Path
     columns: dict
     events: list
+    settings: list = field(default_factory=list)
 
     @property
     def times(self) -> np.ndarray:
@@ -255,7 +277,6 @@ class LoadedLog:
 
 def read_log(path) -> LoadedLog:
     """A CSV or NPZ log written by bikesim (LogReadError if it is not one)."""
-    from bikesim.files import number, text_lines
     path = pathlib.Path(path)
     fmt = FORMATS.get(path.suffix.lower())
     if fmt is None:
@@ -266,9 +287,11 @@ def read_log(path) -> LoadedLog:
         try:
             with np.load(path, allow_pickle=False) as z:
                 columns = {k: np.asarray(z[k], float) for k in z.files
-                           if not k.startswith("event_")}
+                           if not k.startswith("event_") and k != "settings"}
                 events = list(zip(z["event_time"].tolist(), z["event_kind"].tolist())) \
                     if "event_time" in z.files else []
+                settings = [str(v) for v in z["settings"].tolist()] \
+                    if "settings" in z.files else []
         except FileNotFoundError:
             raise LogReadError(f"{path}: no such log file") from None
         except (OSError, ValueError, zipfile.BadZipFile) as e:
@@ -278,9 +301,19 @@ def read_log(path) -> LoadedLog:
             raise LogReadError(f"{path}: not a bikesim log: no {', '.join(missing[:3])} "
                                "arrays")
         keep = np.isfinite(columns["time"]) & np.isfinite(columns[STATE_NAMES[0]])
-        return LoadedLog(path, {k: v[keep] for k, v in columns.items()}, events)
-    header, rows, events = None, [], []
+        return LoadedLog(path, {k: v[keep] for k, v in columns.items()}, events,
+                         settings)
+    return _read_csv(path, needed)
+
+
+def _read_csv(path, needed) -> LoadedLog:
+    from bikesim.files import number, text_lines
+    header, rows, events, settings = None, [], [], []
     for line_no, line in text_lines(path, "log", LogReadError):
+        if header is None and line.startswith("#"):
+            if line.startswith("# set:"):
+                settings.append(line[len("# set:"):].strip())
+            continue
         cells = line.rstrip("\r\n").split(",")
         if header is None:
             header = cells
@@ -315,4 +348,5 @@ def read_log(path) -> LoadedLog:
     if not rows:
         raise LogReadError(f"{path}: a header but no rows: nothing to replay")
     table = np.array(rows)
-    return LoadedLog(path, {name: table[:, j] for j, name in enumerate(header[:-1])}, events)
+    return LoadedLog(path, {name: table[:, j] for j, name in enumerate(header[:-1])}, events,
+                     settings)

@@ -9,10 +9,11 @@ import subprocess
 
 import numpy as np
 
+from bikesim.errors import SetupError
 from bikesim.loop.engine import Listener
 
 
-class VideoError(RuntimeError):
+class VideoError(SetupError):
     """No encoder for the requested video format: the message says which
     is needed."""
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from bikesim.errors import SetupError
 from bikesim.render import kinematics, meshes
 from bikesim.resources import asset
 
@@ -19,7 +20,7 @@ HORIZON = (0.80, 0.86, 0.93)
 MASK_BACKGROUND = (0.0, 0.0, 0.0)
 
 
-class RenderError(RuntimeError):
+class RenderError(SetupError):
     """OpenGL is missing, or a shader did not compile: the message says
     which and what to do."""
 

@@ -28,6 +28,7 @@ import pathlib
 import signal
 import time
 
+from bikesim.errors import SetupError
 from bikesim.physics.parameters import ParameterError
 from bikesim.sweep import linear as linear_task
 from bikesim.sweep import ride as ride_task
@@ -37,7 +38,7 @@ BACKENDS = ("serial", "processes", "dask")
 _RIDES = {}          # per worker process: the spec's ride set up once
 
 
-class SweepError(RuntimeError):
+class SweepError(SetupError):
     """A sweep that cannot go on (a journal of another spec, a cluster that
     cannot be reached): the message says what to do."""
 

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from bikesim.errors import SetupError
 from bikesim.files import number
 from bikesim.physics.closed_form import canonical_matrices as closed_form
 from bikesim.physics.linear import LinearBicycle, canonical_matrices
@@ -105,7 +106,7 @@ def stable_band(lin, speeds):
     return runs
 
 
-class PlotUnavailable(RuntimeError):
+class PlotUnavailable(SetupError):
     pass
 
 
