@@ -23,7 +23,7 @@ RANKS = {
     # ride: the ride controller, beside the devices it drives and below
     # render, so that nothing in it can draw
     "render": 4, "teach": 4, "devices": 4, "ride": 4,
-    "gym": 5, "sweep": 5, "cli": 6, "__main__": 6,
+    "gym": 5, "sweep": 5, "bench": 6, "cli": 6, "__main__": 6,
 }
 
 
