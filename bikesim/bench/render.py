@@ -65,6 +65,7 @@ def render_benchmark(size=(1280, 720), frames=60, course=None):
     from bikesim.loop.engine import Engine, ZeroSource
     from bikesim.render.camera import Camera
     from bikesim.render.hud import Hud
+    from bikesim.render.info import hud_info
     from bikesim.render.scene import Renderer, create_offscreen_context
     ctx = create_offscreen_context()
     target = ctx.framebuffer(color_attachments=[ctx.texture(size, 3)])
@@ -89,12 +90,13 @@ def render_benchmark(size=(1280, 720), frames=60, course=None):
             y = eng.state.vector
             _, out, _, _ = model.evaluate(eng.state)
             hud.record(eng.t, y[core.LEAN], y[core.STEER])
-            info = dict(steer_mode="torque", speed_mode="free", t=eng.t,
-                        time_scale=1.0, fps=60.0, warnings=[], camera="chase",
-                        assist="balance")
+            shown = {}
             if course is not None:            # as the app shows a course
-                info.update(course_lines=[f"{course.name}: cones 0", f"time {eng.t:.1f} s"],
-                            minimap=(course, y[core.X], y[core.Y], y[core.YAW]))
+                shown = dict(course_lines=(f"{course.name}: cones 0", f"time {eng.t:.1f} s"),
+                             minimap=(course, y[core.X], y[core.Y], y[core.YAW]))
+            info = hud_info(y, out, None, eng.t, None, steer_mode="torque",
+                            speed_mode="free", fps=60.0, camera="chase",
+                            assist="balance", **shown)
             renderer.render(y, cam, target, hud=hud.overlays(y, out, info, size))
             ctx.finish()
             t2 = time.perf_counter()

@@ -138,9 +138,10 @@ def _mode_hud(hud, y, t, args, off):
     hud.record(t, y[core.LEAN], y[core.STEER])
     out = np.zeros(core.N_OUT)
     out[core.OUT_SPEED] = args.speed
-    info = dict(steer_mode="torque", speed_mode="imposed", t=t, time_scale=1.0 / args.slow,
-                fps=args.fps, hint=False, camera=off.camera.mode.replace("_", " "),
-                assist=f"the {args.animate} mode", warnings=[])
+    from bikesim.render.info import hud_info
+    info = hud_info(y, out, None, t, None, steer_mode="torque", speed_mode="imposed",
+                    time_scale=1.0 / args.slow, fps=args.fps, hint=False,
+                    camera=off.camera.mode, assist=f"the {args.animate} mode")
     return hud.overlays(y, out, info, off.size)
 
 
