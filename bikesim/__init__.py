@@ -8,7 +8,7 @@ so)::
 
 ``bikesim.resources`` (where assets/ and config/ are) imports nothing of the
 project. The most used names are importable from here: ``Model``, ``State``,
-``Inputs`` (``bikesim.physics.model``), ``ModelParameters``
+``Inputs``, ``RunData`` (``bikesim.physics.model``), ``ModelParameters``
 (``bikesim.physics.parameters``) and ``Engine`` (``bikesim.loop.engine``);
 they load on first use, so ``import bikesim`` stays cheap. Conventions are
 written down in ``bikesim/physics/derive.py``."""
@@ -23,6 +23,7 @@ _API = {
     "Model": "bikesim.physics.model",
     "State": "bikesim.physics.model",
     "Inputs": "bikesim.physics.model",
+    "RunData": "bikesim.physics.model",
     "ModelParameters": "bikesim.physics.parameters",
     "Engine": "bikesim.loop.engine",
 }

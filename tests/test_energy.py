@@ -62,6 +62,7 @@ def test_ab4_restarts_on_mode_change_and_matches_rk4():
     for name in ("rk4", "ab4"):
         m = Model(integrator=name)
         st = m.state(speed=5.0, lean_rate=0.3)
+        data = m.new_data()             # one run: the history goes on
         u = Inputs(steer_torque=0.2)
         trace = []
         for k in range(3000):
@@ -71,7 +72,7 @@ def test_ab4_restarts_on_mode_change_and_matches_rk4():
                 u = u.holding(st, m)    # steer on at constant rate
             elif k == 1100:
                 u = u.holding(st, m, steer_mode="torque", speed_mode="free")
-            m.step(st, u, dt)
+            m.step(st, u, dt, data)
             trace.append(st.vector.copy())
         results.append(np.array(trace))
     diff = np.abs(results[0] - results[1]).max()

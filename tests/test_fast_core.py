@@ -81,7 +81,7 @@ def test_rotated_sines_and_cosines_stay_those_of_the_state(model):
         assert core.step(y, u, model.par, 1e-3, out, work, core.RK4, False) == core.STATUS_OK
     fresh = np.zeros(12)
     core.fill_trig(y, fresh)
-    assert np.abs(work.trig0 - fresh).max() < 1e-14
+    assert np.abs(work.trig_start - fresh).max() < 1e-14
 
 
 def test_outputs_only_where_asked(model):

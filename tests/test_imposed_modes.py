@@ -82,8 +82,9 @@ def test_mode_switches_do_not_jump(model):
     dt = 1e-3
     st = model.state(speed=5.0, lean_rate=0.6)
     base = Inputs(steer_torque=0.3)
+    data = model.new_data()
     for _ in range(200):
-        model.step(st, base, dt)
+        model.step(st, base, dt, data)
     switched = base.holding(st, model, steer_mode="angle",
                             speed_mode="imposed")
     back = switched.holding(st, model, steer_mode="torque", speed_mode="free")
@@ -92,7 +93,7 @@ def test_mode_switches_do_not_jump(model):
         core.apply_rheonomic(y, inputs.as_array(), model.par)
         assert np.array_equal(y, st.vector)
         before = st.copy()
-        out = model.step(st, inputs, dt)
+        out = model.step(st, inputs, dt, data)
         accel = max(abs(out[core.OUT_LEAN_ACCEL]), abs(out[core.OUT_STEER_ACCEL]))
         assert np.abs(st.vector[9:] - before.vector[9:]).max() <= 1.5 * accel * dt
     # while imposed, the rider's torque was reported

@@ -20,7 +20,7 @@ import numpy as np
 
 from bikesim.loop.config import ConfigError
 from bikesim.physics import core
-from bikesim.physics.model import STATUS_TEXT, Model, State
+from bikesim.physics.model import STATUS_TEXT, Model, RunData, State
 
 HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
 SIDEWAYS_LEAN = 0.5        # rad: a wheel lifting beyond this lean is a fall over
@@ -184,10 +184,45 @@ def output_cadence(cfg) -> int:
 class Engine:
     """Steps a Model from an input source, publishing to listeners.
 
-    rider: a controller between the source and the model (bikesim.rider's
-    Rider, or anything with its ``simulate(model, state, inputs, dt,
-    targets)``, ``reset()``, ``finished`` and ``extras``); the source's
-    ``targets(t0, dt, n)``, where it has them, command it."""
+    Parameters
+    ----------
+    model : Model
+        The bicycle's constants (``engine.model`` may be swapped for a new
+        bicycle; ``reset()`` then starts the ride on it).
+    cfg : dict
+        The configuration (``bikesim.loop.config.load``): physics.rate (Hz)
+        sets the step dt = 1 / rate (s), initial.* the initial state (m,
+        rad, m/s, rad/s), modes.*, events.*, log.rate and run.*.
+    source
+        The input source: ``inputs(t0, dt, n, steer_mode, speed_mode)``
+        gives n input rows (N_INPUT, SI units) from time t0 (s);
+        ``duration`` (s or None), and where it has them ``targets(t0, dt,
+        n)`` for the rider and ``reset_steps(dt)`` for scheduled resets.
+    listeners : sequence of Listener
+        Receive each Batch and Event.
+    rider : optional
+        A controller between the source and the model (bikesim.rider's
+        Rider, or anything with its ``simulate(model, state, inputs, dt,
+        targets, output_every, phase, data=...)``, ``reset()``,
+        ``finished`` and ``extras``).
+
+    Attributes
+    ----------
+    state : State
+        The state the next step starts from; setting it starts the run
+        afresh from there.
+    data : RunData
+        The run's data (integrator history) the engine steps with.
+    t : float
+        Simulated time (s): steps * dt.
+    steps : int
+    events : list of Event
+
+    Raises
+    ------
+    ConfigError
+        When physics.rate is too low for the steer stop.
+    """
 
     def __init__(self, model: Model, cfg: dict, source, listeners=(), rider=None):
         self.model = model
@@ -216,7 +251,19 @@ class Engine:
         self._heights = np.zeros(0)
         self._last_reset = None         # the step a scheduled reset was done at
         self.pacer: Pacer | None = None   # while a paced run goes on
-        self.state = self._initial_state()
+        self.data = RunData()           # the run's history between steps
+        self._state = self._initial_state()
+
+    @property
+    def state(self) -> State:
+        """The state the next step starts from."""
+        return self._state
+
+    @state.setter
+    def state(self, state: State) -> None:
+        """A state set from outside a step: the run starts afresh from it."""
+        self._state = state
+        self.data.reset()
 
     # --- state
     def _initial_state(self) -> State:
@@ -357,12 +404,13 @@ class Engine:
             phase = self.steps % every
             if self.rider is None:
                 states, outs, done = self.model.simulate(self.state, u, self.dt,
-                                                         every, phase)
+                                                         every, phase, data=self.data)
             else:
                 targets = getattr(self.source, "targets", None)
                 states, outs, done, extras = self.rider.simulate(
                     self.model, self.state, u, self.dt,
-                    targets(self.t, self.dt, n) if targets else None, every, phase)
+                    targets(self.t, self.dt, n) if targets else None, every, phase,
+                    data=self.data)
                 if self.rider.finished:
                     self.finished = True
             rows = np.arange((-phase) % every, done, every)
@@ -392,8 +440,11 @@ class Engine:
                 # start of the step that could not be solved)
                 if np.all(np.isfinite(states[keep])):
                     self.state = State(states[keep].copy(), self.t)
+                else:
+                    self.data.reset()
             else:
-                self.state = State(states[keep].copy(), self.t)
+                # the state the last step left: the run goes on from it
+                self._state = State(states[keep].copy(), self.t)
         return found
 
     def _detect(self, states, outs, done, u, rows):

@@ -57,15 +57,48 @@ def _batch(ys, inputs, pars, dt, method, n, outs, status, done, record, every):
 
 def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt: float,
                    steps: int, integrator: str = "rk4", record_every: int = 0):
-    """Step N bicycles ``steps`` times.
+    """Step N bicycles ``steps`` times, in parallel across the cores.
 
-    states (N x N_STATE): consistent states (Model.state), changed in place
-    to the final ones; pars (N x P): each bicycle's ModelParameters.as_array()
-    (one row broadcasts); inputs: (N_INPUT,) for all, (N x N_INPUT) held by
-    each, (steps x N_INPUT) shared over time, or (N x steps x N_INPUT).
-    Returns (outputs (N x N_OUT) of each final state, status (N), completed
-    steps (N), recorded states (N x steps // record_every + 1 x N_STATE) or
-    None): a bicycle whose step failed stops there with its status."""
+    Each bicycle is a run of its own, with its own run data (scratch and
+    integrator history, made in the compiled loop and dropped at the end):
+    its result is bit for bit that of ``Model.simulate`` on it alone.
+
+    Parameters
+    ----------
+    states : ndarray
+        N x N_STATE consistent states (``Model.state(...).vector``; m, rad,
+        rad/s), changed in place to the final ones.
+    inputs : ndarray
+        SI units as ``Inputs.as_array()``: (N_INPUT,) for all, (N x
+        N_INPUT) held by each, (steps x N_INPUT) shared over time, or (N x
+        steps x N_INPUT).
+    pars : ndarray
+        Each bicycle's ``ModelParameters.as_array()`` (N x P; one row
+        broadcasts).
+    dt : float
+        The step (s).
+    steps : int
+    integrator : {"rk4", "ab4"}
+    record_every : int
+        Record every record_every-th state (0: none).
+
+    Returns
+    -------
+    outputs : ndarray
+        N x N_OUT, the outputs of each final state (OUTPUT_UNITS).
+    status : ndarray
+        N core status codes (0: ok); a bicycle whose step failed stops
+        there with its status.
+    completed : ndarray
+        N, the steps each completed.
+    recorded : ndarray or None
+        N x (steps // record_every + 1) x N_STATE, NaN after a failure.
+
+    Raises
+    ------
+    ValueError
+        Inputs or parameters of a shape that fits none of the above.
+    """
     states = np.ascontiguousarray(states, dtype=np.float64)
     n_bikes = states.shape[0]
     pars = np.asarray(pars, dtype=np.float64)

@@ -1,9 +1,13 @@
 """Numerical core (numba): coordinate partitioning, reduced ODE, RK4, Newton.
 
 Everything here works on flat float64 arrays so that numba compiles it once
-and the stepping loop never allocates. Layouts (indices below) are wrapped by
-named Python structures in ``bikesim.physics.model``; the physical conventions are
-documented in ``bikesim/physics/derive.py``.
+and the stepping loop never allocates. The layouts (``layout``, re-exported
+here: indices, the scratch and history of a run, ``Work``) are wrapped by
+named Python structures in ``bikesim.physics.model``; the physical
+conventions are documented in ``bikesim/physics/derive.py``. Beside this
+module: ``loads`` (what the rider and world apply, assembled once),
+``trig`` (sines and cosines rotated within a step), ``full_equations`` (the
+outputs' path) and ``linalg`` (small LU solves).
 
 DAE: M(q) w' = F(q, w, loads) - D(q)^T lambda,  D(q) w = 0.
 Partitioning: dependent speeds w_d = [u1, u2, yaw', pitch', front_wheel', xi']
@@ -15,208 +19,25 @@ w' = B w_i' + c with c_d = -D_d^{-1} gamma. The reduced equations
 rate, upper-body lean.
 """
 
-from collections import namedtuple
-
 import numpy as np
 from numba import njit
 
-from generated_eom.whipple import PARAMETER_NAMES as _GENERATED_PARAMETERS
-from generated_eom.whipple import (BRAKE_SLIP_RATE, constraint_jacobian, contact,
-                                   contact_of_trig, eom, points, potential_energy,
-                                   reduced, vertical_row)
-
-# The stepping path is compiled without numba's reference counting: it
-# allocates nothing and every array it touches is owned by its caller, and
-# the atomic count updates on the array views of a step cost more than a
-# third of it (measured 3.1 -> 1.9 us per RK4 step). `_nrt` is numba's own
-# switch for that (see numba/numba#2345); lowest_heights, which allocates,
-# keeps the counting.
-HOT = dict(cache=True, _nrt=False, error_model="numpy")
+from bikesim.physics.full_equations import _accelerations, full_rhs  # noqa: F401
+from bikesim.physics.layout import *  # noqa: F401,F403  (the array layouts, re-exported)
+from bikesim.physics.layout import (HOT, H_AB4_DT, H_AB4_ENTRIES, H_CONTINUES,
+                                    H_NEWTON_UPDATES, H_TRIG_AGE, H_TRIG_UPPER_LEAN,
+                                    H_TRIG_YAW, P_RR, Work, make_work)  # noqa: F401
+from bikesim.physics.linalg import (lu_factor, lu_solve, lu_solve_transposed,  # noqa: F401
+                                    solve_small)
+from bikesim.physics.trig import (SMALL_SHIFT, TRIG_ANGLES, TRIG_REFRESH,  # noqa: F401
+                                  _rotate, fill_trig, shift_trig)
+from bikesim.physics.loads import (assemble_loads, configuration, saturate,  # noqa: F401
+                                   steer_stop_torque)
+from generated_eom.whipple import contact, contact_of_trig, points, reduced
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
 GENERATED_FINGERPRINT = "2cb0a5db892a9660"
-
-# --- state vector y
-X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
-LEAN_RATE, STEER_RATE, REAR_WHEEL_RATE, UPPER_LEAN, UPPER_LEAN_RATE = range(9, 14)
-N_STATE = 14
-
-# --- input vector u
-(IN_STEER_TORQUE, IN_HANDLEBAR_TORQUE, IN_ROLL_TORQUE, IN_LATERAL_FORCE,
- IN_DRIVE_TORQUE, IN_BRAKE_FRONT, IN_BRAKE_REAR, IN_STEER_ANGLE,
- IN_STEER_RATE, IN_STEER_ACCEL, IN_SPEED, IN_SPEED_RATE, IN_UPPER_LEAN,
- IN_UPPER_LEAN_RATE, IN_UPPER_LEAN_ACCEL, IN_STEER_MODE,
- IN_SPEED_MODE) = range(17)
-N_INPUT = 17
-
-# --- output vector (describes the state at the start of a step)
-(OUT_STEER_TORQUE, OUT_DRIVE_TORQUE, OUT_HIP_TORQUE,
- OUT_REAR_LONGITUDINAL, OUT_REAR_LATERAL, OUT_REAR_NORMAL,
- OUT_FRONT_LONGITUDINAL, OUT_FRONT_LATERAL, OUT_FRONT_NORMAL,
- OUT_KINETIC, OUT_POTENTIAL, OUT_ENERGY,
- OUT_RESIDUAL_HEIGHT, OUT_RESIDUAL_LOWEST, OUT_NEWTON_ITERATIONS,
- OUT_SPEED, OUT_LATERAL_SPEED, OUT_YAW_RATE, OUT_PITCH_RATE,
- OUT_FRONT_WHEEL_RATE, OUT_XI_RATE,
- OUT_LEAN_ACCEL, OUT_STEER_ACCEL, OUT_REAR_WHEEL_ACCEL, OUT_STATUS) = range(25)
-N_OUT = 25
-
-# OUT_STATUS codes
-STATUS_OK, STATUS_NEWTON_FAILED, STATUS_SINGULAR, STATUS_NOT_FINITE = 0, 1, 2, 3
-
-# speed indices in w (see generated_eom SPEED_NAMES)
-W_U1, W_U2, W_YAW, W_LEAN, W_PITCH, W_RW, W_STEER, W_FW, W_XI, W_UL = range(10)
-DEPENDENT = np.array([W_U1, W_U2, W_YAW, W_PITCH, W_FW, W_XI])
-INDEPENDENT = np.array([W_LEAN, W_STEER, W_RW, W_UL])
-FRONT_DEPENDENT = np.array([W_YAW, W_PITCH, W_FW, W_XI])
-# nonzero rows of B's columns 0..2 (its own speed, u1, the front dependents)
-B_ROWS = np.array([[W_LEAN, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
-                   [W_STEER, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
-                   [W_RW, W_U1, W_YAW, W_PITCH, W_FW, W_XI]])
-CA_ROWS = np.array([W_U1, W_YAW, W_PITCH, W_FW, W_XI])   # nonzero rows of c
-
-NEWTON_TOL = 1e-13      # m; residuals of the contact constraints
-# The integrated pitch and xi stay within round-off of the constraint
-# solution (about 1e-13 rad per step); a larger end-of-step correction means
-# the step crossed a singular configuration and its result is not trusted.
-DRIFT_LIMIT = 1e-7      # rad
-NEWTON_MAX_ITER = 30
-SETTLED_STEP = 1e-9     # rad: a Newton update this small leaves a round-off residual
-
-_P_RR = 0               # par index of rR (generated PARAMETER_NAMES[0])
-P_RR = _P_RR
-# after the generated parameters (parameters.EXTRA_PARAMETER_NAMES): the
-# steer stop's angle (rad), stiffness (N m/rad) and damping (N m s/rad)
-P_STEER_STOP = len(_GENERATED_PARAMETERS)
-
-
-Work = namedtuple("Work", [
-    "q", "w", "M", "F", "D", "gamma", "B", "ca", "M4", "F4",
-    "acc", "vrow", "r", "lam", "wd", "loads", "sol", "A", "fidx", "c",
-    "Df", "pf", "MB", "hist", "hist_info", "trig",
-    "scratch", "k", "yt", "ystart", "wi", "red", "dyo", "trig0", "u_last"])
-
-
-@njit(cache=True)
-def make_work():
-    """Scratch arrays for one stepping context, allocated once outside the
-    hot loop (compiled, so that batch.py can make one per bicycle inside a
-    parallel loop). Positional, in the order of the Work fields."""
-    return Work(
-        np.zeros(5), np.zeros(10), np.zeros((10, 10)), np.zeros(10),   # q w M F
-        np.zeros((6, 10)), np.zeros(6), np.zeros((10, 4)), np.zeros(10),  # D gamma B ca
-        np.zeros((4, 4)), np.zeros(4), np.zeros(4), np.zeros(11),      # M4 F4 acc vrow
-        np.zeros(10), np.zeros(6), np.zeros(10), np.zeros(6),          # r lam wd loads
-        np.zeros(3), np.zeros((3, 3)), np.zeros(3, np.int64), np.zeros(9),  # sol A fidx c
-        np.zeros((4, 4)), np.zeros(4, np.int64), np.zeros((10, 4)),    # Df pf MB
-        np.zeros((N_STATE, 3)), np.zeros(9), np.zeros(12),             # hist hist_info trig
-        np.zeros(6), np.zeros((N_STATE, 4)), np.zeros(N_STATE),        # scratch k yt
-        np.zeros(N_STATE), np.zeros(4), np.zeros(24), np.zeros(N_STATE),  # ystart wi red dyo
-        np.zeros(12), np.full(N_INPUT, np.nan))                        # trig0 u_last
-
-
-@njit(**HOT)
-def lu_factor(A, piv, n):
-    """In-place LU with partial pivoting; returns False if singular."""
-    for k in range(n):
-        p = k
-        big = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > big:
-                big = abs(A[i, k])
-                p = i
-        piv[k] = p
-        if big == 0.0:
-            return False
-        if p != k:
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-        inv = 1.0 / A[k, k]
-        for i in range(k + 1, n):
-            A[i, k] *= inv
-            f = A[i, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
-    return True
-
-
-@njit(**HOT)
-def lu_solve(A, piv, b, n):
-    """Solve A x = b in place (A from lu_factor)."""
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= A[i, j] * b[j]
-        b[i] = s
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= A[i, j] * b[j]
-        b[i] = s / A[i, i]
-
-
-@njit(**HOT)
-def lu_solve_transposed(A, piv, b, n):
-    """Solve A^T x = b in place (A from lu_factor, P A = L U)."""
-    # U^T z = b
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= A[j, i] * b[j]
-        b[i] = s / A[i, i]
-    # L^T y = z
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= A[j, i] * b[j]
-        b[i] = s
-    # x = P^T y
-    for k in range(n - 1, -1, -1):
-        p = piv[k]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-
-
-@njit(**HOT)
-def solve_small(A, b, n):
-    """Solve a small dense system in place by Gaussian elimination."""
-    for k in range(n):
-        p = k
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > abs(A[p, k]):
-                p = i
-        if A[p, k] == 0.0:
-            return False
-        if p != k:
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-        for i in range(k + 1, n):
-            f = A[i, k] / A[k, k]
-            for j in range(k, n):
-                A[i, j] -= f * A[k, j]
-            b[i] -= f * b[k]
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= A[i, j] * b[j]
-        b[i] = s / A[i, i]
-    return True
 
 
 @njit(inline="always", **HOT)
@@ -238,11 +59,7 @@ def newton(y, par, q, c, max_iter, drift_check):
     the number of updates, or -1 if it did not converge within max_iter.
     c holds contact() before the last update (outputs() evaluates it
     again); q is scratch (5)."""
-    q[0] = y[LEAN]
-    q[1] = y[PITCH]
-    q[2] = y[STEER]
-    q[3] = y[XI]
-    q[4] = y[UPPER_LEAN]
+    configuration(y, q)
     converged = False
     updates = 0
     for it in range(max_iter + 2):
@@ -307,69 +124,6 @@ def settle(y, par, trig, c, drift_check):
     return -1
 
 
-@njit(inline="always", **HOT)
-def steer_stop_torque(steer, steer_rate, par):
-    """The steer stop's torque on the steer axis (parameters.SteerStop):
-    past +-angle a spring-damper that only pushes back."""
-    over = abs(steer) - par[P_STEER_STOP]
-    if over <= 0.0:
-        return 0.0
-    side = 1.0 if steer > 0.0 else -1.0
-    push = par[P_STEER_STOP + 1] * over + par[P_STEER_STOP + 2] * steer_rate * side
-    return -side * push if push > 0.0 else 0.0
-
-
-@njit(**HOT)
-def _sat(x):
-    if x > 1.0:
-        return 1.0
-    if x < -1.0:
-        return -1.0
-    return x
-
-
-# the angles whose sines and cosines an RHS needs, in trig's order
-# (generated TRIG_NAMES, then the heading for the position rates)
-TRIG_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN])
-SMALL_SHIFT = 0.1       # rad: below it sin/cos of a shift come from their series
-TRIG_REFRESH = 64       # steps between fresh sines and cosines of the state
-
-
-@njit(**HOT)
-def fill_trig(y, trig):
-    """trig (12): sin then cos of lean, pitch, steer, xi, upper lean, then
-    sin and cos of the heading."""
-    for i in range(5):
-        a = y[TRIG_ANGLES[i]]
-        trig[i] = np.sin(a)
-        trig[5 + i] = np.cos(a)
-    trig[10] = np.sin(y[YAW])
-    trig[11] = np.cos(y[YAW])
-
-
-@njit(**HOT)
-def _rotate(s0, c0, d):
-    """(sin, cos) of a + d from those of a: the angle-addition formulas
-    with the series of sin d and cos d (to round-off for |d| < 0.1; a
-    larger d is rare and gets its own sin and cos)."""
-    if abs(d) >= SMALL_SHIFT:
-        sd, cd = np.sin(d), np.cos(d)
-    else:
-        d2 = d * d
-        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
-        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
-    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
-
-
-@njit(**HOT)
-def shift_trig(base, y, yt, trig):
-    """trig of the state yt from base, the trig of y: within a step the
-    angles move little, and a rotation costs a fraction of a sin/cos."""
-    for i in range(5):
-        a = TRIG_ANGLES[i]
-        trig[i], trig[5 + i] = _rotate(base[i], base[5 + i], yt[a] - y[a])
-    trig[10], trig[11] = _rotate(base[10], base[11], yt[YAW] - y[YAW])
-
 
 @njit(**HOT)
 def rhs(y, u, par, dy, trig, wi, loads, red):
@@ -394,14 +148,7 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     wi[1] = y[STEER_RATE]
     wi[2] = y[REAR_WHEEL_RATE]
     wi[3] = y[UPPER_LEAN_RATE]
-    loads[0] = 0.0 if steer_imposed else (u[IN_STEER_TORQUE] + steer_stop_torque(
-        y[STEER], wi[1], par))
-    loads[1] = u[IN_HANDLEBAR_TORQUE]
-    loads[2] = u[IN_ROLL_TORQUE]
-    loads[3] = u[IN_LATERAL_FORCE]
-    loads[4] = 0.0 if speed_imposed else (u[IN_DRIVE_TORQUE] - u[IN_BRAKE_REAR]
-                                          * _sat(wi[2] / BRAKE_SLIP_RATE))
-    loads[5] = u[IN_BRAKE_FRONT]          # a magnitude: reduced() applies it
+    assemble_loads(y, u, par, loads)
     reduced(trig, wi, loads, par, red)
     # M4 (upper triangle, row by row) and F4: M4 a = F4 + imposed torques
     m00, m01, m02, m03 = red[0], red[1], red[2], red[3]
@@ -410,7 +157,7 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     f0, f1, f2 = red[10], red[11], red[12]
     a3 = u[IN_UPPER_LEAN_ACCEL]
     a1 = u[IN_STEER_ACCEL] if steer_imposed else 0.0
-    a2 = u[IN_SPEED_RATE] / par[_P_RR] if speed_imposed else 0.0
+    a2 = u[IN_SPEED_RATE] / par[P_RR] if speed_imposed else 0.0
     r0 = f0 - m03 * a3 - m01 * a1 - m02 * a2
     r1 = f1 - m13 * a3 - m12 * a2
     r2 = f2 - m23 * a3 - m12 * a1
@@ -463,289 +210,6 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
 
 
 @njit(**HOT)
-def _accelerations(u, par, M4, F4, acc, fidx, sol, A):
-    """Imposed accelerations, then M4 acc = F4 for the free ones (lean
-    always, steer and rear wheel unless imposed; upper lean is always
-    imposed): the outputs' path (rhs solves in scalars)."""
-    steer_imposed = u[IN_STEER_MODE] > 0.5
-    speed_imposed = u[IN_SPEED_MODE] > 0.5
-    acc[0] = 0.0
-    acc[1] = u[IN_STEER_ACCEL] if steer_imposed else 0.0
-    acc[2] = u[IN_SPEED_RATE] / par[_P_RR] if speed_imposed else 0.0
-    acc[3] = u[IN_UPPER_LEAN_ACCEL]
-    fidx[0] = 0
-    nf = 1
-    if not steer_imposed:
-        fidx[nf] = 1
-        nf += 1
-    if not speed_imposed:
-        fidx[nf] = 2
-        nf += 1
-    for a in range(nf):
-        fa = fidx[a]
-        s = F4[fa] - M4[fa, 3] * acc[3]
-        if steer_imposed:
-            s -= M4[fa, 1] * acc[1]
-        if speed_imposed:
-            s -= M4[fa, 2] * acc[2]
-        sol[a] = s
-        for b in range(nf):
-            A[a, b] = M4[fa, fidx[b]]
-    if not solve_small(A, sol, nf):
-        return STATUS_SINGULAR
-    for a in range(nf):
-        acc[fidx[a]] = sol[a]
-    return STATUS_OK
-
-
-@njit(**HOT)
-def full_rhs(y, u, par, dy, out, want_out, work):
-    """Time derivative dy of the state y under inputs u, through the full
-    mass matrix and a numerical partitioning: what the outputs need.
-
-    With want_out, also fills out (torques, contact forces, energy...);
-    that needs work.c from project() at this y. Returns a status code
-    (STATUS_OK when the solve succeeded)."""
-    q, w, M, F, D, B, ca = (work.q, work.w, work.M, work.F, work.D, work.B,
-                            work.ca)
-    M4, F4, acc, scratch, loads = (work.M4, work.F4, work.acc, work.scratch,
-                                   work.loads)
-    steer_imposed = u[IN_STEER_MODE] > 0.5
-    speed_imposed = u[IN_SPEED_MODE] > 0.5
-
-    q[0] = y[LEAN]
-    q[1] = y[PITCH]
-    q[2] = y[STEER]
-    q[3] = y[XI]
-    q[4] = y[UPPER_LEAN]
-    trig = work.trig
-    for i in range(5):
-        trig[i] = np.sin(q[i])
-        trig[5 + i] = np.cos(q[i])
-
-    # Partition. The rear rows are explicit (u2 = 0, u1 = rR (rear_wheel'
-    # - pitch')), so only the front block (4x4 in yaw', pitch',
-    # front_wheel', xi') needs a factorisation. D has no upper-lean column
-    # (the upper body touches no contact): B[:, 3] = e_upper_lean.
-    constraint_jacobian(trig, par, D)
-    rR = par[_P_RR]
-    Df, pf = work.Df, work.pf
-    for i in range(4):
-        row = 2 + i
-        du1 = D[row, W_U1]
-        for j in range(4):
-            Df[i, j] = D[row, FRONT_DEPENDENT[j]]
-        Df[i, 1] -= rR * du1
-    if not lu_factor(Df, pf, 4):
-        return STATUS_SINGULAR
-    for j in range(3):
-        col = INDEPENDENT[j]
-        for i in range(4):
-            row = 2 + i
-            scratch[i] = -D[row, col]
-            if col == W_RW:
-                scratch[i] -= rR * D[row, W_U1]
-        lu_solve(Df, pf, scratch, 4)
-        for i in range(10):
-            B[i, j] = 0.0
-        B[col, j] = 1.0
-        for i in range(4):
-            B[FRONT_DEPENDENT[i], j] = scratch[i]
-        B[W_U1, j] = rR * (B[W_RW, j] - B[W_PITCH, j])
-    for i in range(10):
-        B[i, 3] = 0.0
-    B[W_UL, 3] = 1.0
-    w_i0 = y[LEAN_RATE]
-    w_i1 = y[STEER_RATE]
-    w_i2 = y[REAR_WHEEL_RATE]
-    for i in range(10):
-        w[i] = B[i, 0] * w_i0 + B[i, 1] * w_i1 + B[i, 2] * w_i2
-    w[W_UL] = y[UPPER_LEAN_RATE]
-
-    # Loads (generalised-force inputs). Imposed coordinates take the torque
-    # they need instead of the rider's.
-    loads[0] = 0.0 if steer_imposed else (u[IN_STEER_TORQUE] + steer_stop_torque(
-        y[STEER], y[STEER_RATE], par))
-    loads[1] = u[IN_HANDLEBAR_TORQUE]
-    loads[2] = u[IN_ROLL_TORQUE]
-    loads[3] = u[IN_LATERAL_FORCE]
-    if speed_imposed:
-        loads[4] = 0.0
-    else:
-        loads[4] = (u[IN_DRIVE_TORQUE]
-                    - u[IN_BRAKE_REAR] * _sat(w[W_RW] / BRAKE_SLIP_RATE))
-    loads[5] = -u[IN_BRAKE_FRONT] * _sat(w[W_FW] / BRAKE_SLIP_RATE)
-    eom(trig, w, loads, par, M, F, work.gamma)
-
-    # c: the dependent accelerations' part that does not depend on w_i'
-
-    for i in range(4):
-        scratch[i] = -work.gamma[2 + i]
-    lu_solve(Df, pf, scratch, 4)
-    for i in range(10):
-        ca[i] = 0.0
-    for i in range(4):
-        ca[FRONT_DEPENDENT[i]] = scratch[i]
-    ca[W_U1] = -rR * ca[W_PITCH]
-
-    # Reduced system M4 a = F4 + tau, with r = F - M c. Columns 0..2 of B
-    # are nonzero only on the rows in B_ROWS; column 3 is e_upper_lean.
-    r = work.r
-    for i in range(10):
-        s = F[i]
-        for jj in range(5):
-            j = CA_ROWS[jj]
-            s -= M[i, j] * ca[j]
-        r[i] = s
-    MB = work.MB
-    for b in range(3):
-        for i in range(10):
-            t = 0.0
-            for jj in range(6):
-                j = B_ROWS[b, jj]
-                t += M[i, j] * B[j, b]
-            MB[i, b] = t
-    for i in range(10):
-        MB[i, 3] = M[i, W_UL]
-    for b in range(4):
-        for a in range(min(b + 1, 3)):
-            s = 0.0
-            for ii in range(6):
-                i = B_ROWS[a, ii]
-                s += B[i, a] * MB[i, b]
-            M4[a, b] = s
-            M4[b, a] = s
-    M4[3, 3] = MB[W_UL, 3]
-    for a in range(3):
-        s = 0.0
-        for ii in range(6):
-            i = B_ROWS[a, ii]
-            s += B[i, a] * r[i]
-        F4[a] = s
-    F4[3] = r[W_UL]
-
-    status = _accelerations(u, par, M4, F4, acc, work.fidx, work.sol, work.A)
-    if status != STATUS_OK:
-        return status
-
-    # Derivatives of the state.
-    cy = np.cos(y[YAW])
-    sy = np.sin(y[YAW])
-    dy[X] = cy * w[W_U1] - sy * w[W_U2]
-    dy[Y] = sy * w[W_U1] + cy * w[W_U2]
-    dy[YAW] = w[W_YAW]
-    dy[LEAN] = w[W_LEAN]
-    dy[PITCH] = w[W_PITCH]
-    dy[REAR_WHEEL] = w[W_RW]
-    dy[STEER] = w[W_STEER]
-    dy[FRONT_WHEEL] = w[W_FW]
-    dy[XI] = w[W_XI]
-    dy[LEAN_RATE] = acc[0]
-    dy[STEER_RATE] = acc[1]
-    dy[REAR_WHEEL_RATE] = acc[2]
-    dy[UPPER_LEAN] = w[W_UL]
-    dy[UPPER_LEAN_RATE] = acc[3]
-
-    if want_out:
-        vertical_row(trig, w, loads, par, work.vrow)
-        _outputs(u, par, work, out)
-    return STATUS_OK
-
-
-@njit(**HOT)
-def _outputs(u, par, work, out):
-    """Multipliers -> contact forces; torques of imposed coordinates;
-    energy. Called once per step, from the first RK4 stage."""
-    w, M, F, B, ca, acc = (work.w, work.M, work.F, work.B, work.ca,
-                           work.acc)
-    M4, F4, lam, wd, vrow, c = (work.M4, work.F4, work.lam, work.wd,
-                                work.vrow, work.c)
-    steer_imposed = u[IN_STEER_MODE] > 0.5
-    speed_imposed = u[IN_SPEED_MODE] > 0.5
-    # full accelerations w' = B a + c
-    for i in range(10):
-        wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
-                 + B[i, 3] * acc[3] + ca[i])
-    # tau = M4 a - F4: the torque an imposed coordinate needs
-    tau = work.sol
-    for a in range(1, 4):
-        s = -F4[a]
-        for b in range(4):
-            s += M4[a, b] * acc[b]
-        tau[a - 1] = s
-    out[OUT_STEER_TORQUE] = tau[0] if steer_imposed else u[IN_STEER_TORQUE]
-    out[OUT_DRIVE_TORQUE] = tau[1] if speed_imposed else work.loads[4]
-    out[OUT_HIP_TORQUE] = tau[2]
-    # T = 1/2 w^T M w with w = B w_i: the reduced matrix gives it directly
-    kin = 0.0
-    for a in range(4):
-        ia = INDEPENDENT[a]
-        s = 0.0
-        for b in range(4):
-            s += M4[a, b] * w[INDEPENDENT[b]]
-        kin += 0.5 * w[ia] * s
-    # multipliers: D_d^T lambda = (F - M w')_d. With the explicit rear rows
-    # this is the transposed front block for the front rows, then the rear
-    # ones: lambda_1 = r_u1 - sum D[i, u1] lambda_i, lambda_2 likewise.
-    res = work.scratch
-    r = work.r
-    for ii in range(6):
-        i = DEPENDENT[ii]
-        s = F[i]
-        for j in range(10):
-            s -= M[i, j] * wd[j]
-        r[i] = s
-    rR = par[_P_RR]
-    for j in range(4):
-        lam[2 + j] = r[FRONT_DEPENDENT[j]]
-    lam[3] -= rR * r[W_U1]
-    for j in range(4):
-        res[j] = lam[2 + j]
-    lu_solve_transposed(work.Df, work.pf, res, 4)
-    l0 = r[W_U1]
-    l1 = r[W_U2]
-    for i in range(4):
-        lam[2 + i] = res[i]
-        l0 -= work.D[2 + i, W_U1] * res[i]
-        l1 -= work.D[2 + i, W_U2] * res[i]
-    lam[0] = l0
-    lam[1] = l1
-    # rear normal force: multiplier of the virtual vertical speed u3
-    s = vrow[10]
-    for j in range(10):
-        s -= vrow[j] * wd[j]
-    out[OUT_REAR_LONGITUDINAL] = -lam[0]
-    out[OUT_REAR_LATERAL] = -lam[1]
-    out[OUT_REAR_NORMAL] = s - lam[4]
-    # front: heading-frame components -> the front wheel's ground frame
-    # (c: contact() at this configuration, left by project())
-    fx, fy = c[7], -c[6]
-    norm = np.sqrt(fx * fx + fy * fy)
-    fx /= norm
-    fy /= norm
-    Fx, Fy = -lam[2], -lam[3]
-    out[OUT_FRONT_LONGITUDINAL] = Fx * fx + Fy * fy
-    out[OUT_FRONT_LATERAL] = -Fx * fy + Fy * fx
-    out[OUT_FRONT_NORMAL] = lam[4]
-    out[OUT_RESIDUAL_HEIGHT] = c[0]
-    out[OUT_RESIDUAL_LOWEST] = c[1]
-    pot = work.scratch
-    potential_energy(work.trig, par, pot)
-    out[OUT_KINETIC] = kin
-    out[OUT_POTENTIAL] = pot[0]
-    out[OUT_ENERGY] = kin + pot[0]
-    out[OUT_SPEED] = w[W_U1]
-    out[OUT_LATERAL_SPEED] = w[W_U2]
-    out[OUT_YAW_RATE] = w[W_YAW]
-    out[OUT_PITCH_RATE] = w[W_PITCH]
-    out[OUT_FRONT_WHEEL_RATE] = w[W_FW]
-    out[OUT_XI_RATE] = w[W_XI]
-    out[OUT_LEAN_ACCEL] = acc[0]
-    out[OUT_STEER_ACCEL] = acc[1]
-    out[OUT_REAR_WHEEL_ACCEL] = acc[2]
-
-
-@njit(**HOT)
 def apply_rheonomic(y, u, par):
     """Imposed coordinates take their commanded values at a step's start."""
     y[UPPER_LEAN] = u[IN_UPPER_LEAN]
@@ -754,7 +218,7 @@ def apply_rheonomic(y, u, par):
         y[STEER] = u[IN_STEER_ANGLE]
         y[STEER_RATE] = u[IN_STEER_RATE]
     if u[IN_SPEED_MODE] > 0.5:
-        y[REAR_WHEEL_RATE] = u[IN_SPEED] / par[_P_RR]
+        y[REAR_WHEEL_RATE] = u[IN_SPEED] / par[P_RR]
 
 
 @njit(**HOT)
@@ -768,151 +232,191 @@ def _all_finite(y):
 RK4 = 0
 AB4 = 1
 INTEGRATORS = {"rk4": RK4, "ab4": AB4}
-# hist_info: [valid history entries, dt, (unused), (unused), y is the
-# consistent state the last step left (1) or set from outside (0), the
-# Newton updates that made the present state consistent, the upper lean and
-# heading work.trig0 was computed with, steps since trig0 was fresh]
 
 
 @njit(**HOT)
 def reset_history(work):
-    """A state set from outside: no multistep history, and the trig
-    refresh counted from here (so that a run's numbers depend only on the
-    states and inputs it was given, not on what the work did before)."""
-    work.hist_info[0] = 0.0
-    work.hist_info[4] = 0.0
-    work.hist_info[8] = 0.0
+    """A state set from outside: no multistep history, the state to be
+    made consistent at the next step's start, and the trig refresh counted
+    from here (so that a run's numbers depend only on the states and
+    inputs it was given, not on what the work did before)."""
+    work.history[H_AB4_ENTRIES] = 0.0
+    work.history[H_CONTINUES] = 0.0
+    work.history[H_TRIG_AGE] = 0.0
 
 
 @njit(inline="always", **HOT)
 def outputs(y, u, par, out, work):
     """The outputs (contact forces, torques, energy, residuals, derived
     speeds) of a consistent state y: through the full equations, so only
-    where they are asked for (log rows, event checks, frames)."""
-    q = work.q
-    q[0] = y[LEAN]
-    q[1] = y[PITCH]
-    q[2] = y[STEER]
-    q[3] = y[XI]
-    q[4] = y[UPPER_LEAN]
-    contact(q, par, work.c)             # the residuals as they are now
-    return full_rhs(y, u, par, work.dyo, out, True, work)
+    where they are asked for (log rows, event checks, frames). Uses the
+    work's scratch only: the history is left as it is."""
+    configuration(y, work.q)
+    contact(work.q, par, work.c)        # the residuals as they are now
+    return full_rhs(y, u, par, work.dy_outputs, out, True, work)
+
+
+@njit(inline="always", **HOT)
+def _make_consistent(y, u, par, out, work):
+    """The contact constraints solved at a step's start, where needed: a
+    state set from outside, or an imposed steer angle that moved the front
+    frame. Reports the Newton updates that made the state consistent."""
+    history = work.history
+    if history[H_CONTINUES] < 0.5 or u[IN_STEER_MODE] > 0.5:
+        it = project(y, par, work)
+        if it < 0:
+            return STATUS_NEWTON_FAILED
+        if it > 0 or history[H_CONTINUES] < 0.5:
+            history[H_NEWTON_UPDATES] = it
+    out[OUT_NEWTON_ITERATIONS] = history[H_NEWTON_UPDATES]
+    return STATUS_OK
+
+
+@njit(inline="always", **HOT)
+def _ab4_admit(u, dt, work):
+    """The AB4 history extrapolates derivatives: it holds only while the
+    step and every input are as they were (a jump in a torque would
+    otherwise leak into the next three steps, a first-order error)."""
+    history = work.history
+    if history[H_AB4_DT] != dt:
+        history[H_AB4_ENTRIES] = 0.0
+        history[H_AB4_DT] = dt
+    last = work.ab4_inputs
+    for j in range(u.shape[0]):
+        if u[j] != last[j]:
+            history[H_AB4_ENTRIES] = 0.0
+            last[j] = u[j]
+
+
+@njit(inline="always", **HOT)
+def _ab4_predict(y, dt, work):
+    """y_stage: the Adams-Bashforth step from the stage rate and the
+    three past ones."""
+    k, past, yt = work.stages, work.ab4_rates, work.y_stage
+    c = dt / 24.0
+    for i in range(y.shape[0]):
+        yt[i] = y[i] + c * (55.0 * k[i, 0] - 59.0 * past[i, 0]
+                            + 37.0 * past[i, 1] - 9.0 * past[i, 2])
+
+
+@njit(inline="always", **HOT)
+def _ab4_remember(work):
+    """The step's rate becomes the newest of the three past ones."""
+    k, past = work.stages, work.ab4_rates
+    for i in range(past.shape[0]):
+        past[i, 2] = past[i, 1]
+        past[i, 1] = past[i, 0]
+        past[i, 0] = k[i, 0]
+    work.history[H_AB4_ENTRIES] = min(work.history[H_AB4_ENTRIES] + 1.0, 3.0)
+
+
+@njit(inline="always", **HOT)
+def _rk4_rest(y, u, par, dt, work):
+    """RK4's stages 2 to 4 (the first is in stages[:, 0]) and their
+    combination into y_stage; the stages' trig rotated from the start's."""
+    k, yt, base, trig = work.stages, work.y_stage, work.trig_start, work.trig
+    wi, loads, red = work.wi, work.loads, work.red
+    n = y.shape[0]
+    for i in range(n):
+        yt[i] = y[i] + 0.5 * dt * k[i, 0]
+    shift_trig(base, y, yt, trig)
+    status = rhs_of_trig(yt, u, par, k[:, 1], trig, wi, loads, red)
+    if status == STATUS_OK:
+        for i in range(n):
+            yt[i] = y[i] + 0.5 * dt * k[i, 1]
+        shift_trig(base, y, yt, trig)
+        status = rhs_of_trig(yt, u, par, k[:, 2], trig, wi, loads, red)
+    if status == STATUS_OK:
+        for i in range(n):
+            yt[i] = y[i] + dt * k[i, 2]
+        shift_trig(base, y, yt, trig)
+        status = rhs_of_trig(yt, u, par, k[:, 3], trig, wi, loads, red)
+    if status != STATUS_OK:
+        return status
+    for i in range(n):
+        yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1]
+                                   + 2.0 * k[i, 2] + k[i, 3])
+    return STATUS_OK
+
+
+@njit(inline="always", **HOT)
+def _finish(y, par, work):
+    """The step's end: the trig of the new state (rotated from the step's
+    start, a fraction of the sines and cosines; fresh every TRIG_REFRESH
+    steps so that rounding cannot build up), Newton on the integrated
+    pitch and xi (within round-off of the solution: a large first
+    correction means the step crossed a singular configuration and is not
+    trusted), then y takes the new state and the history says so."""
+    yt, base, history = work.y_stage, work.trig_start, work.history
+    history[H_TRIG_AGE] += 1.0
+    if history[H_TRIG_AGE] >= TRIG_REFRESH:
+        history[H_TRIG_AGE] = 0.0
+        fill_trig(yt, base)
+    else:
+        shift_trig(base, y, yt, base)
+    it = settle(yt, par, base, work.c, True)
+    if it < 0:
+        return STATUS_NEWTON_FAILED
+    for i in range(y.shape[0]):
+        y[i] = yt[i]
+    history[H_CONTINUES] = 1.0
+    history[H_NEWTON_UPDATES] = it
+    history[H_TRIG_UPPER_LEAN] = y[UPPER_LEAN]       # what base was computed with
+    history[H_TRIG_YAW] = y[YAW]
+    return STATUS_OK
 
 
 @njit(inline="always", **HOT)
 def step(y, u, par, dt, out, work, method, want_out=True):
     """One step in place: classic RK4, or 4th-order Adams-Bashforth (one RHS
     per step; RK4 until three past derivatives with the same step size and
-    the same inputs exist, so AB4 pays off on stretches of held input). With want_out, out describes the state at the step's
-    start (after the imposed coordinates took their values); out[OUT_STATUS]
-    is set either way. Returns a status.
+    the same inputs exist, so AB4 pays off on stretches of held input).
+    With want_out, out describes the state at the step's start (after the
+    imposed coordinates took their values); out[OUT_STATUS] is set either
+    way. Returns a status.
 
     The contact constraints are solved (to round-off) at the end of each
-    step; at the start only when the state is new (set from outside) or an
-    imposed steer angle moved the front frame."""
-    k = work.k
-    yt = work.yt
-    hist = work.hist
-    info = work.hist_info
+    step; at the start only when the state is new (set from outside:
+    reset_history) or an imposed steer angle moved the front frame."""
+    history = work.history
     out[OUT_STATUS] = STATUS_OK
     apply_rheonomic(y, u, par)
-    # base (work.trig0) is the trig of y when the last step left y as it is
-    # (an imposed upper lean or steer moves an angle: then it is redone)
-    fresh = (info[4] > 0.5 and u[IN_STEER_MODE] < 0.5
-             and y[UPPER_LEAN] == info[6] and y[YAW] == info[7])
-    if info[4] < 0.5 or u[IN_STEER_MODE] > 0.5:
-        it = project(y, par, work)
-        if it < 0:
-            out[OUT_STATUS] = STATUS_NEWTON_FAILED
-            return STATUS_NEWTON_FAILED
-        if it > 0 or info[4] < 0.5:
-            info[5] = it
-    out[OUT_NEWTON_ITERATIONS] = info[5]
-    n = y.shape[0]
-    for i in range(n):
-        work.ystart[i] = y[i]
-    if want_out:
-        status = outputs(y, u, par, out, work)
-        if status != STATUS_OK:
-            out[OUT_STATUS] = status
-            return status
-    trig, wi, loads, red, base = work.trig, work.wi, work.loads, work.red, work.trig0
-    if not fresh:       # else the last step left base as the trig of y
-        fill_trig(y, base)
-    status = rhs_of_trig(y, u, par, k[:, 0], base, wi, loads, red)
+    # trig_start is the trig of y when the last step left y as it is (an
+    # imposed upper lean or steer moves an angle: then it is redone)
+    fresh = (history[H_CONTINUES] > 0.5 and u[IN_STEER_MODE] < 0.5
+             and y[UPPER_LEAN] == history[H_TRIG_UPPER_LEAN]
+             and y[YAW] == history[H_TRIG_YAW])
+    status = _make_consistent(y, u, par, out, work)
+    if status == STATUS_OK:
+        for i in range(y.shape[0]):
+            work.y_start[i] = y[i]
+        if want_out:
+            status = outputs(y, u, par, out, work)
+    if status == STATUS_OK:
+        if not fresh:
+            fill_trig(y, work.trig_start)
+        status = rhs_of_trig(y, u, par, work.stages[:, 0], work.trig_start,
+                             work.wi, work.loads, work.red)
     if status != STATUS_OK:
         out[OUT_STATUS] = status
         return status
     if method == AB4:
-        # the history extrapolates derivatives: it holds only while the
-        # step and every input are as they were (a jump in a torque would
-        # otherwise leak into the next three steps, a first-order error)
-        if info[1] != dt:
-            info[0] = 0.0
-            info[1] = dt
-        u_last = work.u_last
-        for j in range(u.shape[0]):
-            if u[j] != u_last[j]:
-                info[0] = 0.0
-                u_last[j] = u[j]
-    if method == AB4 and info[0] >= 3.0:
-        c = dt / 24.0
-        for i in range(n):
-            yt[i] = y[i] + c * (55.0 * k[i, 0] - 59.0 * hist[i, 0]
-                                + 37.0 * hist[i, 1] - 9.0 * hist[i, 2])
+        _ab4_admit(u, dt, work)
+    if method == AB4 and history[H_AB4_ENTRIES] >= 3.0:
+        _ab4_predict(y, dt, work)
     else:
-        for i in range(n):
-            yt[i] = y[i] + 0.5 * dt * k[i, 0]
-        shift_trig(base, y, yt, trig)
-        status = rhs_of_trig(yt, u, par, k[:, 1], trig, wi, loads, red)
-        if status == STATUS_OK:
-            for i in range(n):
-                yt[i] = y[i] + 0.5 * dt * k[i, 1]
-            shift_trig(base, y, yt, trig)
-            status = rhs_of_trig(yt, u, par, k[:, 2], trig, wi, loads, red)
-        if status == STATUS_OK:
-            for i in range(n):
-                yt[i] = y[i] + dt * k[i, 2]
-            shift_trig(base, y, yt, trig)
-            status = rhs_of_trig(yt, u, par, k[:, 3], trig, wi, loads, red)
+        status = _rk4_rest(y, u, par, dt, work)
         if status != STATUS_OK:
             out[OUT_STATUS] = status
             return status
-        for i in range(n):
-            yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1]
-                                       + 2.0 * k[i, 2] + k[i, 3])
     if method == AB4:
-        for i in range(n):
-            hist[i, 2] = hist[i, 1]
-            hist[i, 1] = hist[i, 0]
-            hist[i, 0] = k[i, 0]
-        info[0] = min(info[0] + 1.0, 3.0)
-    if not _all_finite(yt) or (want_out and not _all_finite(out)):
+        _ab4_remember(work)
+    if not _all_finite(work.y_stage) or (want_out and not _all_finite(out)):
         out[OUT_STATUS] = STATUS_NOT_FINITE
         return STATUS_NOT_FINITE
-    # the integrated pitch and xi are within round-off of the solution:
-    # Newton finishes the job (a large first correction means the step
-    # crossed a singular configuration and is not trusted)
-    # the trig of the new state: rotated from the step's start (a fraction
-    # of the sines and cosines), fresh every TRIG_REFRESH steps so that
-    # rounding cannot build up
-    info[8] += 1.0
-    if info[8] >= TRIG_REFRESH:
-        info[8] = 0.0
-        fill_trig(yt, base)
-    else:
-        shift_trig(base, y, yt, base)
-    it = settle(yt, par, base, work.c, True)
-    if it < 0:
-        out[OUT_STATUS] = STATUS_NEWTON_FAILED
-        return STATUS_NEWTON_FAILED
-    for i in range(n):
-        y[i] = yt[i]
-    info[4] = 1.0
-    info[5] = it
-    info[6] = y[UPPER_LEAN]       # what base was computed with
-    info[7] = y[YAW]
-    return STATUS_OK
+    status = _finish(y, par, work)
+    out[OUT_STATUS] = status
+    return status
 
 
 @njit(**HOT)
@@ -929,7 +433,7 @@ def simulate(y, inputs, par, dt, states, outs, work, method, output_every=1, pha
         want = (phase + k) % output_every == 0
         status = step(y, inputs[k], par, dt, outs[k], work, method, want)
         for i in range(y.shape[0]):
-            states[k, i] = work.ystart[i]
+            states[k, i] = work.y_start[i]
         if status != STATUS_OK:
             return k
     for i in range(y.shape[0]):
@@ -944,11 +448,7 @@ def front_contacts(states, par, out):
     q = np.zeros(5)
     pts = np.zeros((6, 3))
     for k in range(states.shape[0]):
-        q[0] = states[k, LEAN]
-        q[1] = states[k, PITCH]
-        q[2] = states[k, STEER]
-        q[3] = states[k, XI]
-        q[4] = states[k, UPPER_LEAN]
+        configuration(states[k], q)
         points(q, par, pts)
         c, s = np.cos(states[k, YAW]), np.sin(states[k, YAW])
         out[k, 0] = states[k, X] + c * pts[5, 0] - s * pts[5, 1]
@@ -963,11 +463,7 @@ def lowest_heights(states, par, out):
     q = np.zeros(5)
     pts = np.zeros((6, 3))
     for k in range(states.shape[0]):
-        q[0] = states[k, LEAN]
-        q[1] = states[k, PITCH]
-        q[2] = states[k, STEER]
-        q[3] = states[k, XI]
-        q[4] = states[k, UPPER_LEAN]
+        configuration(states[k], q)
         points(q, par, pts)
         low = np.inf
         for i in range(5):

@@ -54,8 +54,7 @@ def _jacobian(f, n, h=_STEP):
 def mass_matrix(model: Model) -> np.ndarray:
     """The reduced lean/steer mass matrix at upright, zero steer."""
     st = model.state(speed=0.0)
-    model.evaluate(st, Inputs(speed_mode="imposed", steer_mode="torque"))
-    M4 = model._work.M4
+    M4 = model.reduced_mass_matrix(st, Inputs(speed_mode="imposed", steer_mode="torque"))
     idx = [0, 1]   # lean, steer among the independent speeds
     return np.array([[M4[i, j] for j in idx] for i in idx])
 

@@ -1,5 +1,6 @@
-"""The bicycle model: constants (``Model``) apart from data (``State``), and
-one step function acting on both (MuJoCo's split).
+"""The bicycle model: constants (``Model``) apart from a run's data
+(``RunData``, beside the ``State`` and ``Inputs`` of ``state``), and one step
+function acting on them (MuJoCo's ``MjModel`` and ``MjData``).
 
 Units SI; conventions in ``bikesim/physics/derive.py`` (ground axes x forward, y
 right, z down as Meijaard et al. 2007; lean, steer, yaw positive to the
@@ -28,36 +29,16 @@ to switch mode without a jump, command the current value (``Inputs.holding``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from bikesim.physics import core
 from bikesim.physics.parameters import ModelParameters, ParameterError
+from bikesim.physics.state import (OUTPUT_NAMES, OUTPUT_UNITS, SPEED_MODES,  # noqa: F401
+                                   STATE_NAMES, STATE_UNITS, STEER_MODES, Inputs,
+                                   State, outputs_dict)
 from generated_eom.whipple import reduced
 
-STATE_NAMES = (
-    "x", "y", "yaw", "lean", "pitch", "rear_wheel", "steer", "front_wheel",
-    "xi", "lean_rate", "steer_rate", "rear_wheel_rate", "upper_lean",
-    "upper_lean_rate")
-STATE_UNITS = ("m", "m", "rad", "rad", "rad", "rad", "rad", "rad", "rad",
-               "rad/s", "rad/s", "rad/s", "rad", "rad/s")
-OUTPUT_NAMES = (
-    "steer_torque", "drive_torque", "hip_torque",
-    "rear_longitudinal_force", "rear_lateral_force", "rear_normal_force",
-    "front_longitudinal_force", "front_lateral_force", "front_normal_force",
-    "kinetic_energy", "potential_energy", "energy",
-    "residual_height", "residual_lowest", "newton_iterations",
-    "speed", "lateral_speed", "yaw_rate", "pitch_rate", "front_wheel_rate",
-    "xi_rate", "lean_accel", "steer_accel", "rear_wheel_accel", "status")
-OUTPUT_UNITS = (
-    "N m", "N m", "N m", "N", "N", "N", "N", "N", "N", "J", "J", "J", "m",
-    "m", "", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s^2",
-    "rad/s^2", "rad/s^2", "")
-assert len(STATE_NAMES) == core.N_STATE and len(OUTPUT_NAMES) == core.N_OUT
-
-STEER_MODES = {"torque": 0.0, "angle": 1.0}
-SPEED_MODES = {"free": 0.0, "imposed": 1.0}
 STATUS_TEXT = {
     core.STATUS_OK: "ok",
     core.STATUS_NEWTON_FAILED: "the contact constraints could not be solved "
@@ -72,116 +53,91 @@ class SolveError(RuntimeError):
     """A step whose constraint solve failed or produced non-finite values."""
 
 
-@dataclass(frozen=True)
-class Inputs:
-    """Everything the rider and the world apply during one step (SI units).
+class RunData:
+    """What one run carries from one step to the next: MuJoCo's ``MjData``
+    beside the ``Model``'s ``MjModel``.
 
-    Torques in N m, forces in N, angles in rad, speed in m/s. Brake torques
-    are magnitudes (>= 0) that oppose the wheel's rotation relative to its
-    frame (regularised below 0.5 rad/s so a braked wheel stops cleanly)."""
-    steer_torque: float = 0.0       # about the steer axis, front vs rear frame
-    handlebar_torque: float = 0.0   # hands on the bar about the rear frame's forward axis
-    roll_torque: float = 0.0        # external, on the rear frame about the heading's forward axis
-    lateral_force: float = 0.0      # external, horizontal, to the right, at the push point
-    drive_torque: float = 0.0       # pedalling, rear wheel vs rear frame
-    brake_front: float = 0.0
-    brake_rear: float = 0.0
-    steer_angle: float = 0.0
-    steer_rate: float = 0.0
-    steer_accel: float = 0.0
-    speed: float = 0.0
-    speed_rate: float = 0.0
-    upper_lean: float = 0.0
-    upper_lean_rate: float = 0.0
-    upper_lean_accel: float = 0.0
-    steer_mode: str = "torque"
-    speed_mode: str = "free"
+    A run (an engine, a batch lane, an environment) owns one and passes it
+    to ``Model.step``, ``Model.simulate`` and ``Model.simulate_with``. It
+    holds the compiled kernel's scratch (``core.make_work()``) and the
+    history a step leaves for the next: the multistep (AB4) integrator's
+    past derivatives and the inputs they were taken under, the sines and
+    cosines of the state the last step left, and whether that state is
+    the one to be stepped on. The name says what it is, the data of a run,
+    and not a second state: the state itself stays the caller's ``State``.
 
-    def __post_init__(self):
-        if self.steer_mode not in STEER_MODES:
-            raise ValueError(f"steer_mode = {self.steer_mode!r}: expected one "
-                             f"of {', '.join(STEER_MODES)}")
-        if self.speed_mode not in SPEED_MODES:
-            raise ValueError(f"speed_mode = {self.speed_mode!r}: expected one "
-                             f"of {', '.join(SPEED_MODES)}")
-        for f in fields(self):
-            if f.name.endswith("_mode"):
-                continue
-            v = getattr(self, f.name)
-            if not math.isfinite(v):
-                raise ValueError(f"{f.name} = {v!r}: expected a finite number")
-        if self.brake_front < 0 or self.brake_rear < 0:
-            raise ValueError("brake torques are magnitudes: expected >= 0")
+    The data knows whether the run goes on: after a step, the next step
+    continues from the state it left. Whoever changes the state outside a
+    step (a reset, a state of their own) calls ``reset()``; so does a step
+    that failed. The step size and the input modes need no reset: a change
+    of either restarts the history inside the step, as the kernel always did.
 
-    def as_array(self) -> np.ndarray:
-        u = np.zeros(core.N_INPUT)
-        for f in fields(self):
-            if f.name == "steer_mode":
-                u[core.IN_STEER_MODE] = STEER_MODES[self.steer_mode]
-            elif f.name == "speed_mode":
-                u[core.IN_SPEED_MODE] = SPEED_MODES[self.speed_mode]
-            else:
-                u[getattr(core, "IN_" + f.name.upper())] = getattr(self, f.name)
-        return u
+    Made by ``RunData()`` or ``model.new_data()``, with no arguments: it
+    belongs to no particular model's constants, so a run whose model is
+    swapped (a new bicycle) keeps its data after a ``reset()``.
 
-    def holding(self, state: "State", model: "Model", steer_mode=None,
-                speed_mode=None) -> "Inputs":
-        """These inputs switched to the given modes, with every imposed
-        coordinate commanded at the state's current value and rate (so that
-        the switch causes no jump)."""
-        changes = {}
-        if steer_mode is not None:
-            changes["steer_mode"] = steer_mode
-        if speed_mode is not None:
-            changes["speed_mode"] = speed_mode
-        new = replace(self, **changes)
-        if new.steer_mode == "angle":
-            new = replace(new, steer_angle=state.steer,
-                          steer_rate=state.steer_rate, steer_accel=0.0)
-        if new.speed_mode == "imposed":
-            new = replace(new, speed=state.rear_wheel_rate * model.rR,
-                          speed_rate=0.0)
-        return new
+    Attributes
+    ----------
+    work : core.Work
+        The kernel's scratch and history (layout ``H_*`` slots in
+        ``work.history``), for a compiled stepping loop of one's own.
+    continues : bool
+        Whether the next step continues from the state the last one left.
+    """
 
+    __slots__ = ("work",)
 
-class State:
-    """The model's data: a flat array (vector) with named views (see STATE_NAMES)."""
+    def __init__(self):
+        self.work = core.make_work()
 
-    __slots__ = ("vector", "t")
+    def reset(self) -> None:
+        """Forget the history: the next step starts afresh from whatever
+        state it is given (its constraints solved, RK4 for AB4's start)."""
+        core.reset_history(self.work)
 
-    def __init__(self, vector: np.ndarray, t: float = 0.0):
-        self.vector = np.ascontiguousarray(vector, dtype=np.float64)
-        self.t = t
-
-    def copy(self) -> "State":
-        return State(self.vector.copy(), self.t)
-
-    def as_dict(self) -> dict:
-        return dict(zip(STATE_NAMES, self.vector.tolist()))
-
-    def __repr__(self):
-        return "State(t={:.6g}, {})".format(self.t, ", ".join(
-            f"{n}={v:.6g}" for n, v in self.as_dict().items()))
-
-
-def _named(i):
-    return property(lambda self: float(self.vector[i]),
-                    lambda self, v: self.vector.__setitem__(i, v))
-
-
-for _i, _n in enumerate(STATE_NAMES):
-    setattr(State, _n, _named(_i))
+    @property
+    def continues(self) -> bool:
+        """Does the next step continue from the state the last one left?"""
+        return bool(self.work.history[core.H_CONTINUES] > 0.5)
 
 
 class Model:
-    """Immutable model constants plus compiled step functions."""
+    """The bicycle's constants and the compiled step functions that act on
+    them; immutable after construction.
+
+    Parameters
+    ----------
+    params : ModelParameters, optional
+        The bicycle, rider and steer stop (SI units: m, kg, kg m^2, rad);
+        the Whipple-Carvallo benchmark bicycle by default.
+    integrator : {"rk4", "ab4"}
+        "rk4": classic Runge-Kutta, 4 right-hand sides per step; "ab4":
+        4th-order Adams-Bashforth, 1 per step after an RK4 start (its
+        history restarts when the step size, an input or the state outside
+        of a step changes: see ``RunData``).
+
+    Attributes
+    ----------
+    params : ModelParameters
+    par : ndarray
+        The parameters as the compiled kernel takes them (read-only).
+    rR : float
+        The rear wheel's radius (m).
+    integrator : str
+
+    Raises
+    ------
+    ParameterError
+        When the front wheel cannot touch the ground at 0 and +-0.5 rad of
+        lean (geometry outside what the contact constraints can solve).
+    """
+
+    # the largest |eigenvalue| * step each integrator takes with a margin
+    # (RK4's stability interval reaches 2.8 on the real axis, AB4's 0.3)
+    STIFF_STEP = {"rk4": 1.0, "ab4": 0.2}
 
     def __init__(self, params: ModelParameters | None = None,
                  integrator: str = "rk4"):
-        """integrator: "rk4" (classic Runge-Kutta, 4 RHS per step) or "ab4"
-        (4th-order Adams-Bashforth, 1 RHS per step after an RK4 start;
-        restarts by itself when the step size, an input mode or the state
-        outside of step() changes)."""
         if integrator not in core.INTEGRATORS:
             raise ValueError(f"integrator = {integrator!r}: expected one of "
                              f"{', '.join(core.INTEGRATORS)}")
@@ -190,31 +146,44 @@ class Model:
         self.params = params if params is not None else ModelParameters()
         self.par = self.params.as_array()
         self.rR = self.params.bicycle.rR
-        self._work = core.make_work()
-        self._last = None      # state vector after the last step()
-        self._stable_step = None   # longest_stable_step(), once asked
+        # Scratch for what evaluates without stepping (state(), outputs_at(),
+        # evaluate()): each of them fills what it reads, so nothing passes
+        # from one call to the next and no run's history is touched.
+        self._scratch = core.make_work()
         self._check_geometry()
+        self._stable_step = None   # longest_stable_step(), a constant worked out when first asked
+
+    def new_data(self) -> RunData:
+        """A fresh ``RunData`` for a run of this model."""
+        return RunData()
 
     def _check_geometry(self):
         y = np.zeros(core.N_STATE)
         for lean in (0.0, 0.5, -0.5):
             y[core.LEAN] = lean
-            if core.project(y, self.par, self._work) < 0:
+            if core.project(y, self.par, self._scratch) < 0:
                 raise ParameterError(
                     "front wheel geometry (w, c, lambda, rF): the contact "
                     f"constraints have no solution at a lean of {lean} rad: "
                     "the front wheel cannot touch the ground")
 
-    # the largest |eigenvalue| * step each integrator takes with a margin
-    # (RK4's stability interval reaches 2.8 on the real axis, AB4's 0.3)
-    STIFF_STEP = {"rk4": 1.0, "ab4": 0.2}
-
     def longest_stable_step(self) -> float:
-        """The longest step (s) the integrator takes stably while the steer
-        is in its stop (parameters.SteerStop): the stop's spring and damper
-        on the effective steer inertia there (every other speed free), whose
-        rates sqrt(k / I) and c / I must stay within the integrator's
-        stability region. inf without a stop."""
+        """The longest step the integrator takes stably while the steer is
+        in its stop (parameters.SteerStop).
+
+        Returns
+        -------
+        float
+            Seconds: the stop's spring and damper on the effective steer
+            inertia there (every other speed free), whose rates sqrt(k / I)
+            and c / I must stay within the integrator's stability region;
+            inf without a stop.
+        """
+        if self._stable_step is None:
+            self._stable_step = self._longest_stable_step()
+        return self._stable_step
+
+    def _longest_stable_step(self) -> float:
         stop = self.params.steer_stop
         if stop.stiffness == 0.0 and stop.damping == 0.0:
             return float("inf")
@@ -236,13 +205,22 @@ class Model:
         return self.STIFF_STEP[self.integrator] / rate
 
     def check_step(self, dt: float) -> None:
-        """ValueError if dt is longer than longest_stable_step(). The
-        engine refuses such a physics rate (a ride ends in the stop when
-        it falls); step() and simulate() leave it to their caller (a short
-        upright run never reaches the stop)."""
-        if self._stable_step is None:
-            self._stable_step = self.longest_stable_step()
-        if dt > self._stable_step:
+        """Refuse a step too long for the steer stop.
+
+        Parameters
+        ----------
+        dt : float
+            The step (s).
+
+        Raises
+        ------
+        ValueError
+            If dt is longer than ``longest_stable_step()``. The engine
+            refuses such a physics rate (a ride ends in the stop when it
+            falls); step() and simulate() leave it to their caller (a
+            short upright run never reaches the stop).
+        """
+        if dt > self.longest_stable_step():
             raise ValueError(
                 f"a step of {dt * 1e3:g} ms is too long for the steer stop "
                 f"(stiffness {self.params.steer_stop.stiffness:g} N m/rad, damping "
@@ -255,8 +233,29 @@ class Model:
     def state(self, speed=0.0, lean=0.0, steer=0.0, yaw=0.0, x=0.0, y=0.0,
               lean_rate=0.0, steer_rate=0.0, upper_lean=0.0,
               upper_lean_rate=0.0) -> State:
-        """A consistent state: pitch and xi solved from lean and steer; the
-        rear wheel turning at speed / rR."""
+        """A consistent state: pitch and xi solved from lean and steer.
+
+        Parameters
+        ----------
+        speed : float
+            m/s; the rear wheel turns at speed / rR.
+        lean, steer, yaw, upper_lean : float
+            rad (yaw: the heading).
+        x, y : float
+            The rear contact's position on the ground (m).
+        lean_rate, steer_rate, upper_lean_rate : float
+            rad/s.
+
+        Returns
+        -------
+        State
+            At t = 0 s.
+
+        Raises
+        ------
+        SolveError
+            When the contact constraints have no solution there.
+        """
         arr = np.zeros(core.N_STATE)
         arr[core.X], arr[core.Y], arr[core.YAW] = x, y, yaw
         arr[core.LEAN], arr[core.STEER] = lean, steer
@@ -264,90 +263,184 @@ class Model:
         arr[core.REAR_WHEEL_RATE] = speed / self.rR
         arr[core.UPPER_LEAN] = upper_lean
         arr[core.UPPER_LEAN_RATE] = upper_lean_rate
-        if core.project(arr, self.par, self._work) < 0:
+        if core.project(arr, self.par, self._scratch) < 0:
             raise SolveError(f"no contact solution for lean={lean}, "
                              f"steer={steer}")
         return State(arr)
 
     # --- stepping
-    def step(self, state: State, inputs: Inputs | np.ndarray, dt: float
-             ) -> np.ndarray:
-        """Advance state by dt in place; return the outputs, which describe
-        the state at the start of the step. A multistep history is kept only
-        while the same state is stepped on unchanged."""
+    def step(self, state: State, inputs: Inputs | np.ndarray, dt: float,
+             data: RunData | None = None) -> np.ndarray:
+        """Advance the state by one step, in place.
+
+        Parameters
+        ----------
+        state : State
+            Changed in place (its t advances by dt).
+        inputs : Inputs or ndarray
+            The inputs for the step (an array as ``Inputs.as_array()``).
+        dt : float
+            The step (s).
+        data : RunData, optional
+            The run's data: the step continues its history and leaves
+            its own. Without one the step is a run of its own (a fresh
+            RunData: no history before it, none kept).
+
+        Returns
+        -------
+        ndarray
+            The outputs (N_OUT, OUTPUT_NAMES and OUTPUT_UNITS), which
+            describe the state at the start of the step.
+
+        Raises
+        ------
+        SolveError
+            When the step failed (the data is then reset).
+        """
+        data = data if data is not None else RunData()
         u = inputs.as_array() if isinstance(inputs, Inputs) else inputs
         out = np.zeros(core.N_OUT)
-        if self._last is None or not np.array_equal(self._last, state.vector):
-            core.reset_history(self._work)
-        status = core.step(state.vector, u, self.par, dt, out, self._work,
+        status = core.step(state.vector, u, self.par, dt, out, data.work,
                            self._method)
         if status != core.STATUS_OK:
-            self._last = None
+            data.reset()
             raise SolveError(STATUS_TEXT[status])
-        self._last = state.vector.copy()
         state.t += dt
         return out
 
     def simulate(self, state: State, inputs: np.ndarray, dt: float,
-                 output_every: int = 1, phase: int = 0):
-        """Run len(inputs) steps (inputs: rows of Inputs.as_array()), in
-        numba. Returns (states, outputs, completed): states[k] is the state
-        at the start of step k and states[n] the final one; outputs[k] its
-        outputs where (phase + k) is a multiple of output_every, NaN
-        elsewhere (the outputs cost more than the step: ask for them where
-        they are used); completed < len(inputs) if a step failed (its
-        status is in outputs[completed, OUT_STATUS]). Continues the
-        multistep history when called again on the state it left."""
+                 output_every: int = 1, phase: int = 0,
+                 data: RunData | None = None):
+        """Run len(inputs) steps in numba.
+
+        Parameters
+        ----------
+        state : State
+            Changed in place to the final state (t advances).
+        inputs : ndarray
+            n x N_INPUT, rows of ``Inputs.as_array()``, one per step.
+        dt : float
+            The step (s).
+        output_every, phase : int
+            Outputs only at the steps k where (phase + k) is a multiple of
+            output_every (they cost more than the step: ask for them where
+            they are used).
+        data : RunData, optional
+            The run's data, continued; without one a fresh run.
+
+        Returns
+        -------
+        states : ndarray
+            (n + 1) x N_STATE: states[k] at the start of step k,
+            states[n] the final one.
+        outputs : ndarray
+            n x N_OUT, NaN where not asked for.
+        completed : int
+            Less than n if a step failed (its status is in
+            outputs[completed, OUT_STATUS]; the data is then reset).
+        """
         return self.simulate_with(core.simulate, state, inputs, dt,
-                                  output_every=output_every, phase=phase)
+                                  output_every=output_every, phase=phase, data=data)
 
     def simulate_with(self, loop, state: State, inputs: np.ndarray, dt: float,
-                      *extra, output_every: int = 1, phase: int = 0):
-        """simulate() through another compiled stepping loop that takes the
-        same first arguments, ``loop(y, inputs, par, dt, states, outs, work,
-        method, output_every, phase, *extra)`` and returns the steps
-        completed: a controller in the loop (``bikesim.rider``). inputs may
-        be changed by it in place."""
+                      *extra, output_every: int = 1, phase: int = 0,
+                      data: RunData | None = None):
+        """``simulate()`` through another compiled stepping loop: a
+        controller in the loop (``bikesim.rider``).
+
+        Parameters
+        ----------
+        loop : numba dispatcher
+            Takes the same first arguments as ``core.simulate``,
+            ``loop(y, inputs, par, dt, states, outs, work, method,
+            output_every, phase, *extra)``, and returns the steps
+            completed; it may change inputs in place.
+        state, inputs, dt, output_every, phase, data
+            As ``simulate()``.
+        *extra
+            The loop's own arguments.
+
+        Returns
+        -------
+        (states, outputs, completed)
+            As ``simulate()``.
+        """
+        data = data if data is not None else RunData()
         inputs = np.ascontiguousarray(inputs, dtype=np.float64)
         n = inputs.shape[0]
         states = np.full((n + 1, core.N_STATE), np.nan)
         outs = np.full((n, core.N_OUT), np.nan)
-        if self._last is None or not np.array_equal(self._last, state.vector):
-            core.reset_history(self._work)
         done = loop(state.vector, inputs, self.par, dt, states, outs,
-                    self._work, self._method, int(output_every), int(phase), *extra)
-        self._last = state.vector.copy() if done == n else None
+                    data.work, self._method, int(output_every), int(phase), *extra)
+        if done < n:
+            data.reset()
         state.t += done * dt
         return states, outs, done
 
     def outputs_at(self, vector: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-        """The outputs of a consistent state vector under an input row
-        (where a stepping loop did not compute them)."""
+        """The outputs of a state where no stepping loop computed them.
+
+        Parameters
+        ----------
+        vector : ndarray
+            A state vector (N_STATE), made consistent on a copy.
+        inputs : ndarray
+            An input row (N_INPUT).
+
+        Returns
+        -------
+        ndarray
+            N_OUT outputs, all NaN if the constraints have no solution.
+            No run's data is touched.
+        """
         y = np.array(vector, dtype=np.float64)
         out = np.full(core.N_OUT, np.nan)
-        iterations = core.project(y, self.par, self._work)
+        iterations = core.project(y, self.par, self._scratch)
         if iterations < 0:
             return out
         out[core.OUT_NEWTON_ITERATIONS] = iterations
         out[core.OUT_STATUS] = core.outputs(y, np.ascontiguousarray(inputs, float),
-                                            self.par, out, self._work)
-        core.reset_history(self._work)
+                                            self.par, out, self._scratch)
         return out
 
     def evaluate(self, state: State, inputs: Inputs | None = None):
-        """Derivatives at a state without stepping: returns (dy, outputs,
-        w, w_dot) with w the 10 generalised speeds (generated SPEED_NAMES)."""
+        """Derivatives at a state without stepping.
+
+        Parameters
+        ----------
+        state : State
+            Not changed (a copy is made consistent).
+        inputs : Inputs, optional
+            Zero inputs by default.
+
+        Returns
+        -------
+        dy : ndarray
+            The state's time derivative (N_STATE, units of STATE_UNITS / s).
+        outputs : ndarray
+            N_OUT outputs.
+        w, w_dot : ndarray
+            The 10 generalised speeds (generated SPEED_NAMES) and their
+            rates.
+        """
+        dy, out = self._evaluate(state, inputs)
+        return dy, out, self._scratch.w.copy(), self._scratch.wd.copy()
+
+    def reduced_mass_matrix(self, state: State, inputs: Inputs | None = None) -> np.ndarray:
+        """The mass matrix M4 of the reduced equations M4 w_i' = F4 + tau in
+        the independent speeds (lean, steer, rear wheel, upper lean) at a
+        state, 4 x 4 (kg m^2)."""
+        self._evaluate(state, inputs)
+        return self._scratch.M4.copy()
+
+    def _evaluate(self, state, inputs):
         u = (inputs or Inputs()).as_array()
         dy = np.zeros(core.N_STATE)
         out = np.zeros(core.N_OUT)
         y = state.vector.copy()
-        if core.project(y, self.par, self._work) < 0:
+        if core.project(y, self.par, self._scratch) < 0:
             raise SolveError(STATUS_TEXT[core.STATUS_NEWTON_FAILED])
-        status = core.full_rhs(y, u, self.par, dy, out, True, self._work)
+        status = core.full_rhs(y, u, self.par, dy, out, True, self._scratch)
         if status != core.STATUS_OK:
             raise SolveError(STATUS_TEXT[status])
-        return dy, out, self._work.w.copy(), self._work.wd.copy()
-
-
-def outputs_dict(out: np.ndarray) -> dict:
-    return dict(zip(OUTPUT_NAMES, out.tolist()))
+        return dy, out

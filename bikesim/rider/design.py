@@ -188,7 +188,8 @@ def path_gains(matrices, g, v, w, c, lam, t: Tuning):
 
 _CACHE: dict = {}
 _SOURCES = ("rider/design.py", "physics/linear.py", "physics/model.py",
-            "physics/core.py", "physics/parameters.py")
+            "physics/core.py", "physics/layout.py", "physics/loads.py",
+            "physics/trig.py", "physics/full_equations.py", "physics/parameters.py")
 
 
 def cache_dir() -> pathlib.Path:

@@ -383,7 +383,7 @@ def simulate_ridden(y, inputs, par, dt, states, outs, work, method, output_every
         status = core.step(y, u, par, dt, outs[k], work, method,
                            (phase + k) % output_every == 0)
         for i in range(y.shape[0]):
-            states[k, i] = work.ystart[i]
+            states[k, i] = work.y_start[i]
         if status != core.STATUS_OK:
             return k
     for i in range(y.shape[0]):

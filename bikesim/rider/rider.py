@@ -121,10 +121,11 @@ class Rider:
         self._started = True
 
     # --- the engine's side
-    def simulate(self, model, state, inputs, dt, targets=None, output_every=1, phase=0):
+    def simulate(self, model, state, inputs, dt, targets=None, output_every=1, phase=0,
+                 data=None):
         """(states, outputs, completed, extras) for the steps of inputs
         (which are changed to what was applied); outputs as
-        Model.simulate's."""
+        Model.simulate's, data the run's RunData as there."""
         if not self._started:
             self._start(state, dt)
         n = inputs.shape[0]
@@ -136,7 +137,7 @@ class Rider:
             K.simulate_ridden, state, inputs, dt,
             np.ascontiguousarray(targets, dtype=np.float64), self.rp, self.rs, self.ring,
             g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras,
-            output_every=output_every, phase=phase)
+            output_every=output_every, phase=phase, data=data)
         self.finished = bool(self.rs[K.S_FINISHED])
         return states, outs, done, {name: extras[:, col] for name, col
                                     in zip(self.extras, self._columns)}

@@ -1,0 +1,136 @@
+"""The numeric core's array layouts: what each slot of the flat float64
+arrays means, and the scratch of one run (``Work``, ``make_work``).
+
+Everything the compiled functions pass around is a flat array (numba
+compiles them once and the stepping loop never allocates); the named Python
+structures over them are in ``bikesim.physics.model``. Plain constants, so
+that numba folds them into the machine code.
+"""
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from generated_eom.whipple import PARAMETER_NAMES as _GENERATED_PARAMETERS
+
+# The stepping path is compiled without numba's reference counting: it
+# allocates nothing and every array it touches is owned by its caller, and
+# the atomic count updates on the array views of a step cost more than a
+# third of it (measured 3.1 -> 1.9 us per RK4 step). `_nrt` is numba's own
+# switch for that (see numba/numba#2345); what allocates keeps the counting.
+HOT = dict(cache=True, _nrt=False, error_model="numpy")
+
+# --- state vector y
+X, Y, YAW, LEAN, PITCH, REAR_WHEEL, STEER, FRONT_WHEEL, XI = range(9)
+LEAN_RATE, STEER_RATE, REAR_WHEEL_RATE, UPPER_LEAN, UPPER_LEAN_RATE = range(9, 14)
+N_STATE = 14
+
+# --- input vector u
+(IN_STEER_TORQUE, IN_HANDLEBAR_TORQUE, IN_ROLL_TORQUE, IN_LATERAL_FORCE,
+ IN_DRIVE_TORQUE, IN_BRAKE_FRONT, IN_BRAKE_REAR, IN_STEER_ANGLE,
+ IN_STEER_RATE, IN_STEER_ACCEL, IN_SPEED, IN_SPEED_RATE, IN_UPPER_LEAN,
+ IN_UPPER_LEAN_RATE, IN_UPPER_LEAN_ACCEL, IN_STEER_MODE,
+ IN_SPEED_MODE) = range(17)
+N_INPUT = 17
+
+# --- output vector (describes the state at the start of a step)
+(OUT_STEER_TORQUE, OUT_DRIVE_TORQUE, OUT_HIP_TORQUE,
+ OUT_REAR_LONGITUDINAL, OUT_REAR_LATERAL, OUT_REAR_NORMAL,
+ OUT_FRONT_LONGITUDINAL, OUT_FRONT_LATERAL, OUT_FRONT_NORMAL,
+ OUT_KINETIC, OUT_POTENTIAL, OUT_ENERGY,
+ OUT_RESIDUAL_HEIGHT, OUT_RESIDUAL_LOWEST, OUT_NEWTON_ITERATIONS,
+ OUT_SPEED, OUT_LATERAL_SPEED, OUT_YAW_RATE, OUT_PITCH_RATE,
+ OUT_FRONT_WHEEL_RATE, OUT_XI_RATE,
+ OUT_LEAN_ACCEL, OUT_STEER_ACCEL, OUT_REAR_WHEEL_ACCEL, OUT_STATUS) = range(25)
+N_OUT = 25
+
+# OUT_STATUS codes
+STATUS_OK, STATUS_NEWTON_FAILED, STATUS_SINGULAR, STATUS_NOT_FINITE = 0, 1, 2, 3
+
+# --- loads: the generalised-force inputs of the generated equations
+# (generated LOAD_NAMES), as loads.assemble_loads fills them. The front
+# brake is held as its magnitude (N m, >= 0): the generated reduced()
+# turns it into a torque with the front wheel's rate, which it computes;
+# eom() and vertical_row() take that torque instead (loads.eom_loads).
+(LOAD_STEER, LOAD_HANDLEBAR, LOAD_ROLL, LOAD_LATERAL, LOAD_REAR_WHEEL,
+ LOAD_FRONT_BRAKE) = range(6)
+N_LOADS = 6
+
+# --- a run's history between steps (Work.history)
+H_AB4_ENTRIES = 0      # past derivatives in Work.ab4_rates that still hold (0..3)
+H_AB4_DT = 1           # the step (s) they were taken with
+H_CONTINUES = 2        # 1: y is the consistent state the last step left; 0: set from outside
+H_NEWTON_UPDATES = 3   # the Newton updates that made the present state consistent
+H_TRIG_UPPER_LEAN = 4  # the upper lean and heading (rad) Work.trig_start was computed with
+H_TRIG_YAW = 5
+H_TRIG_AGE = 6         # steps since Work.trig_start was fresh (not rotated)
+N_HISTORY = 7
+
+# speed indices in w (see generated_eom SPEED_NAMES)
+W_U1, W_U2, W_YAW, W_LEAN, W_PITCH, W_RW, W_STEER, W_FW, W_XI, W_UL = range(10)
+DEPENDENT = np.array([W_U1, W_U2, W_YAW, W_PITCH, W_FW, W_XI])
+INDEPENDENT = np.array([W_LEAN, W_STEER, W_RW, W_UL])
+FRONT_DEPENDENT = np.array([W_YAW, W_PITCH, W_FW, W_XI])
+# nonzero rows of B's columns 0..2 (its own speed, u1, the front dependents)
+B_ROWS = np.array([[W_LEAN, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
+                   [W_STEER, W_U1, W_YAW, W_PITCH, W_FW, W_XI],
+                   [W_RW, W_U1, W_YAW, W_PITCH, W_FW, W_XI]])
+CA_ROWS = np.array([W_U1, W_YAW, W_PITCH, W_FW, W_XI])   # nonzero rows of c
+
+NEWTON_TOL = 1e-13      # m; residuals of the contact constraints
+# The integrated pitch and xi stay within round-off of the constraint
+# solution (about 1e-13 rad per step); a larger end-of-step correction means
+# the step crossed a singular configuration and its result is not trusted.
+DRIFT_LIMIT = 1e-7      # rad
+NEWTON_MAX_ITER = 30
+SETTLED_STEP = 1e-9     # rad: a Newton update this small leaves a round-off residual
+
+P_RR = 0                # par index of rR (generated PARAMETER_NAMES[0])
+# after the generated parameters (parameters.EXTRA_PARAMETER_NAMES): the
+# steer stop's angle (rad), stiffness (N m/rad) and damping (N m s/rad)
+P_STEER_STOP = len(_GENERATED_PARAMETERS)
+
+# Work: the scratch and history of one run. The first group is the full
+# equations' (full_equations.full_rhs): q the configuration (lean, pitch,
+# steer, xi, upper lean), w the 10 speeds, M F the mass matrix and forces
+# of M w' = F - D^T lambda, D gamma the velocity constraints D w' + gamma =
+# 0, B ca the partitioning w = B w_i, w' = B w_i' + ca, M4 F4 the reduced
+# system M4 w_i' = F4 + tau, acc w_i', vrow the rear normal force's row, r
+# lam wd residual forces, multipliers and w', loads (layout LOAD_*),
+# eom_loads (the same with the front brake as a torque), sol A fidx the
+# small solve, c contact() at q, Df pf MB the front block's LU and M B,
+# trig the sines and cosines of q. The second group is the stepping
+# loop's: scratch, stages (the RK4 stage rates), y_stage, y_start (the
+# state a step started from, after the imposed coordinates), wi red
+# dy_outputs (rhs scratch), and the history a step leaves for the next:
+# history (H_* slots), ab4_rates (the last three derivatives, newest
+# first), ab4_inputs (the inputs they were taken under) and trig_start
+# (the trig of the state the last step left).
+Work = namedtuple("Work", [
+    "q", "w", "M", "F", "D", "gamma", "B", "ca", "M4", "F4",
+    "acc", "vrow", "r", "lam", "wd", "loads", "eom_loads", "sol", "A", "fidx", "c",
+    "Df", "pf", "MB", "trig",
+    "scratch", "stages", "y_stage", "y_start", "wi", "red", "dy_outputs",
+    "history", "ab4_rates", "ab4_inputs", "trig_start"])
+
+
+@njit(cache=True)
+def make_work():
+    """The scratch and history of one run (one engine, batch lane or
+    environment), allocated once outside the hot loop: compiled, so that
+    a parallel loop can make one per bicycle. Positional, in the order of
+    the Work fields."""
+    return Work(
+        np.zeros(5), np.zeros(10), np.zeros((10, 10)), np.zeros(10),   # q w M F
+        np.zeros((6, 10)), np.zeros(6), np.zeros((10, 4)), np.zeros(10),  # D gamma B ca
+        np.zeros((4, 4)), np.zeros(4), np.zeros(4), np.zeros(11),      # M4 F4 acc vrow
+        np.zeros(10), np.zeros(6), np.zeros(10),                       # r lam wd
+        np.zeros(N_LOADS), np.zeros(N_LOADS),                          # loads eom_loads
+        np.zeros(3), np.zeros((3, 3)), np.zeros(3, np.int64), np.zeros(9),  # sol A fidx c
+        np.zeros((4, 4)), np.zeros(4, np.int64), np.zeros((10, 4)),    # Df pf MB
+        np.zeros(12),                                                  # trig
+        np.zeros(6), np.zeros((N_STATE, 4)), np.zeros(N_STATE),        # scratch stages y_stage
+        np.zeros(N_STATE), np.zeros(4), np.zeros(24), np.zeros(N_STATE),  # y_start wi red dy_outputs
+        np.zeros(N_HISTORY), np.zeros((N_STATE, 3)),                   # history ab4_rates
+        np.full(N_INPUT, np.nan), np.zeros(12))                        # ab4_inputs trig_start

@@ -1,0 +1,50 @@
+"""The sines and cosines a step needs (numba): computed once, then rotated
+by the small changes of the angles within and between steps (a rotation
+costs a fraction of a sine and cosine)."""
+
+import numpy as np
+from numba import njit
+
+from bikesim.physics.layout import HOT, LEAN, PITCH, STEER, UPPER_LEAN, XI, YAW
+
+# the angles whose sines and cosines an RHS needs, in trig's order
+# (generated TRIG_NAMES, then the heading for the position rates)
+TRIG_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN])
+SMALL_SHIFT = 0.1       # rad: below it sin/cos of a shift come from their series
+TRIG_REFRESH = 64       # steps between fresh sines and cosines of the state
+
+
+@njit(**HOT)
+def fill_trig(y, trig):
+    """trig (12): sin then cos of lean, pitch, steer, xi, upper lean, then
+    sin and cos of the heading."""
+    for i in range(5):
+        a = y[TRIG_ANGLES[i]]
+        trig[i] = np.sin(a)
+        trig[5 + i] = np.cos(a)
+    trig[10] = np.sin(y[YAW])
+    trig[11] = np.cos(y[YAW])
+
+
+@njit(**HOT)
+def _rotate(s0, c0, d):
+    """(sin, cos) of a + d from those of a: the angle-addition formulas
+    with the series of sin d and cos d (to round-off for |d| < 0.1; a
+    larger d is rare and gets its own sin and cos)."""
+    if abs(d) >= SMALL_SHIFT:
+        sd, cd = np.sin(d), np.cos(d)
+    else:
+        d2 = d * d
+        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
+        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+
+
+@njit(**HOT)
+def shift_trig(base, y, yt, trig):
+    """trig of the state yt from base, the trig of y: within a step the
+    angles move little, and a rotation costs a fraction of a sin/cos."""
+    for i in range(5):
+        a = TRIG_ANGLES[i]
+        trig[i], trig[5 + i] = _rotate(base[i], base[5 + i], yt[a] - y[a])
+    trig[10], trig[11] = _rotate(base[10], base[11], yt[YAW] - y[YAW])
