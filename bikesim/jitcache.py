@@ -16,6 +16,14 @@ batch stepper in batch.py (which inlines core.step) would load its old
 machine code. So ``choose()`` also keeps a digest of every source file that
 holds numba functions beside each cache folder and empties the folder when
 the digest differs (one recompile, up to a minute, after an update).
+
+``choose()`` also picks numba's threading layer for the parallel loops (the
+batch stepper, the vector environments): a fork-safe one. numba's default
+on Linux is GNU OpenMP, after which every ``fork()`` of the process dies
+(Gymnasium's ``AsyncVectorEnv``, multiprocessing's default start method);
+"forksafe" takes TBB where the ``tbb`` package is installed and numba's own
+workqueue otherwise, which a benchmark found no slower here. A
+``NUMBA_THREADING_LAYER`` the user set wins.
 """
 
 from __future__ import annotations
@@ -114,14 +122,29 @@ def drop_stale(dirs=SOURCE_DIRS) -> int:
 
 
 def choose() -> None:
-    """Make sure numba has somewhere to write its cache, and that nothing
-    stale is in it (idempotent)."""
+    """Make sure numba has somewhere to write its cache, that nothing
+    stale is in it, and that its parallel loops survive a fork
+    (idempotent)."""
     global _ready
     if _ready:
         return
+    choose_threading_layer()
     _choose()
     drop_stale()
     _ready = True
+
+
+THREADING_LAYER = "forksafe"
+
+
+def choose_threading_layer() -> None:
+    """A fork-safe threading layer for numba's parallel loops (see the
+    module docstring), unless the user chose one. numba reads it when a
+    parallel loop first runs, so this must come before that."""
+    if os.environ.get("NUMBA_THREADING_LAYER"):
+        return
+    from numba.core import config
+    config.THREADING_LAYER = THREADING_LAYER
 
 
 def _choose() -> None:

@@ -245,3 +245,33 @@ def test_pathfollow_frames_draw_each_bicycles_path_as_a_road():
     env = gym.make("bikesim/Balance-v0", render_mode="rgb_array")
     env.reset(seed=0)
     assert _road_pixels(env.render()) < 500    # no path to follow: no road
+
+
+FORK_AFTER_VECTOR = """
+import numpy as np
+import gymnasium as gym, bikesim.gym
+from gymnasium.vector import AsyncVectorEnv
+vec = gym.make_vec("bikesim/Balance-v0", num_envs=2)      # the parallel kernel runs
+vec.reset(seed=0)
+for _ in range(3):
+    vec.step(np.zeros((2, 1), np.float32))
+vec.close()
+envs = AsyncVectorEnv([lambda: gym.make("bikesim/Balance-v0")] * 2)   # fork on Linux
+obs, _ = envs.reset(seed=1)
+for _ in range(5):
+    obs, r, te, tr, _ = envs.step(np.full((2, 1), 0.5, np.float32))
+envs.close()
+print("stepped", obs.shape, bool(np.isfinite(obs).all()))
+"""
+
+
+def test_forked_workers_survive_a_vector_env_run_before_them():
+    """After the parallel kernel has run in a process, its forks still
+    work: numba's threading layer is fork-safe (GNU OpenMP's is not: the
+    workers of an AsyncVectorEnv died with EOFError). The process and its
+    forks are the point here, so it runs in one of its own."""
+    r = subprocess.run([sys.executable, "-c", FORK_AFTER_VECTOR], capture_output=True,
+                       text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "fork() called from a process already using GNU OpenMP" not in r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "stepped (2, 5) True"
