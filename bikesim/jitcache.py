@@ -22,7 +22,8 @@ batch stepper, the vector environments): a fork-safe one. numba's default
 on Linux is GNU OpenMP, after which every ``fork()`` of the process dies
 (Gymnasium's ``AsyncVectorEnv``, multiprocessing's default start method);
 "forksafe" takes TBB where the ``tbb`` package is installed and numba's own
-workqueue otherwise, which a benchmark found no slower here. A
+workqueue otherwise (a benchmark on two busy cores saw no difference
+from OpenMP in simulate_batch). A
 ``NUMBA_THREADING_LAYER`` the user set wins.
 """
 
