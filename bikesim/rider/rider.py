@@ -175,7 +175,8 @@ class Rider:
         self._started = True
 
     # --- the engine's side
-    def simulate(self, model, state, inputs, dt, targets=None, output_every=1, phase=0):
+    def simulate(self, model, state, inputs, dt, targets=None, output_every=1, phase=0,
+                 data=None):
         """Run ``len(inputs)`` steps with the rider in the loop.
 
         Parameters
@@ -197,6 +198,8 @@ class Rider:
             Outputs at every ``output_every``-th step only (NaN elsewhere).
         phase : int, optional
             Steps already counted towards ``output_every``.
+        data : bikesim.physics.model.RunData, optional
+            The run's data, as for ``Model.simulate`` (None: a fresh run).
 
         Returns
         -------
@@ -220,7 +223,7 @@ class Rider:
             K.simulate_ridden, state, inputs, dt,
             np.ascontiguousarray(targets, dtype=np.float64), self.rp, self.rs, self.ring,
             g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras,
-            output_every=output_every, phase=phase)
+            output_every=output_every, phase=phase, data=data)
         self.finished = bool(self.rs[K.S_FINISHED])
         return states, outs, done, {name: extras[:, col] for name, col
                                     in zip(self.extras, self._columns)}
