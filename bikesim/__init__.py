@@ -4,10 +4,13 @@ bicycle with a leaning rider, Seville formulation).
 Layers, each importing only those below it (tests/test_layout.py keeps it
 so)::
 
-    cli  >  render, teach, devices  >  world, rider  >  loop  >  physics  >  generated_eom
+    cli, bench  >  gym, sweep  >  render, teach  >  ride, devices  >  world, rider
+        >  loop  >  physics  >  errors, files, schema, userdirs, resources, jitcache,
+        generated_eom
 
-``bikesim.resources`` (where assets/ and config/ are) imports nothing of the
-project. The most used names are importable from here: ``Model``, ``State``,
+The base modules (``errors``, ``files``, ``resources``, ``userdirs``,
+``jitcache``) import nothing of the project; ``schema`` only ``errors`` and
+``files``. The most used names are importable from here: ``Model``, ``State``,
 ``Inputs``, ``RunData`` (``bikesim.physics.model``), ``ModelParameters``
 (``bikesim.physics.parameters``) and ``Engine`` (``bikesim.loop.engine``);
 they load on first use, so ``import bikesim`` stays cheap. Conventions are
