@@ -56,3 +56,47 @@ def pytest_configure(config):
         t = task(1)
         t.reset_one(0, np.random.default_rng(0))
         t.act(np.zeros((1, 1)), np.ones(1, dtype=bool))
+
+
+def _handlers():
+    import signal
+    return {s: signal.getsignal(s) for s in (signal.SIGTERM, getattr(signal, "SIGHUP", None))
+            if s is not None}
+
+
+@pytest.fixture(autouse=True)
+def _signal_handlers_restored():
+    """cli.main installs SIGTERM/SIGHUP handlers that raise in the main
+    thread (to keep a run's log): after a test that called it in-process,
+    the test process's own are put back, so that a SIGTERM to pytest (a
+    timeout, xdist shutting a worker down) ends pytest as it should."""
+    import signal
+    saved = _handlers()
+    yield
+    for s, handler in saved.items():
+        if signal.getsignal(s) is not handler:
+            signal.signal(s, handler)
+
+
+@pytest.fixture
+def run_cli(capfd):
+    """``run_cli(*argv) -> (code, stdout, stderr)``: the ``bikesim`` command
+    in this process (no interpreter start, no imports again, the compiled
+    model already loaded), its output captured at the file descriptors so
+    that what numba or SDL write is caught too. What ``main`` changes in
+    the process is put back after the test: the environment variables it
+    sets by default and the cwd (its signal handlers: see above)."""
+    environ, cwd = dict(os.environ), os.getcwd()
+
+    def run(*argv):
+        from bikesim.cli import main
+        capfd.readouterr()                      # what came before is not this command's
+        code = main([str(a) for a in argv])
+        out, err = capfd.readouterr()
+        return code, out, err
+
+    yield run
+    for key in set(os.environ) - set(environ):    # main's setdefaults
+        del os.environ[key]
+    os.environ.update(environ)
+    os.chdir(cwd)

@@ -1,7 +1,4 @@
 """The bikesim command and bicycle files."""
-import subprocess
-import sys
-
 import pytest
 
 from bikesim.cli import main
@@ -63,17 +60,14 @@ def test_info_shows_versions_config_bicycle_and_cache(capsys):
     assert "rider's upper body: mass 30 kg" in out
 
 
-def test_help_on_every_subcommand():
+def test_help_on_every_subcommand(run_cli):
     for cmd in ("run", "ride", "info", "bench"):
-        r = subprocess.run([sys.executable, "-m", "bikesim", cmd, "--help"],
-                           capture_output=True, text=True)
-        assert r.returncode == 0 and "usage: bikesim " + cmd in r.stdout
+        code, out, _ = run_cli(cmd, "--help")
+        assert code == 0 and "usage: bikesim " + cmd in out
 
 
-def test_bad_bicycle_name_is_a_clear_error_and_exit_2():
-    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--headless", "--fast",
-                        "--set", "model.bicycle=nosuchbike"],
-                       capture_output=True, text=True)
-    assert r.returncode == 2
-    assert "unknown bicycle 'nosuchbike'" in r.stderr
-    assert "Traceback" not in r.stderr
+def test_bad_bicycle_name_is_a_clear_error_and_exit_2(run_cli):
+    code, _, err = run_cli("ride", "--headless", "--fast", "--set", "model.bicycle=nosuchbike")
+    assert code == 2
+    assert "unknown bicycle 'nosuchbike'" in err
+    assert "Traceback" not in err

@@ -1,12 +1,9 @@
 """The README matches the program: every command line it shows parses,
 every option it names exists on its command, and each command runs (with
 --help where it needs a screen, a device or minutes)."""
-import os
 import pathlib
 import re
 import shlex
-import subprocess
-import sys
 
 import pytest
 
@@ -20,7 +17,7 @@ PLACEHOLDERS = {"TRACE": "config/traces/coast_push.csv", "LOG": "log.csv",
                 "LOG.npz": "log.npz", "PNG": "snap.png", "NAME": "self_stability",
                 "V": "5", "DIR": "frames", "FILE": "clip.gif", "SECONDS": "1",
                 "RIDE.csv": "ride.csv", "LOG2.csv": "log2.csv", "SPEC.toml":
-                "config/sweeps/trail_vs_head_angle.toml", "RESULTS": "results.csv",
+                "sweep.toml", "RESULTS": "results.csv",
                 "FILE.json": "score.json", "FILE.png": "plot.png"}
 # placeholders that depend on the option before them
 AFTER = {("--path", "FILE"): "config/paths/lane_change.csv",
@@ -99,19 +96,27 @@ def workdir(tmp_path_factory):
     (d / "frames").mkdir()
     # what a window ride (--help only here) would have recorded
     (d / "ride.csv").write_text((ROOT / "config" / "traces" / "coast_push.csv").read_text())
+    # the shipped sweep on a coarser grid: 6 x 7 bicycles, not 61 x 71
+    # (the whole map, minutes on two cores, is one more of the same; its
+    # file and rows are checked in test_sweep.py)
+    spec = (ROOT / "config" / "sweeps" / "trail_vs_head_angle.toml").read_text()
+    coarse = spec.replace("steps = 61", "steps = 6").replace("steps = 71", "steps = 7")
+    assert "steps = 6\n" in coarse and "steps = 7\n" in coarse
+    (d / "sweep.toml").write_text(coarse)
     return d
 
 
 @pytest.mark.parametrize("tokens", RUNS, ids=" ".join)
-def test_each_command_in_the_readme_runs(tokens, workdir):
+def test_each_command_in_the_readme_runs(tokens, workdir, run_cli, monkeypatch):
     text = " ".join(tokens)
     args = tokens + ["--help"] if HELP_ONLY.search(text) else list(tokens)
     if tokens[0] == "ride" and "--help" not in args:
         args += ["--fast", "--seconds", "2"]
-    env = dict(os.environ, PYTHONPATH=str(ROOT), SDL_AUDIODRIVER="dummy",
-               PYGAME_HIDE_SUPPORT_PROMPT="1", MPLBACKEND="Agg")
-    r = subprocess.run([sys.executable, "-m", "bikesim", *args], cwd=workdir,
-                       capture_output=True, text=True, timeout=600, env=env)
+    for name, value in (("SDL_AUDIODRIVER", "dummy"), ("PYGAME_HIDE_SUPPORT_PROMPT", "1"),
+                        ("MPLBACKEND", "Agg")):
+        monkeypatch.setenv(name, value)
+    monkeypatch.chdir(workdir)
+    code, out, err = run_cli(*args)
     # 0 done; 1 a run that stopped early as documented (a fall)
-    assert r.returncode in (0, 1), f"bikesim {' '.join(args)}:\n{r.stdout}\n{r.stderr}"
-    assert "Traceback" not in r.stderr
+    assert code in (0, 1), f"bikesim {' '.join(args)}:\n{out}\n{err}"
+    assert "Traceback" not in err

@@ -73,7 +73,7 @@ app.close()
 """
 
 
-def ride_and_replay(tmp_path, how):
+def ride_and_replay(tmp_path, how, run_cli):
     record, log, replay = tmp_path / "ride.csv", tmp_path / "log.csv", tmp_path / "log2.csv"
     env = dict(os.environ, SDL_VIDEODRIVER="offscreen", SDL_AUDIODRIVER="dummy",
                PYGAME_HIDE_SUPPORT_PROMPT="1", PYTHONPATH=str(ROOT))
@@ -81,15 +81,13 @@ def ride_and_replay(tmp_path, how):
                         str(log)], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     ride = json.loads(r.stdout.strip().splitlines()[-1])
-    r = subprocess.run([sys.executable, "-m", "bikesim", "run", str(record), "--out",
-                        str(replay), "--no-progress"], capture_output=True, text=True,
-                       env=env, timeout=300)
-    assert r.returncode in (0, 1), r.stderr
+    code, _, err = run_cli("run", record, "--out", replay, "--no-progress")
+    assert code in (0, 1), err
     return ride, record, log, replay
 
 
-def test_a_keyboard_ride_replays_byte_for_byte(tmp_path):
-    ride, record, log, replay = ride_and_replay(tmp_path, "keys")
+def test_a_keyboard_ride_replays_byte_for_byte(tmp_path, run_cli):
+    ride, record, log, replay = ride_and_replay(tmp_path, "keys", run_cli)
     assert ride["t"] >= 12.0 - 1e-9 and "reset" in ride["events"]
     trace = Trace.load(record)
     assert len(trace.resets) == 1
@@ -99,27 +97,24 @@ def test_a_keyboard_ride_replays_byte_for_byte(tmp_path):
     assert len(log.read_text().splitlines()) > 1000       # 12 s at 100 Hz
 
 
-def test_a_virtual_pad_ride_replays_byte_for_byte(tmp_path):
-    ride, record, log, replay = ride_and_replay(tmp_path, "pad")
+def test_a_virtual_pad_ride_replays_byte_for_byte(tmp_path, run_cli):
+    ride, record, log, replay = ride_and_replay(tmp_path, "pad", run_cli)
     trace = Trace.load(record)
     torque = trace.channels["steer_torque"][0]
     assert torque.max() > 0.5 and torque.min() < -0.5      # the stick steered
     assert log.read_bytes() == replay.read_bytes()
 
 
-def test_a_recording_carries_its_configuration(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--headless", "--fast",
-                        "--speed", "6", "--seconds", "2", "--bike", "city",
-                        "--record", str(tmp_path / "r.csv"), "--log", str(tmp_path / "a.csv")],
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+def test_a_recording_carries_its_configuration(tmp_path, run_cli):
+    code, _, err = run_cli("ride", "--headless", "--fast", "--speed", "6", "--seconds", "2",
+                           "--bike", "city", "--record", tmp_path / "r.csv",
+                           "--log", tmp_path / "a.csv")
+    assert code == 0, err
     trace = Trace.load(tmp_path / "r.csv")
     assert "initial.speed=6.0" in trace.settings
     assert any(s.startswith("model.bicycle=") and "city" in s for s in trace.settings)
-    r = subprocess.run([sys.executable, "-m", "bikesim", "run", str(tmp_path / "r.csv"),
-                        "--out", str(tmp_path / "b.csv")], capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 0, r.stderr
+    code, _, err = run_cli("run", tmp_path / "r.csv", "--out", tmp_path / "b.csv")
+    assert code == 0, err
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
 
 
@@ -128,9 +123,9 @@ def test_a_recording_carries_its_configuration(tmp_path):
     (["--log", "same.csv", "--record", "same.csv"], "same file"),
     (["--log", "log.json"], "a log must end in .csv or .npz"),
 ])
-def test_bad_record_and_log_paths_are_refused_before_the_ride(tmp_path, args, message):
-    r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--headless", "--fast",
-                        "--seconds", "1", *args], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=300)
-    assert r.returncode == 2
-    assert message in r.stderr and "Traceback" not in r.stderr
+def test_bad_record_and_log_paths_are_refused_before_the_ride(tmp_path, args, message,
+                                                              run_cli, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli("ride", "--headless", "--fast", "--seconds", "1", *args)
+    assert code == 2
+    assert message in err and "Traceback" not in err

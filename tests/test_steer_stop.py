@@ -3,8 +3,6 @@ round, so a fall is called as a fall before the solve can fail."""
 import dataclasses
 import math
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -83,15 +81,13 @@ def test_every_shipped_bicycle_has_a_stop_its_default_rate_can_step(bike):
         assert Model(params, integrator=integrator).longest_stable_step() >= 1e-3
 
 
-def test_too_slow_a_rate_for_the_stop_is_refused_with_what_to_do(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "bikesim", "run", "--path", "lane_change",
-                        "--speed", "5", "--out", str(tmp_path / "log.csv"),
-                        "--set", "physics.rate=100",
-                        "--set", "physics.integrator=ab4"],
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 2, r.stderr
-    assert "benchmark at physics.rate = 100 Hz" in r.stderr and "steer stop" in r.stderr
-    assert "at least" in r.stderr and "Traceback" not in r.stderr
+def test_too_slow_a_rate_for_the_stop_is_refused_with_what_to_do(tmp_path, run_cli):
+    code, _, err = run_cli("run", "--path", "lane_change", "--speed", "5",
+                           "--out", tmp_path / "log.csv", "--set", "physics.rate=100",
+                           "--set", "physics.integrator=ab4")
+    assert code == 2, err
+    assert "benchmark at physics.rate = 100 Hz" in err and "steer stop" in err
+    assert "at least" in err and "Traceback" not in err
 
 
 @pytest.mark.parametrize("table, message", [
