@@ -1,11 +1,13 @@
 """Runs that end badly end cleanly: every event reaches the log, a wheel
 pulled off the ground ends the ride as a fall, SIGTERM and SIGHUP keep the
-log like Ctrl-C (also while a trace loads), the first-run compile is a step
-of its own that is said once and told truthfully, numba finds a writable
-cache, and a large trace loads in bounded memory with progress."""
+log like Ctrl-C (also while a trace loads), numba finds a writable cache,
+and a large trace loads in bounded memory with progress. (That the first
+run compiles once, says so once and that info tells the truth is checked
+on the suite's one cold compile: test_layout's fresh wheel install.)"""
 import csv
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -84,19 +86,36 @@ def test_the_lift_off_time_is_configurable(tmp_path, capsys):
 def _start_run(tmp_path, out, extra=()):
     trace = tmp_path / "long.csv"
     trace.write_text("time,lateral_force:hold\n0,0\n1,20\n1.2,0\n3600,0\n")
-    return subprocess.Popen(
+    err = open(tmp_path / "stderr.txt", "w+")
+    proc = subprocess.Popen(
         [sys.executable, "-m", "bikesim", "run", str(trace), "--out", str(out),
-         "--realtime", "--no-progress", *extra],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+         "--realtime", "--progress", *extra],
+        stdout=subprocess.PIPE, stderr=err, text=True, env=ENV)
+    return proc, err
+
+
+def _simulated_so_far(err):
+    """The simulated seconds the progress bar last showed (0 before it)."""
+    err.seek(0)
+    shown = re.findall(r"([0-9.]+) ?/ ?3600", err.read())
+    return float(shown[-1]) if shown else 0.0
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_sigterm_and_sighup_keep_the_npz_log(tmp_path, sig, code):
     out = tmp_path / "run.npz"
-    proc = _start_run(tmp_path, out)
-    time.sleep(4.0)                  # imports, the model, then a second of riding
+    proc, err_file = _start_run(tmp_path, out)
+    # imports, the model, then a second of riding: waited for on the
+    # progress bar, not on the wall clock (a busy machine imports slowly)
+    deadline = time.monotonic() + 300
+    while _simulated_so_far(err_file) < 1.0 and proc.poll() is None \
+            and time.monotonic() < deadline:
+        time.sleep(0.1)
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    proc.communicate(timeout=60)
+    err_file.seek(0)
+    err = err_file.read()
+    err_file.close()
     assert proc.returncode == code, err
     assert "interrupted" in err and signal.Signals(sig).name in err
     assert "Traceback" not in err
@@ -114,15 +133,20 @@ def _big_trace(path, rows_count):
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_while_a_trace_loads_is_handled(tmp_path, sig, code):
+    # the load's first progress report (after 65,536 lines) says "loading"
+    # and waits there: the signal comes while the trace is half read, on
+    # any machine, however fast or busy
     trace = tmp_path / "big.csv"
-    _big_trace(trace, 1_500_000)
+    _big_trace(trace, 100_000)
     proc = subprocess.Popen(
         [sys.executable, "-c", "import sys, time; sys.argv[0] = 'bikesim'\n"
          "from bikesim.loop import trace as tr\n"
          "load = tr.Trace.load.__func__\n"
-         "def slow(cls, *a, **k):\n"
+         "def held(done, total):\n"
          "    print('loading', flush=True)\n"
-         "    return load(cls, *a, **k)\n"
+         "    time.sleep(120)\n"
+         "def slow(cls, path, on_progress=None):\n"
+         "    return load(cls, path, held)\n"
          "tr.Trace.load = classmethod(slow)\n"
          "from bikesim.cli import main\n"
          f"sys.exit(main(['run', {str(trace)!r}, '--out', {str(tmp_path / 'o.csv')!r}]))"],
@@ -130,7 +154,6 @@ def test_a_signal_while_a_trace_loads_is_handled(tmp_path, sig, code):
     if proc.stdout.readline().strip() != "loading":
         proc.kill()
         pytest.fail(f"the run ended before loading its trace: {proc.communicate()[1]}")
-    time.sleep(0.3)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
@@ -155,24 +178,6 @@ def test_a_large_trace_loads_in_bounded_memory_with_progress(tmp_path):
     assert int(n) == 1_000_000
     assert int(grown) < 3 * size, f"peak grew {int(grown) / 1e6:.0f} MB for {size / 1e6:.0f} MB"
     assert int(reports) >= 10 and finished == "True"
-
-
-def test_the_first_run_compiles_once_says_so_once_and_info_tells_the_truth(tmp_path):
-    env = dict(ENV, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    first = subprocess.run([sys.executable, "-m", "bikesim", "info"], capture_output=True,
-                           text=True, env=env, timeout=600)
-    assert first.returncode == 0, first.stderr
-    assert first.stderr.count("compiling the model") == 1
-    assert "done in" in first.stderr
-    assert "compiled the rest now" in first.stdout and str(tmp_path / "cache") in first.stdout
-    second = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--headless",
-                             "--fast", "--seconds", "1"], capture_output=True, text=True,
-                            env=env, timeout=600)
-    assert second.returncode == 0, second.stderr
-    assert "compiling" not in second.stderr
-    third = subprocess.run([sys.executable, "-m", "bikesim", "info"], capture_output=True,
-                           text=True, env=env, timeout=600)
-    assert "were cached and current: loaded without compiling" in third.stdout
 
 
 def test_a_read_only_install_and_home_fall_back_to_a_writable_cache(tmp_path):
@@ -238,10 +243,11 @@ def test_a_trace_progress_callback_reports_bytes(tmp_path):
 
 
 PLUG_SOAK = r"""
-import json, sys, time
+import json, sys
 sys.path.insert(0, "tests")
 import pygame
 pygame.init()
+from person import FrameClock
 from sdl_virtual import Virtual, sdl
 from bikesim.loop import config
 from bikesim.physics.model import Model
@@ -254,15 +260,17 @@ def plug():
         w.axis(a, 1.0)
     w.axis(0, 0.02)
     return w
-state = {"wheel": plug(), "next": time.monotonic() + 1.0, "toggles": 0,
-         "paused_seen": 0, "resumed_seen": 0}
+# ten seconds on a frame clock (60 frames a second, however long a frame
+# takes to draw): the wheel goes or comes back every 60 frames
+clock = FrameClock()
+state = {"wheel": plug(), "next": 1.0, "toggles": 0, "paused_seen": 0, "resumed_seen": 0}
 pygame.event.pump()
 app = App(Model(), config.load(sets=['modes.speed="imposed"', 'events.on_fall="reset"']),
-          size=(320, 180), device="G29")
+          size=(320, 180), device="G29", clock=clock)
 orig = app.frame
-def frame(dt):
-    now = time.monotonic()
-    if now >= state["next"]:
+def each(app):
+    clock.tick()
+    if clock() >= state["next"] - 1e-9:
         state["next"] += 1.0
         state["toggles"] += 1
         if state["wheel"] is not None:
@@ -270,6 +278,7 @@ def frame(dt):
             state["wheel"] = None
         else:
             state["wheel"] = plug()
+def frame(dt):
     orig(dt)
     if app.device is not None:
         if app.device.paused:
@@ -277,7 +286,7 @@ def frame(dt):
         else:
             state["resumed_seen"] += 1
 app.frame = frame
-app.run(seconds=10.0)
+app.run(each_frame=each, max_frames=600)
 print(json.dumps({"toggles": state["toggles"], "t": app.engine.t, "frames": app.frames,
                   "paused": state["paused_seen"], "riding": state["resumed_seen"]}))
 """
@@ -287,7 +296,7 @@ def test_ten_seconds_in_the_window_with_the_wheel_unplugged_every_second():
     import json
     env = dict(ENV, SDL_VIDEODRIVER="offscreen", SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS="1")
     r = subprocess.run([sys.executable, "-c", PLUG_SOAK], capture_output=True, text=True,
-                       env=env, timeout=120, cwd=ROOT)
+                       env=env, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout.strip().splitlines()[-1])
     assert res["toggles"] >= 9
@@ -297,9 +306,11 @@ def test_ten_seconds_in_the_window_with_the_wheel_unplugged_every_second():
 
 
 def test_a_long_ridden_and_logged_run_holds_its_memory(tmp_path):
+    # 80 s: the figure eight (181 m, 36 s at 5 m/s) twice and a bit, its
+    # end joined to its start twice; four readings, 20 s apart
     from bikesim.cli.bench import soak
-    rows = soak(240.0, every=60.0, out=tmp_path, say=lambda text: None)
-    assert len(rows) == 4 and rows[-1][0] == pytest.approx(240.0)
-    # the Python heap after the first minute stays where it was
+    rows = soak(80.0, every=20.0, out=tmp_path, say=lambda text: None)
+    assert len(rows) == 4 and rows[-1][0] == pytest.approx(80.0)
+    # the Python heap after the first reading stays where it was
     assert rows[-1][3] - rows[0][3] < 0.5
     assert (tmp_path / "soak.csv").stat().st_size > 1e6
