@@ -194,9 +194,11 @@ def test_a_wheel_installed_in_a_fresh_venv_renders_a_snapshot(tmp_path):
                 assert f"{inside}/{rel}" in names, f"{path} not in the wheel"
 
     py = _venv_with_our_dependencies(tmp_path / "venv")
+    # no PYTHONPATH: a checkout on it (with its bikesim.egg-info) reads to
+    # pip as bikesim installed already, and it would skip the wheel
     r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install",
                         "-q", "--no-deps", "--no-index", str(wheel)],
-                       capture_output=True, text=True, timeout=600)
+                       capture_output=True, text=True, timeout=600, env=_clean_env())
     assert r.returncode == 0, r.stdout + r.stderr
     where = subprocess.run(
         [str(py), "-c", "import bikesim, bikesim.resources as r; "
@@ -206,13 +208,34 @@ def test_a_wheel_installed_in_a_fresh_venv_renders_a_snapshot(tmp_path):
     for line in where.stdout.split():
         assert pathlib.Path(line).is_relative_to(tmp_path / "venv"), line
     bikesim_cmd = py.parent / "bikesim"
+    # the suite's one cold compile: the fresh install has no cache yet, so
+    # its first command compiles (said once, timed) and says where it keeps
+    # it; the next commands load it without compiling
+    # (minutes on a busy machine: the bound is only against a hang)
+    first = subprocess.run([str(bikesim_cmd), "info"], capture_output=True, text=True,
+                           cwd=tmp_path, env=_clean_env(), timeout=1800)
+    assert first.returncode == 0, first.stdout + first.stderr
+    assert first.stderr.count("compiling the model") == 1
+    assert "done in" in first.stderr
+    assert "compiled the rest now" in first.stdout
+    folder = first.stdout.split("numba cache: ")[1].split()[0]
+    assert pathlib.Path(folder).is_relative_to(tmp_path / "venv"), folder
+    second = subprocess.run([str(bikesim_cmd), "ride", "--headless", "--fast", "--seconds",
+                             "1"], capture_output=True, text=True, cwd=tmp_path,
+                            env=_clean_env(), timeout=600)
+    assert second.returncode == 0, second.stdout + second.stderr
+    assert "compiling" not in second.stderr
     out = tmp_path / "wheel.png"
     r = subprocess.run([str(bikesim_cmd), "snapshot", "--out", str(out),
                         "--size", "320x180", "--set", "initial.lean=0.2"],
                        capture_output=True, text=True, cwd=tmp_path,
                        env=_clean_env(), timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
+    assert "compiling" not in r.stderr
     _check_png(out, (320, 180))
+    third = subprocess.run([str(bikesim_cmd), "info"], capture_output=True, text=True,
+                           cwd=tmp_path, env=_clean_env(), timeout=600)
+    assert "were cached and current: loaded without compiling" in third.stdout
 
 
 def test_a_source_checkout_without_install_renders_a_snapshot(tmp_path):
