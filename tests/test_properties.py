@@ -122,7 +122,7 @@ SECTIONS = st.sampled_from([*config.SCHEMA, "junk"])
 def config_texts(draw):
     lines = []
     for section in draw(st.lists(SECTIONS, max_size=4, unique=True)):
-        keys = list(config.SCHEMA.get(section, {})) + ["junk"]
+        keys = list(config.SCHEMA[section].keys if section in config.SCHEMA else ()) + ["junk"]
         lines.append(f"[{section}]")
         for key in draw(st.lists(st.sampled_from(keys), max_size=4, unique=True)):
             lines.append(f"{key} = {_toml_value(draw(VALUES))}")
