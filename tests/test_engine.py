@@ -179,7 +179,9 @@ def test_interrupted_run_keeps_its_partial_log(tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.time() + 60
     while time.time() < deadline:
-        if out.exists() and out.read_text().count("\n") > 20:
+        # rows past the "# set:" lines (the log's bicycle and settings)
+        if out.exists() and sum(1 for line in out.read_text().splitlines()
+                                if not line.startswith("#")) > 21:
             break
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
