@@ -19,24 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bikesim.loop.config import ConfigError
+from bikesim.loop.events import Event, EventDetector  # noqa: F401  (Event: re-exported)
 from bikesim.physics import core
-from bikesim.physics.model import STATUS_TEXT, Model, RunData, State
+from bikesim.physics.model import Model, RunData, State
 
 HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
-SIDEWAYS_LEAN = 0.5        # rad: a wheel lifting beyond this lean is a fall over
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something the engine detected: fall, lift_off, skid, solve_failed,
-    reset."""
-    time: float
-    kind: str
-    message: str
-    values: dict = field(default_factory=dict)
-
-    def __str__(self):
-        return f"t = {self.time:.3f} s: {self.kind}: {self.message}"
 
 
 @dataclass
@@ -246,9 +233,7 @@ class Engine:
         self._speed_override = None
         self._hold = None               # (t0, steer0, rate0) while holding
         self._held_speed = None
-        self._conditions = {}           # edge detection of lift-off/skid
-        self._lift_since = {}           # wheel -> time its lift-off began
-        self._heights = np.zeros(0)
+        self.detector = EventDetector()   # falls, lift-off, skids across batches
         self._last_reset = None         # the step a scheduled reset was done at
         self.pacer: Pacer | None = None   # while a paced run goes on
         self.data = RunData()           # the run's history between steps
@@ -282,8 +267,7 @@ class Engine:
             self.rider.reset()
         self._hold = None
         self._held_speed = None
-        self._conditions.clear()
-        self._lift_since.clear()
+        self.detector.clear()
         self._emit(Event(self.t, "reset", "back to the initial condition"))
 
     # --- controls
@@ -414,7 +398,9 @@ class Engine:
                 if self.rider.finished:
                     self.finished = True
             rows = np.arange((-phase) % every, done, every)
-            events, keep, stop, rows = self._detect(states, outs, done, u, rows)
+            events, keep, stop, rows = self.detector.detect(
+                self.model, self.cfg["events"], self.t, self.steps, self.dt, states, outs,
+                done, u, rows, self.finished)
             for e in events:           # first, so a batch's rows see them
                 self._emit(e)
                 found.append(e)
@@ -445,135 +431,6 @@ class Engine:
             else:
                 # the state the last step left: the run goes on from it
                 self._state = State(states[keep].copy(), self.t)
-        return found
-
-    def _detect(self, states, outs, done, u, rows):
-        """Events in a simulated batch: (events, steps to keep, stop, the
-        steps with outputs to publish). rows: the steps whose outputs were
-        computed; lift-off and skid are checked on them, falls on every
-        step (a fall's step gets its outputs computed here).
-
-        A fall is a lean beyond events.fall_lean, a body part below the
-        ground, or a wheel pulled off the ground (normal force < 0: the
-        model's contact is two-sided, so it would hold the wheel down) for
-        longer than events.lift_off_time."""
-        ev_cfg = self.cfg["events"]
-        n_ok = done
-        events = []
-        stop = None
-        keep = n_ok
-        times = self.dt * (self.steps + np.arange(n_ok))
-        lean = states[:n_ok, core.LEAN]
-        if len(self._heights) < n_ok:
-            self._heights = np.zeros(n_ok)
-        heights = self._heights[:n_ok]
-        core.lowest_heights(states[:n_ok], self.model.par, heights)
-        fallen = (np.abs(lean) > ev_cfg["fall_lean"]) | (heights < 0.0)
-        fall = None           # (step, why, values)
-        if fallen.any():
-            k = int(np.argmax(fallen))
-            why = (f"lean {math.degrees(lean[k]):.1f} degrees passed "
-                   f"{math.degrees(ev_cfg['fall_lean']):.0f}"
-                   if abs(lean[k]) > ev_cfg["fall_lean"] else
-                   f"a part of the bicycle or rider is {-heights[k]:.3f} m "
-                   "below the ground")
-            fall = (k, why, {"lean": float(lean[k]),
-                             "lowest_height": float(heights[k])})
-        o_all = outs[rows]
-        t_rows = times[rows]
-        for wheel, n_idx in (("rear", core.OUT_REAR_NORMAL),
-                             ("front", core.OUT_FRONT_NORMAL)):
-            j = self._lifted_too_long(wheel, o_all[:, n_idx] < 0.0, t_rows,
-                                      ev_cfg["lift_off_time"])
-            if j is not None and (fall is None or rows[j] < fall[0]):
-                k = int(rows[j])
-                # braking lifts the rear wheel (over the bars), driving the
-                # front one (a wheelie); otherwise a wheel leaves the ground
-                # as the bicycle falls over
-                hard = self._hard_torque()
-                if wheel == "rear" and u[k, core.IN_BRAKE_FRONT] > hard \
-                        and abs(lean[k]) < SIDEWAYS_LEAN:
-                    what = "over the bars"
-                elif wheel == "front" and o_all[j, core.OUT_DRIVE_TORQUE] > hard \
-                        and abs(lean[k]) < SIDEWAYS_LEAN:
-                    what = "a wheelie"
-                elif abs(lean[k]) >= SIDEWAYS_LEAN:
-                    what = f"fell over (lean {math.degrees(lean[k]):.0f} degrees)"
-                else:
-                    what = f"lost a wheel (lean {math.degrees(lean[k]):.0f} degrees)"
-                fall = (k, f"{what}: the {wheel} wheel stayed off the ground for "
-                           f"{1e3 * ev_cfg['lift_off_time']:.0f} ms (normal force "
-                           f"{o_all[j, n_idx]:.0f} N)",
-                        {"wheel": wheel, "lean": float(lean[k]),
-                         "normal": float(o_all[j, n_idx])})
-        if fall is not None:
-            k, why, values = fall
-            events.append(Event(times[k], "fall", why, values))
-            keep = k + 1
-            stop = "fall"
-            if not np.any(rows == k):       # the fall's step gets a log row
-                outs[k] = self.model.outputs_at(states[k], u[k])
-                rows = np.union1d(rows[rows < k], [k]).astype(np.int64)
-        rows = rows[rows < keep]
-        o = outs[rows]
-        mu = ev_cfg["friction"]
-        for wheel, n_idx, l_idx in (
-                ("rear", core.OUT_REAR_NORMAL, core.OUT_REAR_LATERAL),
-                ("front", core.OUT_FRONT_NORMAL, core.OUT_FRONT_LATERAL)):
-            normal, lateral = o[:, n_idx], o[:, l_idx]
-            lift = normal < 0.0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(normal > 0, np.abs(lateral) / normal, np.inf)
-            skid = ~lift & (ratio > mu)
-            for kind, mask, text in (
-                    ("lift_off", lift, "normal force {n:.1f} N < 0: the "
-                     "{w} wheel would lift off"),
-                    ("skid", skid, "lateral/normal force {r:.2f} > {mu}: the "
-                     "{w} wheel would skid")):
-                key = (kind, wheel)
-                prev = self._conditions.get(key, False)
-                starts = np.flatnonzero(mask & ~np.concatenate(([prev], mask[:-1])))
-                for j in starts:
-                    events.append(Event(
-                        self.t + rows[j] * self.dt, kind,
-                        text.format(n=normal[j], r=ratio[j], mu=mu, w=wheel),
-                        {"wheel": wheel, "normal": float(normal[j]),
-                         "lateral": float(lateral[j])}))
-                if len(mask):
-                    self._conditions[key] = bool(mask[-1])
-        if done < len(u) and stop is None and not self.finished:
-            status = int(outs[done, core.OUT_STATUS])
-            events.append(Event(self.t + done * self.dt, "solve_failed",
-                                STATUS_TEXT.get(status, f"status {status}"),
-                                {"status": status}))
-            stop = "solve_failed"
-        events.sort(key=lambda e: (e.time, e.kind == "fall"))
-        return events, keep, stop, rows
-
-    def _hard_torque(self) -> float:
-        """A brake or drive torque that can lift a wheel: one decelerating
-        (accelerating) the bicycle at a tenth of g or more (N m)."""
-        b = self.model.params.bicycle
-        return 0.1 * (b.mR + b.mB + b.mH + b.mF) * b.g * b.rR
-
-    def _lifted_too_long(self, wheel, lifted, times, limit):
-        """The first step at which the wheel has been off the ground (for
-        this batch and those before it) for at least ``limit`` s, or None;
-        remembers a lift still going on at the batch's end."""
-        since = self._lift_since.get(wheel)
-        found = None
-        run_start = since if (len(lifted) and lifted[0]) else None
-        for k in range(len(lifted)):
-            if not lifted[k]:
-                run_start = None
-                continue
-            if run_start is None:
-                run_start = times[k]
-            if times[k] - run_start >= limit - 1e-9:
-                found = k
-                break
-        if found is None:
-            self._lift_since[wheel] = run_start if len(lifted) and lifted[-1] else None
         return found
 
     def _emit(self, event):

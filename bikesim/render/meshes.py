@@ -321,3 +321,16 @@ def course_meshes(course) -> np.ndarray:
         rows.append(box(_ground(b.x, b.y, b.height + 0.3), [b.width / 2 + 0.3, 0.3,
                                                             b.depth / 2 + 0.3], ROOF))
     return np.vstack(rows).astype(np.float32)
+
+
+def fix_winding(rows: np.ndarray) -> np.ndarray:
+    """Order each triangle counter-clockwise seen from where its normals
+    point, so that back-face culling keeps the outside."""
+    if len(rows) == 0:
+        return rows
+    t = rows.reshape(-1, 3, rows.shape[1]).copy()
+    p = t[:, :, :3]
+    geo = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    flip = np.einsum("ij,ij->i", geo, t[:, :, 3:6].sum(axis=1)) < 0
+    t[flip, 1], t[flip, 2] = t[flip, 2].copy(), t[flip, 1].copy()
+    return t.reshape(-1, rows.shape[1])

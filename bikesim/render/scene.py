@@ -12,6 +12,8 @@ import numpy as np
 
 from bikesim.errors import SetupError
 from bikesim.render import kinematics, meshes
+from bikesim.render.backdrop import ground_texture, sky_grid  # noqa: F401  (re-exported)
+from bikesim.render.meshes import fix_winding  # noqa: F401  (re-exported)
 from bikesim.resources import asset
 
 SHADERS = asset("shaders")
@@ -69,46 +71,6 @@ def _mat(a) -> bytes:
     return np.ascontiguousarray(np.asarray(a, dtype=np.float32).T).tobytes()
 
 
-def fix_winding(rows: np.ndarray) -> np.ndarray:
-    """Order each triangle counter-clockwise seen from where its normals
-    point, so that back-face culling keeps the outside."""
-    if len(rows) == 0:
-        return rows
-    t = rows.reshape(-1, 3, rows.shape[1]).copy()
-    p = t[:, :, :3]
-    geo = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    flip = np.einsum("ij,ij->i", geo, t[:, :, 3:6].sum(axis=1)) < 0
-    t[flip, 1], t[flip, 2] = t[flip, 2].copy(), t[flip, 1].copy()
-    return t.reshape(-1, rows.shape[1])
-
-
-def ground_texture(size=320, tiles=2):
-    """Checker of 5 m squares with 1 m grid lines (sRGB bytes): one texture
-    is 10 m, so the size is a multiple of ten pixels (256 put the lines
-    0.977 m apart and doubled one every 10 m)."""
-    i = np.arange(size)
-    cell = size // tiles
-    checker = ((i[:, None] // cell + i[None, :] // cell) % 2).astype(float)
-    base = np.where(checker[..., None] > 0, (0.47, 0.58, 0.38), (0.42, 0.53, 0.34))
-    line = size // (tiles * 5)
-    grid = ((i % line) < 1)[:, None] | ((i % line) < 1)[None, :]
-    img = np.where(grid[..., None], (0.58, 0.66, 0.50), base)
-    return (np.clip(img, 0, 1) * 255).astype(np.uint8)
-
-
-def sky_grid(columns=24, rows=32):
-    """Triangles covering the screen (NDC), fine enough that the sky's
-    gradient, computed at the vertices, looks smooth at any camera roll."""
-    xs, ys = np.linspace(-1, 1, columns + 1), np.linspace(-1, 1, rows + 1)
-    tris = []
-    for i in range(columns):
-        for j in range(rows):
-            a, b = (xs[i], ys[j]), (xs[i + 1], ys[j])
-            c, d = (xs[i + 1], ys[j + 1]), (xs[i], ys[j + 1])
-            tris += [a, b, c, a, c, d]
-    return np.array(tris, "f4")
-
-
 class Renderer:
     """Draws states of one bicycle into a framebuffer of a given size."""
 
@@ -133,6 +95,18 @@ class Renderer:
         self.sky_prog = load_program(ctx, "sky")
         self.flat_prog = load_program(ctx, "flat")
         self.hud_prog = load_program(ctx, "hud")
+        self._make_bicycle(params)
+        self.markers = [np.asarray(m, float) for m in markers]
+        self._make_backdrop()
+        self._hud_textures = {}
+        self.course, self.world_vao, self.world_prog = None, None, None
+        self.size = None
+        self.resize(size)
+
+    def _make_bicycle(self, params):
+        """The bicycle's meshes, and the buffers the limbs and arrows are
+        placed into every frame."""
+        ctx = self.ctx
         self.bodies = {}
         for name, rows in meshes.bicycle_meshes(params).items():
             rows = fix_winding(rows)
@@ -166,7 +140,10 @@ class Renderer:
         self.cone_vao = ctx.vertex_array(self.prog, [(ctx.buffer(cone_rows.tobytes()),
                                                       "3f 3f 3f", "in_pos",
                                                       "in_normal", "in_colour")])
-        self.markers = [np.asarray(m, float) for m in markers]
+
+    def _make_backdrop(self):
+        """Ground, sky, shadow, tyre tracks and the HUD's quad."""
+        ctx, moderngl = self.ctx, self.mgl
         # ground: a 600 m square that follows the bicycle in 10 m steps
         half = 300.0
         quad = np.array([[-half, 0, -half], [half, 0, -half], [half, 0, half],
@@ -194,10 +171,6 @@ class Renderer:
         self.hud_vbo = ctx.buffer(reserve=6 * 4 * 4)
         self.hud_vao = ctx.vertex_array(self.hud_prog, [(self.hud_vbo, "2f 2f",
                                                          "in_pos", "in_uv")])
-        self._hud_textures = {}
-        self.course, self.world_vao, self.world_prog = None, None, None
-        self.size = None
-        self.resize(size)
 
     def set_course(self, course):
         """Draw a course (bikesim.world.course.Course), or none: its road,
