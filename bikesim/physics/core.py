@@ -256,7 +256,7 @@ def outputs(y, u, par, out, work):
     return full_rhs(y, u, par, work.dy_outputs, out, True, work)
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _make_consistent(y, u, par, out, work):
     """The contact constraints solved at a step's start, where needed: a
     state set from outside, or an imposed steer angle that moved the front
@@ -272,7 +272,7 @@ def _make_consistent(y, u, par, out, work):
     return STATUS_OK
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _ab4_admit(u, dt, work):
     """The AB4 history extrapolates derivatives: it holds only while the
     step and every input are as they were (a jump in a torque would
@@ -288,7 +288,7 @@ def _ab4_admit(u, dt, work):
             last[j] = u[j]
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _ab4_predict(y, dt, work):
     """y_stage: the Adams-Bashforth step from the stage rate and the
     three past ones."""
@@ -299,7 +299,7 @@ def _ab4_predict(y, dt, work):
                             + 37.0 * past[i, 1] - 9.0 * past[i, 2])
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _ab4_remember(work):
     """The step's rate becomes the newest of the three past ones."""
     k, past = work.stages, work.ab4_rates
@@ -310,7 +310,7 @@ def _ab4_remember(work):
     work.history[H_AB4_ENTRIES] = min(work.history[H_AB4_ENTRIES] + 1.0, 3.0)
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _rk4_rest(y, u, par, dt, work):
     """RK4's stages 2 to 4 (the first is in stages[:, 0]) and their
     combination into y_stage; the stages' trig rotated from the start's."""
@@ -339,7 +339,7 @@ def _rk4_rest(y, u, par, dt, work):
     return STATUS_OK
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _finish(y, par, work):
     """The step's end: the trig of the new state (rotated from the step's
     start, a fraction of the sines and cosines; fresh every TRIG_REFRESH

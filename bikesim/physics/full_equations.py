@@ -52,7 +52,7 @@ def _accelerations(u, par, M4, F4, acc, fidx, sol, A):
     return STATUS_OK
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _partition(y, par, work):
     """B and w (w = B w_i) at y, with the front block's LU in work.Df.
     The rear rows are explicit (u2 = 0, u1 = rR (rear_wheel' - pitch')),
@@ -97,7 +97,7 @@ def _partition(y, par, work):
     return True
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _reduce(par, work):
     """ca (the dependent accelerations' part that does not depend on
     w_i') and the reduced system M4 a = F4 + tau, with r = F - M ca.
@@ -198,7 +198,7 @@ def full_rhs(y, u, par, dy, out, want_out, work):
     return STATUS_OK
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def _contact_forces(par, work, out):
     """The multipliers, from work.wd (the full accelerations), as the
     contact forces of out (N)."""

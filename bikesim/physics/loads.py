@@ -17,7 +17,7 @@ from bikesim.physics.layout import (HOT, IN_BRAKE_FRONT, IN_BRAKE_REAR,
 from bikesim._data.generated_eom.whipple import BRAKE_SLIP_RATE
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def configuration(y, q):
     """q (5): the coordinates the generated geometry takes (lean, pitch,
     steer, xi, upper lean, rad) from a state vector y."""
@@ -50,7 +50,7 @@ def saturate(x):
     return x
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def assemble_loads(y, u, par, loads):
     """loads (N_LOADS, layout LOAD_*) at state y under inputs u: the steer
     torque with the steer stop's, the handlebar and roll torques, the
@@ -70,7 +70,7 @@ def assemble_loads(y, u, par, loads):
     loads[LOAD_FRONT_BRAKE] = u[IN_BRAKE_FRONT]
 
 
-@njit(inline="always", **HOT)
+@njit(**HOT)
 def eom_loads(loads, front_wheel_rate, torques):
     """torques: loads as the generated eom() and vertical_row() take them,
     the front brake's magnitude turned into its torque on the front wheel
