@@ -46,11 +46,12 @@ def cmd_eig(args) -> int:
     from bikesim.teach import analysis
     try:
         speeds = analysis.parse_speeds(args.speeds)
+        grade = None if args.grade is None else analysis.parse_grade(args.grade)
     except ValueError as e:      # the option's own text (not a reader's error)
         raise UserError(str(e)) from None
     _check_outputs(args, csv="table", plot="plot")
     _, model, _ = setup(Settings.of(args))
-    print(_report(analysis.eig_report, model, speeds, args.csv, args.plot))
+    print(_report(analysis.eig_report, model, speeds, args.csv, args.plot, grade))
     return 0
 
 
@@ -245,6 +246,10 @@ def register(sub, common) -> None:
                        "labelled weave, capsize, castor; the weave bifurcation, "
                        "weave and capsize speeds.")
     e.add_argument("--speeds", default="0:10:0.5", help="START:STOP:STEP, m/s")
+    e.add_argument("--grade", metavar="PERCENT",
+                   help="linearise about straight running on an incline of this "
+                   "grade instead (percent, -100 to 100; negative: downhill), the "
+                   "speed held; adds the heading mode")
     e.add_argument("--csv", help="write the table as CSV (.csv)")
     e.add_argument("--plot", help="write a plot (.png, .pdf or .svg; needs matplotlib)")
     e.set_defaults(func=cmd_eig)

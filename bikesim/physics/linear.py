@@ -123,6 +123,11 @@ class LinearBicycle:
         ev = np.linalg.eigvals(self.A(v))
         return np.array(sorted(ev, key=lambda z: (round(z.real, 12), z.imag)))
 
+    def _roots(self, v: float) -> np.ndarray:
+        """The four lean/steer eigenvalues the modes are labelled from
+        (a linearisation with more states picks its four)."""
+        return np.linalg.eigvals(self.A(v))
+
     def modes(self, v: float) -> dict:
         """Label the eigenvalues: weave (the complex pair oscillating
         fastest, or the two positive real roots it comes from below the
@@ -130,7 +135,7 @@ class LinearBicycle:
         more negative; on some bicycles, the two-mass skate for one, these
         two merge into a slow oscillation: then both take its real part and
         pair_im is its frequency)."""
-        ev = np.linalg.eigvals(self.A(v))
+        ev = self._roots(v)
         tol = 1e-9 * max(1.0, float(np.abs(ev).max()))
         pairs = sorted({(round(z.real, 12), abs(z.imag)) for z in ev if abs(z.imag) > tol},
                        key=lambda p: -p[1])
@@ -149,7 +154,7 @@ class LinearBicycle:
         is positive while they are real and negative once they are a complex
         pair."""
         def gap(v):
-            ev = sorted(np.linalg.eigvals(self.A(v)), key=lambda z: z.real)
+            ev = sorted(self._roots(v), key=lambda z: z.real)
             d = ev[-1] - ev[-2]
             return (d * d).real
         return _scan_root(gap, lo, hi)

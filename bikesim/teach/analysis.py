@@ -36,6 +36,18 @@ def parse_speeds(text: str) -> np.ndarray:
     return start + step * np.arange(n)
 
 
+def parse_grade(text: str) -> float:
+    """--grade: a grade in percent (rise per 100 of run, a trailing '%'
+    allowed; negative downhill) within +-MAX_GRADE."""
+    from bikesim.physics.linear_grade import MAX_GRADE
+    v = number(text[:-1] if text.strip().endswith("%") else text)
+    if v is None or abs(v) > MAX_GRADE:
+        raise ValueError(f"--grade {text!r}: expected a grade in percent from "
+                         f"-{MAX_GRADE:g} to {MAX_GRADE:g} (rise per 100 m of road, "
+                         "negative downhill), e.g. 6 or -3")
+    return v
+
+
 def linear_of(model) -> LinearBicycle:
     """The model's own linearisation (numerical, from the nonlinear model)."""
     return LinearBicycle(*canonical_matrices(model), g=model.params.bicycle.g)
@@ -52,27 +64,46 @@ def critical_speeds(lin: LinearBicycle) -> dict:
     return out
 
 
-def eig_report(model, speeds, csv_path=None, plot_path=None) -> str:
-    lin = linear_of(model)
-    table = lin.sweep(speeds)
+def eig_report(model, speeds, csv_path=None, plot_path=None, grade=None) -> str:
+    """The eig command's text; on a grade (percent, linear_grade) the table
+    gains the heading mode's root."""
+    if grade is None:
+        lin = linear_of(model)
+        table = lin.sweep(speeds)
+        lines = ["eigenvalues of the linearised model (1/s), modes labelled:"]
+    else:
+        from bikesim.physics.linear_grade import GradeBicycle, slope_angle
+        lin = GradeBicycle.from_model(model, grade)
+        heading = np.array([lin.heading_root(v).real for v in speeds])
+        table = np.column_stack([lin.sweep(speeds), heading])
+        lines = [f"eigenvalues (1/s) of the model linearised about straight running "
+                 f"{'up' if grade >= 0 else 'down'} a {abs(grade):g} % grade "
+                 f"({math.degrees(slope_angle(abs(grade))):.3f} degrees) at each speed, "
+                 "held by the drive, modes labelled:"]
     crit = critical_speeds(lin)
-    lines = ["eigenvalues of the linearised model (1/s), modes labelled:",
-             f"{'v m/s':>8} {'weave re':>12} {'weave im':>12} {'capsize':>12} "
-             f"{'castor':>12}"]
+    lines.append(f"{'v m/s':>8} {'weave re':>12} {'weave im':>12} {'capsize':>12} "
+                 f"{'castor':>12}" + ("" if grade is None else f" {'heading':>12}"))
     merged = False
-    for v, wr, wi, cap, cas, r1, r2, pim in table:
+    for row in table:
+        v, wr, wi, cap, cas, r1, r2, pim = row[:8]
         if np.isnan(wr):
             weave = f"{r1:12.6f} {r2:12.6f}"
         else:
             weave = f"{wr:12.6f} {wi:12.6f}"
         if np.isnan(pim):
-            lines.append(f"{v:8.3f} {weave} {cap:12.6f} {cas:12.6f}")
+            text = f"{v:8.3f} {weave} {cap:12.6f} {cas:12.6f}"
         else:
             merged = True
-            lines.append(f"{v:8.3f} {weave} {cap:12.6f} +-{pim:10.6f}i  (capsize-castor pair)")
+            text = f"{v:8.3f} {weave} {cap:12.6f} +-{pim:10.6f}i  (capsize-castor pair)"
+        lines.append(text if grade is None else f"{text} {row[8]:12.6f}")
     if merged:
         lines.append("(capsize and castor merge into a slow oscillation at some speeds)")
     lines.append("(below the weave bifurcation the weave columns hold its two real roots)")
+    if grade is not None:
+        lines.append("(heading: turned off the fall line the bicycle runs straight at the "
+                     "lean that keeps gravity in its plane, so the mode is neutral, zero "
+                     "up to the differences' error; the other modes are those of the lean "
+                     "and steer about that lean)")
     fmt = lambda x: "none in range" if x is None else f"{x:.10f} m/s"  # noqa: E731
     lines += ["", f"weave bifurcation speed (real roots merge): {fmt(crit['weave_bifurcation'])}",
               f"weave speed (weave becomes stable):         {fmt(crit['weave'])}",
@@ -83,7 +114,7 @@ def eig_report(model, speeds, csv_path=None, plot_path=None) -> str:
     if csv_path:
         files.check_write(csv_path, "output")   # never over an input
         with open(csv_path, "w") as f:
-            f.write(CSV_HEADER + "\n")
+            f.write(CSV_HEADER + ("" if grade is None else ",heading") + "\n")
             for row in table:
                 f.write(",".join("" if np.isnan(x) else repr(float(x)) for x in row) + "\n")
         lines.append(f"table: {csv_path}")
@@ -95,7 +126,8 @@ def eig_report(model, speeds, csv_path=None, plot_path=None) -> str:
 
 def stable_band(lin, speeds):
     """[(first, last)] runs of swept speeds where all eigenvalues decay."""
-    ok = [max(np.linalg.eigvals(lin.A(v)).real) < 0 for v in speeds]
+    # (the lean and steer roots: on a grade the neutral heading mode is left out)
+    ok = [max(lin._roots(v).real) < 0 for v in speeds]
     runs, start = [], None
     for v, good in zip(list(speeds) + [None], ok + [False]):
         if good and start is None:
