@@ -133,3 +133,20 @@ def test_the_world_pose_round_trips_and_its_rates_are_the_poses_rates(bike):
     for name in ("yaw", "lean", "pitch", "xi_rear"):
         rate = (after[name] - before[name]) / (2 * dt)
         assert rate == pytest.approx(now[name + "_rate"], abs=1e-6), name
+
+
+@pytest.mark.parametrize("mode", ["imposed", "free"])
+def test_leaning_to_hold_gravity_in_its_plane_it_runs_straight_across_the_slope(bike, mode):
+    # the sideways pull of the slope, nonlinearly: heading 1 rad off the fall
+    # line of a 30 % slope, leaned so that gravity lies in the bicycle's
+    # plane (tan(lean) = -tan(a) sin(yaw)), steer zero, it neither leans nor
+    # steers nor turns (on flat ground this lean would fall over)
+    angle, yaw = math.atan(0.3), 1.0
+    lean = math.atan(-math.tan(angle) * math.sin(yaw))
+    y = bike.state(speed=5.0, yaw=yaw, lean=lean).vector
+    u = Inputs(speed=5.0, speed_mode=mode).as_array()
+    dy = TiltedModel(bike, angle).derivative(y, u)
+    assert abs(dy[core.LEAN_RATE]) < 1e-12 and abs(dy[core.STEER_RATE]) < 1e-12
+    assert abs(dy[core.YAW]) < 1e-14 and abs(dy[core.PITCH]) < 1e-14
+    fallen = TiltedModel(bike, 0.0).derivative(y, u)
+    assert abs(fallen[core.LEAN_RATE]) > 1.0
