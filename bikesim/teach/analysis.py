@@ -109,7 +109,9 @@ def eig_report(model, speeds, csv_path=None, plot_path=None, grade=None) -> str:
               f"weave speed (weave becomes stable):         {fmt(crit['weave'])}",
               f"capsize speed (capsize becomes unstable):   {fmt(crit['capsize'])}"]
     stable = stable_band(lin, speeds)
-    lines.append("self-stable (every eigenvalue decays) on the speeds swept: " +
+    which = ("every eigenvalue decays" if grade is None else
+             "every lean and steer eigenvalue decays; the heading is neutral")
+    lines.append(f"self-stable ({which}) on the speeds swept: " +
                  (", ".join(f"{a:g} to {b:g} m/s" for a, b in stable) or "none"))
     if csv_path:
         files.check_write(csv_path, "output")   # never over an input
