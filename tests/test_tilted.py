@@ -150,3 +150,24 @@ def test_leaning_to_hold_gravity_in_its_plane_it_runs_straight_across_the_slope(
     assert abs(dy[core.YAW]) < 1e-14 and abs(dy[core.PITCH]) < 1e-14
     fallen = TiltedModel(bike, 0.0).derivative(y, u)
     assert abs(fallen[core.LEAN_RATE]) > 1.0
+
+
+def test_the_world_derivative_is_the_rate_of_the_world_pose(bike):
+    # what a terrain model's state derivative on the incline is compared
+    # with: every coordinate's and rate's time derivative seen from W,
+    # against central differences along a tilted RK4 run
+    angle, bearing, dt = 0.2, -1.1, 1e-3
+    model = TiltedModel(bike, angle)
+    y = bike.state(speed=4.5, yaw=2.0, lean=-0.15, steer=0.1, lean_rate=-0.4,
+                   steer_rate=0.3, upper_lean=0.05, upper_lean_rate=0.2).vector
+    u = Inputs(steer_torque=0.3, drive_torque=2.0, brake_front=1.0).as_array()
+    states, _, done = model.simulate(y, np.tile(u, (700, 1)), dt)
+    assert done == 700
+    poses = [model.to_world(s, bearing) for s in states[-5:]]
+    got = model.world_derivative(states[-3], u, bearing)
+    for name, rate in got.items():
+        # the five-point stencil: O(dt^4)
+        f = [p[name] for p in poses]
+        fd = (f[0] - 8 * f[1] + 8 * f[3] - f[4]) / (12 * dt)
+        assert rate == pytest.approx(fd, rel=1e-8, abs=1e-9), name
+    assert abs(got["lean_rate"]) > 0.1 and abs(got["yaw_rate"]) > 0.01

@@ -59,6 +59,30 @@ def _rate_matrix(yaw, lean):
     return np.array([[0.0, cz, -sz * cx], [0.0, sz, cz * cx], [1.0, 0.0, sx]])
 
 
+def _rate_matrix_rate(yaw, lean, yaw_rate, lean_rate):
+    """d/dt of _rate_matrix(yaw, lean)."""
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cx, sx = math.cos(lean), math.sin(lean)
+    d_yaw = np.array([[0.0, -sz, -cz * cx], [0.0, cz, -sz * cx], [0.0, 0.0, 0.0]])
+    d_lean = np.array([[0.0, 0.0, sz * sx], [0.0, 0.0, -cz * sx], [0.0, 0.0, cx]])
+    return d_yaw * yaw_rate + d_lean * lean_rate
+
+
+def _world_euler(S, angles, rates, accels):
+    """Z-X-Y angles, rates and accelerations relative to W of a rotation
+    S Rz Rx Ry(angles) whose angles relative to S move at rates, accels."""
+    E = _rate_matrix(angles[0], angles[1])
+    omega = S @ (E @ rates)
+    omega_dot = S @ (E @ accels + _rate_matrix_rate(angles[0], angles[1], rates[0],
+                                                     rates[1]) @ rates)
+    world = zxy_angles(S @ zxy_rotation(*angles))
+    Ew = _rate_matrix(world[0], world[1])
+    world_rates = np.linalg.solve(Ew, omega)
+    world_accels = np.linalg.solve(Ew, omega_dot - _rate_matrix_rate(
+        world[0], world[1], world_rates[0], world_rates[1]) @ world_rates)
+    return world, world_rates, world_accels
+
+
 class TiltedModel:
     """The flat model under gravity tilted by a constant slope, in the
     slope frame: ``bikesim.physics.tilted`` with a Model's parameters.
@@ -162,6 +186,34 @@ class TiltedModel:
                      "steer_rate", "rear_wheel_rate", "upper_lean_rate"):
             y[getattr(core, name.upper())] = pose[name]
         return self.consistent(y)
+
+    def world_derivative(self, vector, inputs, bearing: float = 0.0) -> dict:
+        """The time derivatives of to_world's coordinates and rates at the
+        state made consistent, under inputs (N_INPUT): for each key k of
+        to_world, out[k] = d(pose[k])/dt (so out["lean_rate"] is the
+        lean's second derivative relative to W, out["x"] the horizontal
+        velocity); z and the relative coordinates' accelerations too. What
+        a terrain model's state derivative on the incline should equal."""
+        y = self.consistent(vector)
+        u = np.ascontiguousarray(inputs, dtype=np.float64)
+        dy = self.derivative(y, u)
+        self.outputs(y, u)                  # the full accelerations, in work.wd
+        w, wd = self.work.w, self.work.wd
+        slots = [core.W_YAW, core.W_LEAN, core.W_PITCH]
+        S = slope_frame(self.slope_angle, bearing)
+        _, rates, accels = _world_euler(
+            S, (y[core.YAW], y[core.LEAN], y[core.PITCH]), w[slots], wd[slots])
+        v = S @ np.array([dy[core.X], dy[core.Y], 0.0])
+        out = dict(x=v[0], y=v[1], z=v[2], yaw=rates[0], lean=rates[1], pitch=rates[2],
+                   xi_rear=rates[2] - w[core.W_PITCH], yaw_rate=accels[0],
+                   lean_rate=accels[1], pitch_rate=accels[2],
+                   xi_rear_rate=accels[2] - wd[core.W_PITCH])
+        for name in ("steer", "rear_wheel", "upper_lean", "steer_rate", "rear_wheel_rate",
+                     "upper_lean_rate"):
+            out[name] = dy[getattr(core, name.upper())]
+        out["front_wheel"], out["xi"] = w[core.W_FW], w[core.W_XI]
+        out["front_wheel_rate"], out["xi_rate"] = wd[core.W_FW], wd[core.W_XI]
+        return out
 
     def _speeds(self, y):
         """The 10 speeds w (SPEED_NAMES) at a consistent y."""
