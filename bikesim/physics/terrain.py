@@ -1,0 +1,326 @@
+"""The bicycle on a smooth surface (numba): the generated terrain equations
+(``generated_eom/terrain.py``, derived in ``derive_terrain``) with a
+numerical partitioning, Newton on the contact constraints, RK4 and a
+stepping loop, as ``core`` does for flat ground.
+
+State: today's 14 slots (layout.X ... UPPER_LEAN_RATE, the same meanings;
+X, Y are the rear contact's horizontal position) and XI_REAR (the rear
+contact's angle on the rim) at index 14: N_TERRAIN_STATE = 15. Inputs and
+outputs are the flat layout's (N_INPUT, OUT_*), with these readings on a
+surface: the contact forces' normal components are along the surface
+normal (upward positive; negative = the wheel would lift off: the model is
+bilateral), the longitudinal and lateral ones in the tangent plane;
+OUT_POTENTIAL is at the terrain's height (zero with every mass centre at
+the datum), OUT_RESIDUAL_HEIGHT the front contact's height residual and
+OUT_RESIDUAL_LOWEST the larger (in magnitude) of the two tangency
+residuals (m); OUT_SPEED, OUT_LATERAL_SPEED are the rear contact's
+horizontal velocity in the heading frame (u1, u2).
+
+DAE: M w' = F - D^T lambda, D w = 0 (7 rows on 11 speeds): dependent
+speeds [u1, u2, yaw', pitch', front_wheel', xi', xi_rear'], independent
+[lean', steer', rear_wheel', upper_lean'] (as the flat core): w = B w_i,
+w' = B w_i' + ca from a 7x7 LU of D's dependent columns, then the reduced
+system (B^T M B) w_i' = B^T (F - M ca) + tau solved with the imposed modes
+as ``full_equations._accelerations`` does.
+"""
+
+import numpy as np
+from numba import njit
+
+from bikesim.physics.core import apply_rheonomic
+from bikesim.physics.full_equations import _accelerations
+from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
+                                    NEWTON_MAX_ITER, NEWTON_TOL, SETTLED_STEP,
+                                    STATUS_NEWTON_FAILED, STATUS_NOT_FINITE, STATUS_OK,
+                                    STATUS_SINGULAR, LEAN, LEAN_RATE, PITCH, REAR_WHEEL,
+                                    REAR_WHEEL_RATE, STEER, STEER_RATE, FRONT_WHEEL, UPPER_LEAN,
+                                    UPPER_LEAN_RATE, X, XI, Y, YAW)
+from bikesim.physics.linalg import lu_factor, lu_solve, solve_small
+from bikesim.physics.loads import assemble_loads, eom_loads
+from bikesim.physics.surface import height_jet
+from bikesim._data.generated_eom.terrain import constraint_jacobian, contact, eom, front_contact
+from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_ANGLES, T_DEPENDENT, T_FW,
+                                T_INDEPENDENT, T_LEAN, T_PITCH, T_RW, T_STEER,
+                                T_U1, T_U2, T_UL, T_XI, T_XI_REAR, T_YAW,
+                                TH_CONTINUES, TH_NEWTON_UPDATES, XI_REAR)
+from bikesim.physics.terrain_outputs import terrain_outputs
+
+# Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
+# file keys on its source only, so it must change when the generated code does.
+GENERATED_FINGERPRINT = "3dca2f52afa259e1"
+
+@njit(**HOT)
+def fill_terrain_trig(y, trig):
+    """trig (12): sin then cos of lean, pitch, steer, xi, upper lean, xi_rear."""
+    for i in range(6):
+        a = y[T_ANGLES[i]]
+        trig[i] = np.sin(a)
+        trig[6 + i] = np.cos(a)
+
+
+@njit(inline="always", **HOT)
+def _t2(jn, p0, p1, q0, q1):
+    return (p0 * (q0 * jn[3] + q1 * jn[4]) + p1 * (q0 * jn[4] + q1 * jn[5]))
+
+
+@njit(**HOT)
+def _t3(jn, p0, p1, q0, q1, r0, r1):
+    """The third-derivative tensor (jn[6:10]) on three vectors."""
+    p, q, r = (p0, p1), (q0, q1), (r0, r1)
+    s = 0.0
+    for i in range(2):
+        for j in range(2):
+            for k in range(2):
+                s += p[i] * q[j] * r[k] * jn[6 + i + j + k]
+    return s
+
+
+@njit(**HOT)
+def rotate_jet(jn, c, s, ja):
+    """ja: the jet jn (derivatives along N's x, y) taken along the heading
+    frame's axes (c, s) and (-s, c) instead (c, s: cos and sin of the yaw)."""
+    ja[0] = jn[0]
+    ja[1] = c * jn[1] + s * jn[2]
+    ja[2] = -s * jn[1] + c * jn[2]
+    ja[3] = _t2(jn, c, s, c, s)
+    ja[4] = _t2(jn, c, s, -s, c)
+    ja[5] = _t2(jn, -s, c, -s, c)
+    ja[6] = _t3(jn, c, s, c, s, c, s)
+    ja[7] = _t3(jn, c, s, c, s, -s, c)
+    ja[8] = _t3(jn, c, s, -s, c, -s, c)
+    ja[9] = _t3(jn, -s, c, -s, c, -s, c)
+
+
+@njit(**HOT)
+def fill_jets(y, par, surface, work):
+    """work.jc, work.jp: the surface's jets (heading-frame axes) at the
+    rear contact (y[X], y[Y]) and at the front contact of the configuration
+    (work.trig filled), which work.pc holds (front_contact())."""
+    c, s = np.cos(y[YAW]), np.sin(y[YAW])
+    height_jet(surface, y[X], y[Y], work.jn)
+    rotate_jet(work.jn, c, s, work.jc)
+    pc = work.pc
+    front_contact(work.trig, par, pc)
+    height_jet(surface, y[X] + c * pc[0] - s * pc[1], y[Y] + s * pc[0] + c * pc[1], work.jn)
+    rotate_jet(work.jn, c, s, work.jp)
+
+
+@njit(**HOT)
+def terrain_newton(y, par, surface, work, max_iter, drift_check):
+    """Newton on the three holonomic constraints: pitch, xi and xi_rear
+    from the rest of y (changed in place), the front contact's jets
+    evaluated afresh at each iterate. As core.newton: a state within
+    NEWTON_TOL is left as it is unless drift_check (the end of a step: at
+    least one update, and a first update above DRIFT_LIMIT means the step
+    crossed a singular configuration). Returns the updates or -1."""
+    con, A, d = work.con, work.Jn, work.res
+    updates = 0
+    for it in range(max_iter + 2):
+        fill_terrain_trig(y, work.trig)
+        fill_jets(y, par, surface, work)
+        contact(work.trig, work.jc, work.jp, par, con)
+        big = max(abs(con[0]), abs(con[1]), abs(con[2]))
+        if not np.isfinite(big):
+            return -1
+        done = big <= NEWTON_TOL
+        if done and updates == 0 and not drift_check:
+            return 0
+        if not done and it >= max_iter:
+            return -1
+        for i in range(3):
+            d[i] = -con[i]
+            for j in range(3):
+                A[i, j] = con[3 + 3 * i + j]
+        if not solve_small(A, d, 3):
+            return -1
+        step = max(abs(d[0]), abs(d[1]), abs(d[2]))
+        if drift_check and updates == 0 and step > DRIFT_LIMIT:
+            return -1
+        y[PITCH] += d[0]
+        y[XI] += d[1]
+        y[XI_REAR] += d[2]
+        updates += 1
+        if done or step < SETTLED_STEP:
+            return updates
+    return -1
+
+
+@njit(**HOT)
+def _partition(y, par, work):
+    """D at the configuration (trig and jets filled), the LU of its
+    dependent columns (work.Dd), B (w = B w_i) and w. False if singular."""
+    D, Dd, piv, B, w, b = work.D, work.Dd, work.piv, work.B, work.w, work.scratch
+    constraint_jacobian(work.trig, work.jc, work.jp, par, D)
+    for i in range(N_ROWS):
+        for j in range(N_ROWS):
+            Dd[i, j] = D[i, T_DEPENDENT[j]]
+    if not lu_factor(Dd, piv, N_ROWS):
+        return False
+    for j in range(4):
+        col = T_INDEPENDENT[j]
+        for i in range(N_ROWS):
+            b[i] = -D[i, col]
+        lu_solve(Dd, piv, b, N_ROWS)
+        for i in range(N_SPEEDS):
+            B[i, j] = 0.0
+        B[col, j] = 1.0
+        for i in range(N_ROWS):
+            B[T_DEPENDENT[i], j] = b[i]
+    wi0, wi1, wi2, wi3 = y[LEAN_RATE], y[STEER_RATE], y[REAR_WHEEL_RATE], y[UPPER_LEAN_RATE]
+    for i in range(N_SPEEDS):
+        w[i] = B[i, 0] * wi0 + B[i, 1] * wi1 + B[i, 2] * wi2 + B[i, 3] * wi3
+    return True
+
+
+@njit(**HOT)
+def _reduce(work):
+    """ca (w' = B w_i' + ca), r = F - M ca, and M4 = B^T M B, F4 = B^T r."""
+    M, F, B, ca, r, b = work.M, work.F, work.B, work.ca, work.r, work.scratch
+    for i in range(N_ROWS):
+        b[i] = -work.gamma[i]
+    lu_solve(work.Dd, work.piv, b, N_ROWS)
+    for i in range(N_SPEEDS):
+        ca[i] = 0.0
+    for i in range(N_ROWS):
+        ca[T_DEPENDENT[i]] = b[i]
+    for i in range(N_SPEEDS):
+        s = F[i]
+        for j in range(N_SPEEDS):
+            s -= M[i, j] * ca[j]
+        r[i] = s
+    MB = work.MB
+    for i in range(N_SPEEDS):
+        for c in range(4):
+            t = 0.0
+            for j in range(N_SPEEDS):
+                t += M[i, j] * B[j, c]
+            MB[i, c] = t
+    for a in range(4):
+        s = 0.0
+        for i in range(N_SPEEDS):
+            s += B[i, a] * r[i]
+        work.F4[a] = s
+        for c in range(a, 4):
+            s = 0.0
+            for i in range(N_SPEEDS):
+                s += B[i, a] * MB[i, c]
+            work.M4[a, c] = s
+            work.M4[c, a] = s
+
+
+@njit(**HOT)
+def terrain_rhs(y, u, par, surface, dy, work):
+    """Time derivative dy (N_TERRAIN_STATE) of the terrain state y under
+    inputs u (N_INPUT) on surface. Leaves the equations of y in work (for
+    terrain_outputs). Returns a status code."""
+    fill_terrain_trig(y, work.trig)
+    fill_jets(y, par, surface, work)
+    if not _partition(y, par, work):
+        return STATUS_SINGULAR
+    w = work.w
+    assemble_loads(y, u, par, work.loads)
+    eom_loads(work.loads, w[T_FW], work.eom_loads)
+    eom(work.trig, work.jc, work.jp, w, work.eom_loads, par, work.M, work.F, work.gamma)
+    _reduce(work)
+    acc = work.acc
+    status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
+    if status != STATUS_OK:
+        return status
+    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
+    dy[X] = cy * w[T_U1] - sy * w[T_U2]
+    dy[Y] = sy * w[T_U1] + cy * w[T_U2]
+    dy[YAW] = w[T_YAW]
+    dy[LEAN] = w[T_LEAN]
+    dy[PITCH] = w[T_PITCH]
+    dy[REAR_WHEEL] = w[T_RW]
+    dy[STEER] = w[T_STEER]
+    dy[FRONT_WHEEL] = w[T_FW]
+    dy[XI] = w[T_XI]
+    dy[XI_REAR] = w[T_XI_REAR]
+    dy[LEAN_RATE] = acc[0]
+    dy[STEER_RATE] = acc[1]
+    dy[REAR_WHEEL_RATE] = acc[2]
+    dy[UPPER_LEAN] = w[T_UL]
+    dy[UPPER_LEAN_RATE] = acc[3]
+    for i in range(dy.shape[0]):
+        if not np.isfinite(dy[i]):
+            return STATUS_NOT_FINITE
+    return STATUS_OK
+
+
+@njit(**HOT)
+def _rk4(y, u, par, surface, dt, work):
+    """RK4's stages 2 to 4 (the first in stages[:, 0]), combined into y_stage."""
+    k, yt = work.stages, work.y_stage
+    n = y.shape[0]
+    for s in range(1, 4):
+        h = dt if s == 3 else 0.5 * dt
+        for i in range(n):
+            yt[i] = y[i] + h * k[i, s - 1]
+        status = terrain_rhs(yt, u, par, surface, k[:, s], work)
+        if status != STATUS_OK:
+            return status
+    for i in range(n):
+        yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1] + 2.0 * k[i, 2] + k[i, 3])
+    return STATUS_OK
+
+
+@njit(**HOT)
+def terrain_step(y, u, par, surface, dt, out, work, want_out=True):
+    """One RK4 step of the terrain state y in place, as core.step: the
+    imposed coordinates take their values, the constraints are solved at
+    the start where the state is new (history[TH_CONTINUES] == 0) or an
+    imposed steer moved the front, and to round-off at the end (a large
+    first correction fails the step). With want_out, out (N_OUT) describes
+    the state at the step's start; out[OUT_STATUS] is set either way."""
+    history = work.history
+    out[OUT_STATUS] = STATUS_OK
+    apply_rheonomic(y, u, par)
+    if history[TH_CONTINUES] < 0.5 or u[IN_STEER_MODE] > 0.5:
+        it = terrain_newton(y, par, surface, work, NEWTON_MAX_ITER, False)
+        if it < 0:
+            out[OUT_STATUS] = STATUS_NEWTON_FAILED
+            return STATUS_NEWTON_FAILED
+        if it > 0 or history[TH_CONTINUES] < 0.5:
+            history[TH_NEWTON_UPDATES] = it
+    for i in range(y.shape[0]):
+        work.y_start[i] = y[i]
+    status = terrain_rhs(y, u, par, surface, work.stages[:, 0], work)
+    if status == STATUS_OK and want_out:
+        terrain_outputs(y, u, par, out, work)
+    if status == STATUS_OK:
+        status = _rk4(y, u, par, surface, dt, work)
+    if status == STATUS_OK:
+        yt = work.y_stage
+        it = terrain_newton(yt, par, surface, work, NEWTON_MAX_ITER, True)
+        if it < 0:
+            status = STATUS_NEWTON_FAILED
+        else:
+            for i in range(y.shape[0]):
+                y[i] = yt[i]
+            history[TH_CONTINUES] = 1.0
+            history[TH_NEWTON_UPDATES] = it
+    if status != STATUS_OK:
+        history[TH_CONTINUES] = 0.0
+    out[OUT_STATUS] = status
+    return status
+
+
+@njit(**HOT)
+def terrain_simulate(y, inputs, par, surface, dt, states, outs, work, output_every=1,
+                     phase=0):
+    """Step through inputs (n x N_INPUT) from y (updated in place), as
+    core.simulate: states[k] (n + 1 rows) the state at the start of step
+    k, outs[k] its outputs where (phase + k) % output_every == 0. Returns
+    the completed steps."""
+    n = inputs.shape[0]
+    for k in range(n):
+        want = (phase + k) % output_every == 0
+        status = terrain_step(y, inputs[k], par, surface, dt, outs[k], work, want)
+        for i in range(y.shape[0]):
+            states[k, i] = work.y_start[i]
+        if status != STATUS_OK:
+            return k
+    for i in range(y.shape[0]):
+        states[n, i] = y[i]
+    return n

@@ -1,0 +1,56 @@
+"""The terrain model's array layouts (numba constants): the state's extra
+slot, the speeds' order, the partitioning's index sets and the scratch of
+one run (``TerrainWork``, ``make_terrain_work``)."""
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from bikesim.physics.layout import LEAN, N_STATE, PITCH, STEER, UPPER_LEAN, XI
+
+XI_REAR = N_STATE
+N_TERRAIN_STATE = N_STATE + 1
+# speed indices in w (generated SPEED_NAMES)
+(T_U1, T_U2, T_YAW, T_LEAN, T_PITCH, T_RW, T_STEER, T_FW, T_XI, T_XI_REAR,
+ T_UL) = range(11)
+N_SPEEDS = 11
+N_ROWS = 7
+T_DEPENDENT = np.array([T_U1, T_U2, T_YAW, T_PITCH, T_FW, T_XI, T_XI_REAR])
+T_INDEPENDENT = np.array([T_LEAN, T_STEER, T_RW, T_UL])
+# the configuration angles in trig's order (generated TRIG_NAMES)
+T_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN, XI_REAR])
+# history slots
+TH_CONTINUES, TH_NEWTON_UPDATES = 0, 1
+
+# The scratch and history of one terrain run: trig (sin, cos of T_ANGLES),
+# jn (a jet in N), jc jp (the jets at C and P in A), pc (front_contact()),
+# con (contact()), Jn res (Newton's 3x3), D Dd piv B w (the partitioning),
+# M F gamma ca MB M4 F4 acc fidx sol A r (the equations), wd lam vrow (the
+# multipliers), loads eom_loads scratch, stages y_stage y_start (RK4) and
+# history (TH_*).
+TerrainWork = namedtuple("TerrainWork", [
+    "trig", "jn", "jc", "jp", "pc", "con", "Jn", "res",
+    "D", "Dd", "piv", "B", "w", "M", "F", "gamma", "ca", "MB", "M4", "F4", "acc",
+    "fidx", "sol", "A", "r", "wd", "lam", "vrow", "loads", "eom_loads", "scratch",
+    "stages", "y_stage", "y_start", "history"])
+
+
+@njit(cache=True)
+def make_terrain_work():
+    """The scratch and history of one terrain run (positional, in the
+    order of the TerrainWork fields)."""
+    n, k = N_SPEEDS, N_ROWS
+    return TerrainWork(
+        np.zeros(12), np.zeros(10), np.zeros(10), np.zeros(10), np.zeros(6),
+        np.zeros(12), np.zeros((3, 3)), np.zeros(3),
+        np.zeros((k, n)), np.zeros((k, k)), np.zeros(k, np.int64), np.zeros((n, 4)),
+        np.zeros(n), np.zeros((n, n)), np.zeros(n), np.zeros(k), np.zeros(n),
+        np.zeros((n, 4)),
+        np.zeros((4, 4)), np.zeros(4), np.zeros(4),
+        np.zeros(3, np.int64), np.zeros(3), np.zeros((3, 3)), np.zeros(n),
+        np.zeros(n), np.zeros(k), np.zeros(n + 1), np.zeros(6), np.zeros(6), np.zeros(n),
+        np.zeros((N_TERRAIN_STATE, 4)), np.zeros(N_TERRAIN_STATE),
+        np.zeros(N_TERRAIN_STATE), np.zeros(2))
+
+

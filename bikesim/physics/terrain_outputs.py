@@ -1,0 +1,119 @@
+"""The terrain model's outputs (numba): contact forces from the
+multipliers, the torques of imposed coordinates, energy at the terrain's
+height and the contact residuals, from the equations ``terrain_rhs`` left
+in the work."""
+
+import numpy as np
+from numba import njit
+
+from bikesim.physics.layout import (HOT, IN_SPEED_MODE, IN_STEER_MODE, IN_STEER_TORQUE,
+                                    LOAD_REAR_WHEEL, OUT_DRIVE_TORQUE, OUT_ENERGY,
+                                    OUT_FRONT_LATERAL, OUT_FRONT_LONGITUDINAL,
+                                    OUT_FRONT_NORMAL, OUT_FRONT_WHEEL_RATE, OUT_HIP_TORQUE,
+                                    OUT_KINETIC, OUT_LATERAL_SPEED, OUT_LEAN_ACCEL,
+                                    OUT_NEWTON_ITERATIONS, OUT_PITCH_RATE, OUT_POTENTIAL,
+                                    OUT_REAR_LATERAL, OUT_REAR_LONGITUDINAL, OUT_REAR_NORMAL,
+                                    OUT_REAR_WHEEL_ACCEL, OUT_RESIDUAL_HEIGHT,
+                                    OUT_RESIDUAL_LOWEST, OUT_SPEED, OUT_STEER_ACCEL,
+                                    OUT_STEER_TORQUE, OUT_XI_RATE, OUT_YAW_RATE)
+from bikesim.physics.linalg import lu_solve_transposed
+from bikesim._data.generated_eom.terrain import contact, potential_energy, vertical_row
+from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_DEPENDENT, T_FW, T_PITCH, T_U1, T_U2,
+                                T_XI, T_YAW, TH_NEWTON_UPDATES)
+
+# slots of the multipliers (generated CONSTRAINT_NAMES)
+L_REAR_X, L_REAR_Y, L_FRONT_X, L_FRONT_Y, L_REAR_TANGENT, L_FRONT_HEIGHT, \
+    L_FRONT_TANGENT = range(7)
+
+
+@njit(**HOT)
+def resolve_force(fx, fy, fz, hx, hy, dx, dy):
+    """A contact force on a wheel (A comps, N) at a surface point of
+    gradient (hx, hy) (A axes) as (longitudinal, lateral, normal): the
+    normal along the surface's upward normal (negative: the ground would
+    have to pull, the wheel lifts off), the others in the tangent plane,
+    longitudinal along the wheel's heading (dx, dy) (horizontal, A comps)
+    lifted into it, lateral to its right."""
+    nn = 1.0 / np.sqrt(hx * hx + hy * hy + 1.0)
+    nx, ny, nz = hx * nn, hy * nn, nn          # unit normal, into the ground
+    tz = -(hx * dx + hy * dy)
+    tn = 1.0 / np.sqrt(dx * dx + dy * dy + tz * tz)
+    tx, ty, tz = dx * tn, dy * tn, tz * tn
+    lx, ly, lz = ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
+    return (fx * tx + fy * ty + fz * tz, fx * lx + fy * ly + fz * lz,
+            -(fx * nx + fy * ny + fz * nz))
+
+
+@njit(**HOT)
+def _contact_forces(par, work, out):
+    """The multipliers from the full accelerations work.wd (D_d^T lambda =
+    (F - M w')_d, the u3 row for the rear's vertical), as contact forces."""
+    M, F, wd, lam, r = work.M, work.F, work.wd, work.lam, work.r
+    for i in range(N_SPEEDS):
+        s = F[i]
+        for j in range(N_SPEEDS):
+            s -= M[i, j] * wd[j]
+        r[i] = s
+    for i in range(N_ROWS):
+        lam[i] = r[T_DEPENDENT[i]]
+    lu_solve_transposed(work.Dd, work.piv, lam, N_ROWS)
+    vrow = work.vrow
+    vertical_row(work.trig, work.jc, work.jp, work.w, work.eom_loads, par, vrow)
+    s = vrow[N_SPEEDS]
+    for j in range(N_SPEEDS):
+        s -= vrow[j] * wd[j]
+    jc, jp, pc = work.jc, work.jp, work.pc
+    fz = -(s - lam[L_FRONT_HEIGHT])
+    lo, la, no = resolve_force(-lam[L_REAR_X] + jc[1] * fz, -lam[L_REAR_Y] + jc[2] * fz, fz,
+                               jc[1], jc[2], 1.0, 0.0)
+    out[OUT_REAR_LONGITUDINAL], out[OUT_REAR_LATERAL], out[OUT_REAR_NORMAL] = lo, la, no
+    fz = -lam[L_FRONT_HEIGHT]
+    lo, la, no = resolve_force(-lam[L_FRONT_X] + jp[1] * fz, -lam[L_FRONT_Y] + jp[2] * fz,
+                               fz, jp[1], jp[2], pc[4], -pc[3])
+    out[OUT_FRONT_LONGITUDINAL], out[OUT_FRONT_LATERAL], out[OUT_FRONT_NORMAL] = lo, la, no
+
+
+@njit(**HOT)
+def terrain_outputs(y, u, par, out, work):
+    """out (N_OUT) of the state y, right after terrain_rhs(y, ...) left its
+    equations in work: torques of the imposed coordinates, contact forces,
+    energy (kinetic + potential at the terrain's height), residuals."""
+    w, B, ca, acc, M4, F4, wd = work.w, work.B, work.ca, work.acc, work.M4, work.F4, work.wd
+    for i in range(N_SPEEDS):
+        wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
+                 + B[i, 3] * acc[3] + ca[i])
+    tau = work.sol
+    for a in range(1, 4):
+        s = -F4[a]
+        for b in range(4):
+            s += M4[a, b] * acc[b]
+        tau[a - 1] = s
+    out[OUT_STEER_TORQUE] = tau[0] if u[IN_STEER_MODE] > 0.5 else u[IN_STEER_TORQUE]
+    out[OUT_DRIVE_TORQUE] = tau[1] if u[IN_SPEED_MODE] > 0.5 else work.loads[LOAD_REAR_WHEEL]
+    out[OUT_HIP_TORQUE] = tau[2]
+    kin = 0.0
+    for i in range(N_SPEEDS):
+        s = 0.0
+        for j in range(N_SPEEDS):
+            s += work.M[i, j] * w[j]
+        kin += 0.5 * w[i] * s
+    _contact_forces(par, work, out)
+    con = work.con
+    contact(work.trig, work.jc, work.jp, par, con)
+    out[OUT_RESIDUAL_HEIGHT] = con[1]
+    out[OUT_RESIDUAL_LOWEST] = con[0] if abs(con[0]) >= abs(con[2]) else con[2]
+    pot = work.res
+    potential_energy(work.trig, work.jc, par, pot)
+    out[OUT_KINETIC] = kin
+    out[OUT_POTENTIAL] = pot[0]
+    out[OUT_ENERGY] = kin + pot[0]
+    out[OUT_NEWTON_ITERATIONS] = work.history[TH_NEWTON_UPDATES]
+    out[OUT_SPEED] = w[T_U1]
+    out[OUT_LATERAL_SPEED] = w[T_U2]
+    out[OUT_YAW_RATE] = w[T_YAW]
+    out[OUT_PITCH_RATE] = w[T_PITCH]
+    out[OUT_FRONT_WHEEL_RATE] = w[T_FW]
+    out[OUT_XI_RATE] = w[T_XI]
+    out[OUT_LEAN_ACCEL] = acc[0]
+    out[OUT_STEER_ACCEL] = acc[1]
+    out[OUT_REAR_WHEEL_ACCEL] = acc[2]

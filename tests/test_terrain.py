@@ -1,0 +1,197 @@
+"""The terrain model (bikesim.physics.terrain): the bicycle rolling on a
+smooth surface z = -h(x, y), against independent references: the flat
+model on level ground, the rolling-mass formula on an incline, energy on
+bumps, and the surfaces' jets against finite differences."""
+import importlib.util
+import pathlib
+
+import numpy as np
+import pytest
+
+import bikesim._data.generated_eom.terrain as gen
+from bikesim.physics import core, layout as L, surface as sf, terrain
+from bikesim.physics.model import Model
+from bikesim.physics.terrain_layout import N_TERRAIN_STATE, XI_REAR
+from bikesim.physics.terrain_model import TerrainModel
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PAR = dict(zip(gen.PARAMETER_NAMES, Model().par))
+
+
+def test_terrain_core_was_stamped_with_the_generated_fingerprint():
+    assert terrain.GENERATED_FINGERPRINT == gen.FINGERPRINT
+
+
+@pytest.mark.skipif(importlib.util.find_spec("sympy") is None,
+                    reason="sympy (the dev extra) is needed to regenerate")
+def test_terrain_derivation_regenerates_the_committed_file_byte_for_byte():
+    import sympy
+
+    from bikesim.physics import derive_terrain as dt
+    if sympy.__version__ != gen.SYMPY_VERSION:
+        pytest.fail(f"generated with sympy {gen.SYMPY_VERSION}, installed {sympy.__version__}")
+    assert dt.fingerprint() == gen.FINGERPRINT, \
+        "derive_terrain.py or derive.py changed: run python -m bikesim.physics.derive_terrain"
+    text = dt.render(dt.generate(dt.TerrainDerivation()), dt.fingerprint())
+    assert text == (ROOT / "generated_eom" / "terrain.py").read_text()
+
+
+def _jet(surface, x, y):
+    jet = np.zeros(10)
+    sf.height_jet(surface, x, y, jet)
+    return jet
+
+
+# jet slot -> (the slot one order lower, the axis differentiated)
+LOWER = {1: (0, 0), 2: (0, 1), 3: (1, 0), 4: (1, 1), 5: (2, 1),
+         6: (3, 0), 7: (3, 1), 8: (4, 1), 9: (5, 1)}
+
+
+@pytest.mark.parametrize("surface", [
+    sf.incline(0.1, 0.7),
+    sf.bumps([[0.3, -0.2], [1.0, 0.5]], [0.05, -0.03], [1.0, 0.7]),
+    sf.bumps([[0.0, 0.0]], 0.04, 0.5, power=6)], ids=["incline", "bumps", "bumps-p6"])
+def test_surface_jets_are_the_derivatives_of_the_height(surface):
+    e = 1e-5
+    rng = np.random.default_rng(0)
+    for x, y in rng.uniform(-0.8, 1.5, (20, 2)):
+        jet = _jet(surface, x, y)
+        for k, (low, axis) in LOWER.items():
+            dx, dy = (e, 0.0) if axis == 0 else (0.0, e)
+            fd = (_jet(surface, x + dx, y + dy)[low] - _jet(surface, x - dx, y - dy)[low]) / (2 * e)
+            assert jet[k] == pytest.approx(fd, abs=1e-6), (x, y, k)
+
+
+def test_bumps_are_zero_outside_and_flat_is_zero():
+    s = sf.bumps([[0.0, 0.0]], 0.05, 1.0)
+    assert not np.any(_jet(s, 1.0, 0.0)) and not np.any(_jet(s, 0.8, 0.7))
+    assert _jet(s, 0.0, 0.0)[0] == 0.05
+    assert not np.any(_jet(sf.flat(), 3.0, -2.0))
+    with pytest.raises(ValueError):
+        sf.bumps([[0.0, 0.0]], 0.05, 1.0, power=3)
+
+
+def _random_flat_pair(rng, flat, tm):
+    lean, steer = rng.uniform(-0.4, 0.4), rng.uniform(-0.5, 0.5)
+    kw = dict(speed=rng.uniform(0.5, 8.0), lean=lean, steer=steer, yaw=rng.uniform(-3, 3),
+              x=rng.uniform(-5, 5), y=rng.uniform(-5, 5), lean_rate=rng.uniform(-1, 1),
+              steer_rate=rng.uniform(-1, 1), upper_lean=rng.uniform(-0.2, 0.2),
+              upper_lean_rate=rng.uniform(-1, 1))
+    u = np.zeros(L.N_INPUT)
+    u[[L.IN_STEER_TORQUE, L.IN_HANDLEBAR_TORQUE, L.IN_ROLL_TORQUE, L.IN_LATERAL_FORCE,
+       L.IN_DRIVE_TORQUE, L.IN_UPPER_LEAN_ACCEL]] = rng.uniform(-5, 5, 6)
+    u[L.IN_BRAKE_FRONT] = rng.uniform(0, 5)
+    u[L.IN_UPPER_LEAN], u[L.IN_UPPER_LEAN_RATE] = kw["upper_lean"], kw["upper_lean_rate"]
+    u[L.IN_STEER_MODE] = rng.integers(2)
+    u[L.IN_STEER_ANGLE], u[L.IN_STEER_RATE] = steer, kw["steer_rate"]
+    u[L.IN_SPEED_MODE] = rng.integers(2)
+    return flat.state(**kw).vector, tm.state(**kw), u
+
+
+def test_on_flat_ground_the_derivatives_and_outputs_are_the_flat_models():
+    flat, tm = Model(), TerrainModel(surface=sf.flat())
+    rng = np.random.default_rng(22)
+    work = core.make_work()
+    for _ in range(30):
+        y, yt, u = _random_flat_pair(rng, flat, tm)
+        assert yt[XI_REAR] == 0.0
+        np.testing.assert_allclose(yt[:L.N_STATE], y, rtol=0, atol=1e-15)
+        dy, out = np.zeros(L.N_STATE), np.zeros(L.N_OUT)
+        assert core.full_rhs(y, u, flat.par, dy, out, False, work) == L.STATUS_OK
+        core.outputs(y, u, flat.par, out, work)
+        dyt, outt = tm.derivative(yt, u), tm.outputs(yt, u)
+        scale = 1.0 + np.abs(dy)
+        assert np.max(np.abs(dyt[:L.N_STATE] - dy) / scale) < 1e-13
+        assert dyt[XI_REAR] == 0.0
+        keep = [i for i in range(L.N_OUT) if i != L.OUT_NEWTON_ITERATIONS]
+        assert np.max(np.abs(outt[keep] - out[keep]) / (1.0 + np.abs(out[keep]))) < 1e-12
+
+
+def test_on_flat_ground_a_5_s_rk4_run_is_the_flat_models():
+    flat, tm = Model(), TerrainModel()
+    dt, n = 1e-3, 5000
+    t = np.arange(n) * dt
+    inputs = np.zeros((n, L.N_INPUT))
+    inputs[:, L.IN_STEER_TORQUE] = 0.5 * np.sin(2 * t) * (t < 2)
+    inputs[:, L.IN_DRIVE_TORQUE] = 2.0
+    inputs[:, L.IN_BRAKE_FRONT] = 1.0 * (t > 4)
+    states, outs, done = flat.simulate(flat.state(speed=5.0, lean=0.05), inputs, dt)
+    tstates, touts, tdone = tm.simulate(tm.state(speed=5.0, lean=0.05), inputs, dt)
+    assert done == tdone == n
+    assert tstates.shape == (n + 1, N_TERRAIN_STATE)
+    assert np.max(np.abs(tstates[:, :L.N_STATE] - states)) < 1e-11
+    assert np.max(np.abs(tstates[:, XI_REAR])) == 0.0
+    energy = outs[:, L.OUT_ENERGY]
+    assert np.max(np.abs(touts[:, L.OUT_ENERGY] - energy)) < 1e-10 * abs(energy[0])
+
+
+@pytest.mark.parametrize("direction", [0.0, 2.0])
+def test_released_upright_on_a_5_percent_incline_it_accelerates_as_a_rolling_mass(direction):
+    a = np.arctan(0.05)
+    tm = TerrainModel(surface=sf.incline(a, direction))
+    p = PAR
+    m = p["m_rw"] + p["m_rf"] + p["m_ub"] + p["m_ff"] + p["m_fw"]
+    expect = p["g"] * np.sin(a) * m / (m + p["Iyy_rw"] / p["rR"] ** 2
+                                       + p["Iyy_fw"] / p["rF"] ** 2)
+    for speed in (0.0, 3.0):
+        y = tm.state(speed=speed, yaw=direction + np.pi, x=2.0, y=-1.0)   # downhill
+        dy = tm.derivative(y)
+        along_slope = dy[L.REAR_WHEEL_RATE] * tm.rR
+        assert along_slope == pytest.approx(expect, rel=1e-9)
+        # the horizontal speed's rate is the along-slope one projected
+        assert tm.outputs(y)[L.OUT_REAR_WHEEL_ACCEL] * tm.rR == pytest.approx(expect, rel=1e-9)
+        assert abs(dy[L.LEAN_RATE]) < 1e-12 and abs(dy[L.YAW]) < 1e-12
+    # after 2 s of rolling the speed is still the formula's
+    y = tm.state(speed=0.0, yaw=direction + np.pi)
+    dt, n = 1e-3, 2000
+    states, outs, done = tm.simulate(y, np.zeros((n, L.N_INPUT)), dt)
+    assert done == n
+    assert states[-1, L.REAR_WHEEL_RATE] * tm.rR == pytest.approx(expect * n * dt, rel=1e-9)
+    total = outs[:, L.OUT_REAR_NORMAL] + outs[:, L.OUT_FRONT_NORMAL]
+    np.testing.assert_allclose(total, m * p["g"] * np.cos(a), rtol=1e-12)
+
+
+def _bumpy_road(seed=3):
+    rng = np.random.default_rng(seed)
+    cx = np.arange(4.0, 110.0, 6.0)
+    return sf.bumps(np.column_stack([cx, rng.uniform(-0.4, 0.4, len(cx))]), 0.03, 1.5)
+
+
+def test_on_bumps_energy_is_conserved_and_the_contacts_hold():
+    tm = TerrainModel(surface=_bumpy_road())
+    dt, n = 5e-4, 40000                              # 20 s
+    y = tm.state(speed=5.0, lean_rate=0.2)
+    states, outs, done = tm.simulate(y, np.zeros((n, L.N_INPUT)), dt)
+    assert done == n
+    energy = outs[:, L.OUT_ENERGY]
+    assert np.ptp(outs[:, L.OUT_POTENTIAL]) > 1.0      # it did climb the bumps
+    assert np.ptp(states[:, L.LEAN]) > 0.01            # and lean and steer moved
+    assert np.max(np.abs(energy - energy[0])) < 1e-9 * abs(energy[0])
+    assert np.max(np.abs(outs[:, L.OUT_RESIDUAL_HEIGHT])) < 1e-13
+    assert np.max(np.abs(outs[:, L.OUT_RESIDUAL_LOWEST])) < 1e-13
+    assert states[-1, L.X] > 90.0
+
+
+def _over_one_bump(speed, height, radius):
+    tm = TerrainModel(surface=sf.bumps([[3.0, 0.0]], height, radius))
+    dt = 5e-4
+    n = int((3.0 + radius + 1.5) / speed / dt)
+    states, outs, done = tm.simulate(tm.state(speed=speed), np.zeros((n, L.N_INPUT)), dt)
+    assert done == n
+    return states[:n], outs
+
+
+def test_the_normal_force_rises_over_a_bump_and_a_fast_bump_lifts_the_wheel():
+    states, outs = _over_one_bump(5.0, 0.03, 1.5)
+    rear = outs[:, L.OUT_REAR_NORMAL]
+    static = rear[0]
+    peak = np.argmax(rear)
+    assert rear[peak] > 1.1 * static
+    assert abs(states[peak, L.X] - 3.0) < 1.5           # on the bump
+    assert np.min(rear) > 0 and np.min(outs[:, L.OUT_FRONT_NORMAL]) > 0
+    # a sharper bump, slowly: the wheels stay down; fast: the normal force
+    # turns negative (the bilateral model would have to pull the wheel down)
+    _, slow = _over_one_bump(1.5, 0.03, 0.5)
+    assert min(slow[:, L.OUT_REAR_NORMAL].min(), slow[:, L.OUT_FRONT_NORMAL].min()) > 0
+    _, fast = _over_one_bump(8.0, 0.03, 0.5)
+    assert fast[:, L.OUT_FRONT_NORMAL].min() < 0 and fast[:, L.OUT_REAR_NORMAL].min() < 0
