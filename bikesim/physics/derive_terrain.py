@@ -56,11 +56,9 @@ f_R(x, y) = -(l_rear_x, l_rear_y) + (h_x, h_y) f_Rz at C, and the same at P
 with l_front_height for the vertical; the tangency rows' multipliers are
 zero (they move no mass along the admissible directions).
 
-Generated functions (all straight-line, numba ``cache=True``): the
-constraint Jacobian D (7x11), the full mass matrix M (11x11), forces F and
-bias gamma (D w' + gamma = 0), the virtual speed's row, the holonomic
-residuals with their Jacobian in (pitch, xi, xi_rear), the front contact's
-position relative to C, the potential energy and the body points.
+Generated (straight-line, numba): D (7x11), M (11x11), F, gamma (D w' +
+gamma = 0), the u3 row, the holonomic residuals with their Jacobian in
+(pitch, xi, xi_rear), the front contact, the potential and the points.
 """
 
 from __future__ import annotations
@@ -336,6 +334,7 @@ def _two_stage(name, doc, args, unpack, kin, outputs, tail=()):
 
 
 def _cse_function(name, doc, args, unpack, targets_exprs, trig):
+    """Straight-line function of trig-substituted expressions (one CSE)."""
     exprs = [trig(e) for _, e in targets_exprs]
     temps, red = sp.cse(exprs, symbols=sp.numbered_symbols("t"), order="canonical")
     return _emit(name, doc, args, unpack, temps,
@@ -457,17 +456,10 @@ def render(funcs, fingerprint: str) -> str:
         "",
         f'FINGERPRINT = "{fingerprint}"',
         f"SYMPY_VERSION = \"{sp.__version__}\"",
-        f"PARAMETER_NAMES = {PARAMETER_NAMES!r}",
-        f"LOAD_NAMES = {LOAD_NAMES!r}",
-        f"SPEED_NAMES = {SPEED_NAMES!r}",
-        f"CONFIG_NAMES = {CONFIG_NAMES!r}",
-        f"TRIG_NAMES = {TRIG_NAMES!r}",
-        f"DEPENDENT_NAMES = {DEPENDENT_NAMES!r}",
-        f"INDEPENDENT_NAMES = {INDEPENDENT_NAMES!r}",
-        f"CONSTRAINT_NAMES = {CONSTRAINT_NAMES!r}",
-        f"JET_ORDERS = {JET_ORDERS!r}",
-        f"BRAKE_SLIP_RATE = {BRAKE_SLIP_RATE!r}",
-    ]
+    ] + [f"{name} = {globals()[name]!r}" for name in (
+        "PARAMETER_NAMES", "LOAD_NAMES", "SPEED_NAMES", "CONFIG_NAMES", "TRIG_NAMES",
+        "DEPENDENT_NAMES", "INDEPENDENT_NAMES", "CONSTRAINT_NAMES", "JET_ORDERS",
+        "BRAKE_SLIP_RATE")]
     body = []
     for f in funcs:
         body += f

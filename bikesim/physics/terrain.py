@@ -47,7 +47,7 @@ from bikesim.physics.terrain_outputs import terrain_outputs
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "3dca2f52afa259e1"
+GENERATED_FINGERPRINT = "3b1d2a9991b89553"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
