@@ -62,6 +62,35 @@ def test_surface_jets_are_the_derivatives_of_the_height(surface):
             assert jet[k] == pytest.approx(fd, abs=1e-6), (x, y, k)
 
 
+def test_a_jet_rotated_into_the_heading_frame_is_the_derivatives_along_its_axes():
+    surface = sf.bumps([[0.3, -0.2], [1.0, 0.5]], [0.05, -0.03], [1.0, 0.7])
+    x0, y0, yaw = 0.6, 0.1, 2.3
+    c, s = np.cos(yaw), np.sin(yaw)
+
+    def along(xi, eta):               # h at a point given in heading-frame comps
+        return _jet(surface, x0 + c * xi - s * eta, y0 + s * xi + c * eta)[0]
+    rotated = np.zeros(10)
+    terrain.rotate_jet(_jet(surface, x0, y0), c, s, rotated)
+    e = 2e-3                          # central stencils along each axis
+    w = np.array([1.0, -8.0, 0.0, 8.0, -1.0]) / (12 * e)
+    w2 = np.array([-1.0, 16.0, -30.0, 16.0, -1.0]) / (12 * e * e)
+    w3 = np.array([-1.0, 2.0, 0.0, -2.0, 1.0]) / (2 * e ** 3)
+    k = np.arange(-2, 3) * e
+
+    def d(a, b):                      # d^(a+b) h / dxi^a deta^b by products of stencils
+        wa = {0: None, 1: w, 2: w2, 3: w3}[a]
+        wb = {0: None, 1: w, 2: w2, 3: w3}[b]
+        total = 0.0
+        for i, xi in enumerate(k if wa is not None else [0.0]):
+            for j, eta in enumerate(k if wb is not None else [0.0]):
+                total += ((wa[i] if wa is not None else 1.0)
+                          * (wb[j] if wb is not None else 1.0) * along(xi, eta))
+        return total
+    for slot, (a, b) in enumerate(gen.JET_ORDERS):
+        if slot:
+            assert rotated[slot] == pytest.approx(d(a, b), abs=2e-5 * (1 + abs(rotated[slot])))
+
+
 def test_bumps_are_zero_outside_and_flat_is_zero():
     s = sf.bumps([[0.0, 0.0]], 0.05, 1.0)
     assert not np.any(_jet(s, 1.0, 0.0)) and not np.any(_jet(s, 0.8, 0.7))
@@ -170,6 +199,12 @@ def test_on_bumps_energy_is_conserved_and_the_contacts_hold():
     assert np.max(np.abs(outs[:, L.OUT_RESIDUAL_HEIGHT])) < 1e-13
     assert np.max(np.abs(outs[:, L.OUT_RESIDUAL_LOWEST])) < 1e-13
     assert states[-1, L.X] > 90.0
+    # the contact forces are the multipliers of the rolling rows alone: the
+    # tangency rows' (which move no mass) vanish
+    for k in range(0, n, 4000):
+        out = tm.outputs(states[k])
+        lam = tm._work.lam
+        assert abs(lam[4]) + abs(lam[6]) < 1e-9 * out[L.OUT_REAR_NORMAL]
 
 
 def _over_one_bump(speed, height, radius):
