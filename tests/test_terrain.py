@@ -71,7 +71,7 @@ def test_a_jet_rotated_into_the_heading_frame_is_the_derivatives_along_its_axes(
         return _jet(surface, x0 + c * xi - s * eta, y0 + s * xi + c * eta)[0]
     rotated = np.zeros(10)
     terrain.rotate_jet(_jet(surface, x0, y0), c, s, rotated)
-    e = 2e-3                          # central stencils along each axis
+    e = 5e-4                          # central stencils along each axis
     w = np.array([1.0, -8.0, 0.0, 8.0, -1.0]) / (12 * e)
     w2 = np.array([-1.0, 16.0, -30.0, 16.0, -1.0]) / (12 * e * e)
     w3 = np.array([-1.0, 2.0, 0.0, -2.0, 1.0]) / (2 * e ** 3)
@@ -88,7 +88,7 @@ def test_a_jet_rotated_into_the_heading_frame_is_the_derivatives_along_its_axes(
         return total
     for slot, (a, b) in enumerate(gen.JET_ORDERS):
         if slot:
-            assert rotated[slot] == pytest.approx(d(a, b), abs=2e-5 * (1 + abs(rotated[slot])))
+            assert rotated[slot] == pytest.approx(d(a, b), abs=1e-5 * (1 + abs(rotated[slot])))
 
 
 def test_bumps_are_zero_outside_and_flat_is_zero():
