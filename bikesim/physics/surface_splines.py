@@ -321,3 +321,29 @@ def grid(origin, spacing, heights) -> np.ndarray:
                          "MAX_COEFFICIENTS) and spacings > 0")
     head = [GRID, origin[0], origin[1], dx, dy, c.shape[0], c.shape[1]]
     return np.concatenate([np.array(head, float), c.ravel()])
+
+
+@numba.njit(**HOT)
+def spline_jets(surface, xs, ys, out):
+    """The jets of a PROFILE or GRID surface at many points: out[k, 0:10]
+    at (xs[k], ys[k]) (for the scene and the course's builder: one call,
+    not one per point)."""
+    jet = out[0]
+    for k in range(len(xs)):
+        jet = out[k]
+        if surface[0] == PROFILE:
+            profile_jet(surface, xs[k], ys[k], jet)
+        else:
+            grid_jet(surface, xs[k], ys[k], jet)
+
+
+def jets(surface, xs, ys) -> np.ndarray:
+    """(n, 10) jets of a PROFILE or GRID surface at points (xs, ys), m."""
+    xs = np.ascontiguousarray(xs, float).ravel()
+    ys = np.ascontiguousarray(ys, float).ravel()
+    if surface[0] not in (PROFILE, GRID):
+        raise ValueError(f"surface kind {surface[0]:g}: jets() evaluates PROFILE and GRID")
+    out = np.empty((len(xs), JET_SIZE))
+    if len(xs):
+        spline_jets(np.ascontiguousarray(surface, float), xs, ys, out)
+    return out

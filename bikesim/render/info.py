@@ -54,6 +54,12 @@ class HudInfo:
     feedback_limit : float or None
         N m: the most it may give (the profile's max_torque). None: no force
         feedback.
+    power : float or None
+        W: the rear wheel's drive torque times its rate (negative: the
+        wheel is held back). None: not shown.
+    grade : float or None
+        The ground's slope along the heading at the rear contact (0.06:
+        climbing 6 %). None: no ground known (not shown).
     """
 
     steer_mode: str = "torque"
@@ -74,6 +80,8 @@ class HudInfo:
     keep_clear: tuple | None = None
     feedback_torque: float | None = None
     feedback_limit: float | None = None
+    power: float | None = None
+    grade: float | None = None
 
     def replace(self, **changes) -> HudInfo:
         """A copy with some fields changed."""
@@ -115,7 +123,7 @@ def warnings_for(out, friction, fall_lean, y, fallen=False):
 
 
 def hud_info(y, out, inputs, t, events=None, *, camera="", fallen=False, warnings=(),
-             feedback=None, **fields) -> HudInfo:
+             feedback=None, surface=None, **fields) -> HudInfo:
     """The HUD's info for one step: the one place it is built.
 
     Parameters
@@ -142,6 +150,9 @@ def hud_info(y, out, inputs, t, events=None, *, camera="", fallen=False, warning
     feedback : tuple of float, optional
         (sent, limit) in N m: the torque the wheel's motor gives (signed)
         and the most it may give; None while force feedback is off.
+    surface : numpy.ndarray, optional
+        The ground's surface array (a course's ``surface``): the grade
+        under the rear contact is shown. None: no grade.
     **fields
         Any other HudInfo field (time_scale, fps, assist, paused, ...).
     """
@@ -157,6 +168,10 @@ def hud_info(y, out, inputs, t, events=None, *, camera="", fallen=False, warning
             fields[name] = tuple(fields[name])
     if feedback is not None:
         fields["feedback_torque"], fields["feedback_limit"] = map(float, feedback)
+    fields.setdefault("power", float(out[core.OUT_DRIVE_TORQUE] * y[core.REAR_WHEEL_RATE]))
+    if surface is not None:
+        from bikesim.render import terrain
+        fields.setdefault("grade", terrain.grade(surface, y[core.X], y[core.Y], y[core.YAW]))
     return HudInfo(t=t, camera=camera.replace("_", " "),
                    warnings=tuple(found) + tuple(warnings), **fields)
 
@@ -186,4 +201,11 @@ def readout_lines(y, out, info) -> list:
         f"t {info.t:7.2f} s   time x{info.time_scale:g}",
         f"{info.fps:4.0f} fps   camera {info.camera}",
     ]
+    ride = []
+    if info.power is not None and math.isfinite(info.power):
+        ride.append(f"power {info.power:6.0f} W")
+    if info.grade is not None and math.isfinite(info.grade):
+        ride.append(f"grade {100 * info.grade:5.1f} %")
+    if ride:
+        lines.append("   ".join(ride))
     return lines + list(info.course_lines)

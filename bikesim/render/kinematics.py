@@ -69,15 +69,17 @@ class Poses:
                 ("front_wheel", self.front_wheel))
 
 
-def poses(y: np.ndarray, params) -> Poses:
-    """Body transforms for the state vector y (bikesim.physics.model.STATE_NAMES)."""
+def poses(y: np.ndarray, params, height: float = 0.0) -> Poses:
+    """Body transforms for the state vector y (bikesim.physics.model.STATE_NAMES),
+    all raised by height (m: the terrain's h under the rear contact, so the
+    bicycle of a flat-ground state stands on the terrain there)."""
     b, r = params.bicycle, params.rider
     rR, rF, lam = b.rR, b.rF, b.lam
     R_A = _rz(y[core.YAW])
     R_B = R_A @ _rx(y[core.LEAN])
     R_C = R_B @ _ry(y[core.PITCH])
     R_S = _ry(lam) @ _rz(y[core.STEER]) @ _ry(-lam)
-    C = np.array([y[core.X], y[core.Y], 0.0])
+    C = np.array([y[core.X], y[core.Y], -height])
     O_R = C + R_B @ np.array([0.0, 0.0, -rR])
     T_C = _affine(R_C, O_R)
     s0 = np.array([b.w + b.c, 0.0, rR])

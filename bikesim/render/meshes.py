@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from bikesim.render import terrain
+
 FRAME = (0.78, 0.10, 0.09)
 FORK = (0.55, 0.06, 0.06)
 TYRE = (0.08, 0.08, 0.09)
@@ -288,7 +290,10 @@ def course_meshes(course) -> np.ndarray:
     when narrow), edge lines, the cones of gates and single cones, trees,
     distance posts (a red top every 10 m) and buildings."""
     road = course.road
-    k = max(1, int(round(0.5 / (road.s[1] - road.s[0]))))          # every 0.5 m
+    surface = getattr(course, "surface", None)
+    # every 0.5 m; on terrain every 0.1 m, so the road follows a short bump
+    along = 0.5 if terrain.is_flat(surface) else 0.1
+    k = max(1, int(round(along / (road.s[1] - road.s[0]))))
     idx = np.arange(0, len(road.s), k)
     if road.closed:
         idx = np.append(idx, 0)
@@ -297,16 +302,31 @@ def course_meshes(course) -> np.ndarray:
     xs, ys, hs = road.x[idx], road.y[idx], road.heading[idx]
     half = course.width / 2
     rows = []
+    # the road and its lines lie on the terrain (vertices raised, normals
+    # the surface's); what stands on it is raised by the height at its foot
     if course.width < 0.5:                   # a plank: raised a little, wooden
-        rows.append(_strip(xs, ys, hs, -half, half, 0.02, PLANK))
+        rows.append(terrain.drape(_strip(xs, ys, hs, -half, half, 0.02, PLANK), surface))
     else:
-        rows.append(_strip(xs, ys, hs, -half, half, 0.01, ROAD))
+        rows.append(terrain.drape(_strip(xs, ys, hs, -half, half, 0.01, ROAD), surface))
         line = min(0.12, 0.1 * course.width)
         for edge in (-half, half - line):
-            rows.append(_strip(xs, ys, hs, edge, edge + line, 0.012, ROAD_EDGE))
+            rows.append(terrain.drape(_strip(xs, ys, hs, edge, edge + line, 0.012,
+                                             ROAD_EDGE), surface))
+    rows.append(terrain.bump_strips(course))
+    cones = list(course.all_cones())
+    feet = [(x, y) for x, y in cones] + [(x, y) for x, y in course.trees] + \
+        [(x, y) for x, y, _ in course.posts] + [(b.x, b.y) for b in course.buildings]
+    lift = iter(terrain.jets(surface, [f[0] for f in feet], [f[1] for f in feet])[:, 0]
+                if feet else [])
+
+    def at(x, y, moved=True):
+        """The shift of a piece made at the origin (moved) or in place to
+        stand on the ground at (x, y)."""
+        return np.concatenate([[x if moved else 0.0, next(lift), y if moved else 0.0],
+                               [0.0] * 6])
     traffic_cone = cone().astype(float)
-    for x, y in course.all_cones():
-        rows.append(traffic_cone + np.concatenate([[x, 0.0, y], [0.0] * 6]))
+    for x, y in cones:
+        rows.append(traffic_cone + at(x, y))
     # one tree and one post made at the origin and moved (the same numbers
     # as made in place): thousands of them load in a moment
     tree = np.vstack([tube(_ground(0, 0), _ground(0, 0, 1.6), 0.12, TRUNK, segments=6),
@@ -314,16 +334,18 @@ def course_meshes(course) -> np.ndarray:
     post = box(_ground(0, 0, 0.5), [0.05, 0.5, 0.05], POST)
     top = box(_ground(0, 0, 1.08), [0.06, 0.08, 0.06], POST_TOP)
     for x, y in course.trees:
-        rows.append(tree + np.concatenate([[x, 0.0, y], [0.0] * 6]))
+        rows.append(tree + at(x, y))
     for x, y, s in course.posts:
-        rows.append(post + np.concatenate([[x, 0.0, y], [0.0] * 6]))
+        foot = at(x, y)
+        rows.append(post + foot)
         if round(s) % 10 == 0:
-            rows.append(top + np.concatenate([[x, 0.0, y], [0.0] * 6]))
+            rows.append(top + foot)
     for b in course.buildings:
+        foot = at(b.x, b.y, moved=False)
         rows.append(box(_ground(b.x, b.y, b.height / 2), [b.width / 2, b.height / 2,
-                                                          b.depth / 2], WALL))
+                                                          b.depth / 2], WALL) + foot)
         rows.append(box(_ground(b.x, b.y, b.height + 0.3), [b.width / 2 + 0.3, 0.3,
-                                                            b.depth / 2 + 0.3], ROOF))
+                                                            b.depth / 2 + 0.3], ROOF) + foot)
     return np.vstack(rows).astype(np.float32)
 
 

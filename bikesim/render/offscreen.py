@@ -185,9 +185,11 @@ class FrameWriter(Listener):
                 from bikesim.render import kinematics
                 from bikesim.render.arrows import arrows as force_arrows
                 y = batch.states[k]
+                renderer = self.off.renderer
                 extra["arrows"] = force_arrows(
                     y, batch.output_at(k), batch.inputs[k],
-                    kinematics.poses(y, self.off.renderer.params), self.off.renderer.params)
+                    kinematics.poses(y, renderer.params, renderer.height_under(y)),
+                    renderer.params)
             img = self.off.image(batch.states[k], hud=hud or None, dt=dt, **extra)
             self._write(img)
             self.count += 1
@@ -207,7 +209,9 @@ class FrameWriter(Listener):
         info = hud_info(y, out, batch.inputs[k], t, self.events,
                         camera=self.off.camera.mode, time_scale=self._scale(t),
                         fps=self.fps, hint=False,
-                        assist="demo" if self.captions is not None else "(a run)")
+                        assist="demo" if self.captions is not None else "(a run)",
+                        surface=None if self.off.view.course is None else
+                        self.off.view.course.surface)
         return self._hud.overlays(y, out, info, self.off.size)
 
     def _write(self, img):

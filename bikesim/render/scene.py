@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from bikesim.errors import SetupError
-from bikesim.render import kinematics, meshes
+from bikesim.physics import core
+from bikesim.render import kinematics, meshes, shadow, terrain
 from bikesim.render.backdrop import ground_texture, sky_grid  # noqa: F401  (re-exported)
 from bikesim.render.meshes import fix_winding  # noqa: F401  (re-exported)
 from bikesim.resources import asset
@@ -100,6 +101,7 @@ class Renderer:
         self._make_backdrop()
         self._hud_textures = {}
         self.course, self.world_vao, self.world_prog = None, None, None
+        self.surface, self.terrain_vao, self.terrain_prog = None, None, None
         self.size = None
         self.resize(size)
 
@@ -176,14 +178,28 @@ class Renderer:
         """Draw a course (bikesim.world.course.Course), or none: its road,
         cones and scenery are one static buffer, drawn in one call."""
         self.course = course
-        self.world_vao = None
+        self.world_vao = self.terrain_vao = None
+        self.surface = None if course is None else course.surface
         if course is None:
             return
+        if not terrain.is_flat(self.surface):
+            self._make_terrain(course)
         rows = fix_winding(meshes.course_meshes(course))
         if self.world_prog is None:
             self.world_prog = load_program(self.ctx, "world")
         self.world_vao = self.ctx.vertex_array(self.world_prog, [(
             self.ctx.buffer(rows.tobytes()), "3f 3f 3f", "in_pos", "in_normal", "in_colour")])
+
+    def _make_terrain(self, course):
+        """The ground mesh on the course's surface (instead of the flat one)."""
+        if self.terrain_prog is None:
+            self.terrain_prog = load_program(self.ctx, "terrain")
+        self.terrain_vao = terrain.ground_vao(self.ctx, self.terrain_prog, course)
+
+    def height_under(self, y) -> float:
+        """The terrain's height (m, up) under the rear contact of state y:
+        the bicycle, solved on flat ground, is drawn raised by it."""
+        return terrain.height(self.surface, y[core.X], y[core.Y])
 
     def resize(self, size):
         size = (max(1, int(size[0])), max(1, int(size[1])))
@@ -220,7 +236,7 @@ class Renderer:
         (for tests); only: names of the bodies to draw; arrows: (tail, head,
         colour) world points (arrows.py)."""
         ctx, mgl = self.ctx, self.mgl
-        poses = kinematics.poses(y, self.params)
+        poses = kinematics.poses(y, self.params, self.height_under(y))
         if tracks and not mask:
             self.add_track_points(poses)
         aspect = self.size[0] / self.size[1]
@@ -261,13 +277,14 @@ class Renderer:
             for m in self.markers:
                 T = np.eye(4)
                 T[0, 3], T[2, 3] = m[0], m[1]     # ground (x, y) -> world X, Z
+                T[1, 3] = terrain.height(self.surface, m[0], m[1])
                 self.prog["model"].write(_mat(T))
                 self.prog["mvp"].write(_mat(vp @ T))
                 self.cone_vao.render(mgl.TRIANGLES)
         if not mask:
             # the ground after what stands on it: the pixels they cover fail
             # the depth test before its textured shader runs
-            self._ground(vp, poses, eye)
+            self._ground(vp, poses, eye, light)
             # the sky last, at the far plane: covered pixels fail the depth
             # test and skip its shader; then what blends over the ground
             ctx.depth_func = "<="
@@ -377,8 +394,12 @@ class Renderer:
         self.prog["mvp"].write(_mat(vp))
         self.limb_vao.render(self.mgl.TRIANGLES, vertices=len(rows))
 
-    def _ground(self, vp, poses, eye):
+    def _ground(self, vp, poses, eye, light):
         mgl = self.mgl
+        if self.terrain_vao is not None:
+            terrain.draw_ground(self.terrain_prog, self.terrain_vao, self.ground_tex,
+                                _mat(vp), light, eye, HORIZON)
+            return
         T = np.eye(4)
         T[0, 3] = 10.0 * round(poses.rear_contact[0] / 10.0)
         T[2, 3] = 10.0 * round(poses.rear_contact[2] / 10.0)
@@ -402,26 +423,13 @@ class Renderer:
         for m, T, p in parts:
             c = c + m * (T @ np.array([*p, 1.0]))[:3]
         c = c / total
-        return np.array([c[0], 0.0, c[2]])
+        return np.array([c[0], terrain.height(getattr(self, "surface", None), c[0], c[2]),
+                         c[2]])
 
     def _shadow(self, vp, poses):
         mgl, ctx = self.mgl, self.ctx
         c = self.shadow_centre(poses)
-        fwd = poses.front_contact - poses.rear_contact
-        length = np.linalg.norm(fwd)
-        fwd = fwd / length if length > 0 else np.array([1.0, 0, 0])
-        side = np.cross(fwd, [0.0, 1.0, 0.0])
-        # wider as the bicycle leans over (its shadow lies across the ground)
-        lean_out = abs(np.dot(c - 0.5 * (poses.rear_contact + poses.front_contact), side))
-        a, b = 0.5 * length + 0.35, 0.35 + lean_out
-        lift = np.array([0.0, 0.025, 0.0])        # above a road or a plank
-        corners = [c - a * fwd - b * side, c + a * fwd - b * side,
-                   c + a * fwd + b * side, c - a * fwd + b * side]
-        # counter-clockwise seen from above; the blob shader takes the
-        # corner's (u, v) from rgba.xy and fades the shadow out from the centre
-        uv = {0: (-1, -1), 1: (1, -1), 2: (1, 1), 3: (-1, 1)}
-        data = np.array([np.concatenate([corners[i] + lift, uv[i], (0.0, 0.0)])
-                         for i in (0, 2, 1, 0, 3, 2)], "f4")
+        data = shadow.blob_rows(c, poses, self.surface)
         self.shadow_vbo.write(data.tobytes())
         self.flat_prog["mvp"].write(_mat(vp))
         self.flat_prog["blob"].value = 1.0

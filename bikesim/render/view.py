@@ -83,7 +83,7 @@ class View:
 
     def look(self, y, dt):
         """The bodies' poses of state y, the camera moved to them (dt s)."""
-        poses = kinematics.poses(y, self.params)
+        poses = kinematics.poses(y, self.params, self.renderer.height_under(y))
         self.camera.update(poses, dt)
         return poses
 
@@ -169,6 +169,8 @@ class RideView(View):
         """The HUD's info for the ride now."""
         r = self.ride
         course = {}
+        if r.course is not None:
+            course["surface"] = r.course.surface
         if r.course_result is not None:
             course = dict(course_lines=r.course_result.lines(), finished=r.finish_text,
                           minimap=(r.course, y[core.X], y[core.Y], y[core.YAW]))

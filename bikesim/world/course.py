@@ -51,7 +51,7 @@ from bikesim import files, schema
 from bikesim.errors import InputError
 from bikesim.resources import config_file
 from bikesim.world import path as world_path
-from bikesim.world import scenery
+from bikesim.world import scenery, terrain
 
 COURSE_DIR = config_file("courses")
 GOALS = ("fastest", "slowest", "farthest")
@@ -143,6 +143,9 @@ class Course:
     posts : tuple of (x, y, s)
         Distance posts, m, and m along the road.
     buildings : tuple of Building
+    terrain : bikesim.world.terrain.Terrain
+        The ground's surface (``terrain.surface``: the surface array of
+        bikesim.physics.surface_splines; FLAT for a level course).
     """
     name: str
     file: pathlib.Path
@@ -158,6 +161,13 @@ class Course:
     posts: tuple = ()         # (x, y, metres along the road)
     buildings: tuple = ()
     extra: dict = field(default_factory=dict)
+    terrain: terrain.Terrain = field(
+        default_factory=lambda: terrain.Terrain(terrain.FLAT_SURFACE.copy()), compare=False)
+
+    @property
+    def surface(self):
+        """The ground's surface array (kind FLAT = 0 on a level course)."""
+        return self.terrain.surface
 
     @property
     def start(self):
@@ -216,7 +226,9 @@ SCHEMA = {
         "path": schema.text("a path name (config/paths) or a CSV file beside the course "
                             "file", schema.REQUIRED, expected="a path name or a CSV file "
                             "(in quotes)", check=lambda v: _length_problem(v, 4096, 1)),
-        "width": schema.number("the road's width", "m", 0.05, 50.0, 3.0)},
+        "width": schema.number("the road's width", "m", 0.05, 50.0, 3.0),
+        "elevation": terrain.ELEVATION,
+        "bumps": terrain.BUMPS},
         default=schema.REQUIRED),
     "finish": schema.table("the finish line", {
         "at": schema.number("where the finish line is", _ALONG, MIN_AT,
@@ -379,6 +391,7 @@ def load(name_or_path) -> Course:
     cones = [(c["x"], c["y"]) for c in data["cones"]]
     buildings = _buildings(file, text, road, width, data["buildings"])
     trees, posts = _scenery(file, text, road, width, data["scenery"])
+    ground = terrain.course_terrain(CourseError, file, text, road, width, data["road"])
     return Course(data.get("name", file.stem), file, data["description"], data["speed"],
                   data["goal"], road, width, finish, tuple(gates), tuple(cones),
-                  tuple(trees), tuple(posts), tuple(buildings))
+                  tuple(trees), tuple(posts), tuple(buildings), terrain=ground)

@@ -11,7 +11,10 @@ checks the committed files are what it draws).
 * ``double_lane_change``: 15 m, 2.5 m to the left over 12 m, 11 m there, back
   over 12 m, 25 m out (the lane_change course's road);
 * ``town_loop``: a closed circuit of right turns of 12, 8, 20 and 6 m radius;
-* ``straight_30m``: 30 m straight (the slow race's and the plank's road).
+* ``straight_30m``: 30 m straight (the slow race's and the plank's road);
+* ``straight_400m``: 400 m straight (the hill climb's and the speed bumps' road);
+* ``oval``: a closed oval, two 120 m straights joined by half turns of 25 m
+  radius (the rolling hills' road).
 """
 
 from __future__ import annotations
@@ -112,6 +115,12 @@ def straight(length=30.0):
         int(round(length / STEP)) + 1)])
 
 
+def oval(length=120.0, radius=25.0):
+    """Two straights joined by half turns to the right (town_loop's four
+    quarter turns, two of them back to back)."""
+    return town_loop((length, 0.0), (radius,) * 4)
+
+
 SHAPES = {  # name: (drawing, what it is)
     "double_lane_change": (double_lane_change, "a double lane change: 2.5 m to the "
                            "left over 12 m, 11 m there, back over 12 m"),
@@ -121,6 +130,8 @@ SHAPES = {  # name: (drawing, what it is)
     "circle_10m": (circle, "a closed circle of 10 m radius, turning right"),
     "slalom": (slalom, "six gates 10 m apart, 1 m either side"),
     "figure_eight": (figure_eight, "a closed figure eight, 72 m by 22 m"),
+    "straight_400m": (lambda: straight(400.0), "400 m straight"),
+    "oval": (oval, "a closed oval, two 120 m straights joined by half turns of 25 m radius"),
 }
 
 
