@@ -72,6 +72,11 @@ NUMBER_KEYS = [  # (the file with the key's value as {v}, the key's name)
     (ROAD + "[scenery]\nposts = {v}\n", "scenery.posts"),
     (ROAD + "[[buildings]]\nx = 5\ny = {v}\n", "buildings[1].y"),
     (ROAD + "[[buildings]]\nx = 5\ny = 50\nheight = {v}\n", "buildings[1].height"),
+    (ROAD + "[road.elevation]\nspacing = {v}\n", "road.elevation.spacing"),
+    (ROAD + "[road.elevation]\ncross_fall = {v}\n", "road.elevation.cross_fall"),
+    (ROAD + "[[road.bumps]]\nat = {v}\n", "road.bumps[1].at"),
+    (ROAD + "[[road.bumps]]\nat = 5\nlength = {v}\n", "road.bumps[1].length"),
+    (ROAD + "[[road.bumps]]\nat = 5\nheight = {v}\n", "road.bumps[1].height"),
 ]
 
 
@@ -154,6 +159,67 @@ def test_a_course_on_an_unrideable_road_names_the_road_and_its_line(run_cli, tmp
 def test_a_course_that_would_score_nonsense_is_refused(run_cli, tmp_path, text, naming):
     f = write(tmp_path, "c.toml", text)
     run_course(run_cli, tmp_path, f, *naming)
+
+
+ELEVATION = ROAD + "[road.elevation]\n"
+
+
+@pytest.mark.parametrize("text, naming", [
+    (ELEVATION + "points = 5\n", ("road.elevation.points", "pairs")),
+    (ELEVATION + "points = [[0, 0]]\n", ("road.elevation.points", "at least two")),
+    (ELEVATION + "points = [[0, 0], [10, 1, 2]]\n", ("road.elevation.points", "point 2")),
+    (ELEVATION + "points = [[0, 0], [10, \"1\"]]\n", ("road.elevation.points", "point 2")),
+    (ELEVATION + "points = [[0, 0], [10, nan]]\n", ("road.elevation.points", "point 2")),
+    (ELEVATION + "points = [[0, 0], [10, 1], [10, 2]]\n", ("road.elevation.points",
+                                                         "point 3", "increasing")),
+    (ELEVATION + "points = [[-1, 0], [10, 1]]\n", ("road.elevation.points", "point 1")),
+    (ELEVATION + "points = [[0, 0], [40, 1]]\n", ("road.elevation.points", "40 m",
+                                                 "within the road")),
+    (ELEVATION + "points = [[0, 0], [10, true]]\n", ("road.elevation.points",)),
+    (ELEVATION + "spacing = 0.1\n", ("road.elevation.spacing", "0.25")),
+    (ELEVATION + "cross_fall = 0.5\n", ("road.elevation.cross_fall",)),
+    (ELEVATION + "slope = 0.5\n", ("slope", "unknown key")),
+    (ELEVATION + 'grid = "none.csv"\n', ("road.elevation.grid", "none.csv", "no such")),
+    (ELEVATION + 'grid = "g.csv"\npoints = [[0, 0], [10, 1]]\n', ("road.elevation.grid",
+                                                                 "no points")),
+    (ROAD + "[[road.bumps]]\nat = 31\n", ("road.bumps[1].at = 31", "within the road")),
+    (ROAD + "[[road.bumps]]\nlength = 1\n", ("road.bumps[1].at", "missing")),
+    ('[road]\npath = "circle_10m"\n[road.elevation]\n'
+     "points = [[0, 0], [30, 1], [62.83, 1]]\n", ("road.elevation.points", "closed")),
+])
+def test_a_bad_elevation_is_refused_naming_its_key(run_cli, tmp_path, text, naming):
+    write(tmp_path, "g.csv", "x0,y0,dx,dy\n0,0,1,1\n0,0\n0,0\n")
+    f = write(tmp_path, "c.toml", text)
+    message = run_course(run_cli, tmp_path, f, *naming)
+    assert re.search(r"c\.toml:\d+", message), message          # the key's line
+
+
+@pytest.mark.parametrize("grid, naming", [
+    ("x,y\n", ("g.csv:1", "header", "x0,y0,dx,dy")),
+    ("x0,y0,dx,dy\n0,0,1\n", ("g.csv:2", "3 fields", "expected 4")),
+    ("x0,y0,dx,dy\n0,0,0,1\n0,0\n0,0\n", ("g.csv:2", "'dx'", "spacing")),
+    ("x0,y0,dx,dy\n0,0,1,1\n0,0\n0,abc\n", ("g.csv:4", "column 2", "finite number")),
+    ("x0,y0,dx,dy\n0,0,1,1\n0,0\n0,1e5\n", ("g.csv:4", "column 2", "height within")),
+    ("x0,y0,dx,dy\n0,0,1,1\n0,0,0\n0,0\n", ("g.csv:4", "2 heights", "expected 3")),
+    ("x0,y0,dx,dy\n0,0,1,1\n0,0\n", ("g.csv", "1 row(s)", "at least 2 rows")),
+    ("# only a comment\n", ("g.csv", "no grid", "x0,y0,dx,dy")),
+    ("x0,y0,dx,dy\n9.995e5,0,1000,1\n0,0\n0,0\n", ("g.csv:2", "reaches")),
+])
+def test_a_bad_height_grid_is_refused_naming_its_line(run_cli, tmp_path, grid, naming):
+    write(tmp_path, "g.csv", grid)
+    f = write(tmp_path, "c.toml", ROAD + '[road.elevation]\ngrid = "g.csv"\n')
+    run_course(run_cli, tmp_path, f, "road.elevation.grid", *naming)
+
+
+def test_a_height_grid_too_large_is_refused_with_its_limit_at_once(tmp_path, monkeypatch):
+    from bikesim.world import heightgrid
+    monkeypatch.setattr(heightgrid, "MAX_NODES", 6)
+    f = write(tmp_path, "g.csv", "x0,y0,dx,dy\n0,0,1,1\n" + "0,0,0\n" * 3)
+    with pytest.raises(heightgrid.GridError, match=r"g\.csv:5: more than 6 heights"):
+        heightgrid.load(f)
+    monkeypatch.setattr(heightgrid, "MAX_FILE", 10)
+    with pytest.raises(heightgrid.GridError, match="too large for a height grid: at most"):
+        heightgrid.load(f)
 
 
 def test_a_gate_on_the_finish_line_and_a_house_beside_the_road_load(tmp_path):

@@ -25,7 +25,7 @@ def run_trace(tmp_path, name, *extra):
 
 def test_every_shipped_trace_is_tested():
     assert sorted(p.stem for p in TRACES.glob("*.csv")) == [
-        "coast_push", "countersteer", "lean_step", "slalom"]
+        "coast_push", "countersteer", "crosswind_gusts", "lean_step", "slalom"]
 
 
 def test_coast_push_recovers_hands_free(tmp_path):

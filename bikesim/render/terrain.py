@@ -90,8 +90,8 @@ def bump_strips(course) -> np.ndarray:
     x0, y0, heading = surface[1], surface[2], surface[3]
     half = course.width / 2
     rows = []
-    for at, length, _ in surface[ss.PROFILE_HEADER + n + 1:].reshape(-1, 3):
-        s = np.arange(at - length, at + length + 0.05, 0.1)
+    for at, half_length, _ in surface[ss.PROFILE_HEADER + n + 1:].reshape(-1, 3):
+        s = np.arange(at - half_length, at + half_length + 0.05, 0.1)
         xs, ys = x0 + s * math.cos(heading), y0 + s * math.sin(heading)
         rows.append(drape(_strip(xs, ys, np.full_like(s, heading), -half, half, 0.014,
                                  BUMP_COLOUR), surface))
@@ -117,7 +117,8 @@ def _profile_samples(course):
     for at, half, _ in bumps:
         s.append(np.arange(at - half, at + half + 0.1, 0.1))
     r = np.arange(-MESH_MARGIN, MESH_MARGIN + CELL, 2 * CELL)
-    return np.unique(np.concatenate(s)), r
+    s = np.unique(np.concatenate(s))
+    return s[np.concatenate([[True], np.diff(s) > 0.05])], r    # no sliver cells
 
 
 def _grid_points(course):

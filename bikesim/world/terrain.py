@@ -58,6 +58,7 @@ MARGIN = 40.0                     # m of terrain around the road's extent
 BAND = 2.0                        # m past the road's edges where the grid is the profile
 RELAX_SWEEPS = 400                # heat-equation sweeps that fill the grid off the band
 MAX_PROFILE_POINTS = 10_000
+CLOSING = 0.5                     # m: a closed road's point this near its end is at its start
 STRAIGHT = 1e-6                   # 1/m: a road this little curved is a straight line
 
 _POINTS_EXPECTED = ("a list of [distance, height] pairs (m along the road, m up), "
@@ -129,11 +130,11 @@ def _profile_points(error, file, text, road, elevation):
     if s[-1] > road.length + 1e-6:
         _refuse(error, file, text, where, f"road.elevation.points: a point at {s[-1]:g} m: "
                 f"expected within the road's {road.length:.4g} m")
-    if road.closed and abs(s[-1] - road.length) < 1e-6 and h[-1] != h[0]:
+    if road.closed and s[-1] > road.length - CLOSING and h[-1] != h[0]:
         _refuse(error, file, text, where,
                 f"road.elevation.points: the road is closed ({road.length:.4g} m round): a "
-                f"point at its end is its start: expected the first point's height "
-                f"{h[0]:g} m there, not {h[-1]:g} m")
+                f"point at {s[-1]:g} m, at its end, is at its start: expected the first "
+                f"point's height {h[0]:g} m there, not {h[-1]:g} m")
     return s, h
 
 
