@@ -191,7 +191,7 @@ def test_a_bad_elevation_is_refused_naming_its_key(run_cli, tmp_path, text, nami
     write(tmp_path, "g.csv", "x0,y0,dx,dy\n0,0,1,1\n0,0\n0,0\n")
     f = write(tmp_path, "c.toml", text)
     message = run_course(run_cli, tmp_path, f, *naming)
-    assert re.search(r"c\.toml:\d+", message), message          # the key's line
+    assert re.search(r"\(line \d+\)", message), message          # the key's line
 
 
 @pytest.mark.parametrize("grid, naming", [

@@ -189,6 +189,9 @@ def grid_jet(surface, x, y, jet):
     nx, ny = int(surface[5]), int(surface[6])
     i, tx = _cell((x - x0) / dx, nx)
     j, ty = _cell((y - y0) / dy, ny)
+    # the six y weights (and derivatives) once, not once per row
+    wy = (_weights(ty, 0), _weights(ty, 1), _weights(ty, 2), _weights(ty, 3),
+          _weights(ty, 4), _weights(ty, 5))
     h00 = h10 = h01 = h20 = h11 = h02 = h30 = h21 = h12 = h03 = 0.0
     for k in range(6):
         a0, a1, a2, a3 = _weights(tx, k)
@@ -197,7 +200,7 @@ def grid_jet(surface, x, y, jet):
         r0 = r1 = r2 = r3 = 0.0
         for m in range(6):
             cv = surface[row + _clamp(j - 2 + m, ny)]
-            b0, b1, b2, b3 = _weights(ty, m)
+            b0, b1, b2, b3 = wy[m]
             r0 += b0 * cv
             r1 += b1 * cv
             r2 += b2 * cv

@@ -29,7 +29,6 @@ import numpy as np
 
 from bikesim.errors import InputError
 from bikesim.files import number, regular_size, shown, text_lines
-from bikesim.physics import surface_splines
 
 HEADER = ("x0", "y0", "dx", "dy")
 MAX_NODES = 1_000_000          # 8 MB of coefficients; every node evaluated by the scene
@@ -137,6 +136,7 @@ def load(path) -> np.ndarray:
     if not math.isfinite(far) or far > MAX_COORDINATE:
         raise GridError(f"{path}:{header + 1}: the grid reaches {far:.4g} m: expected it "
                         f"within {MAX_COORDINATE:g} m")
+    from bikesim.physics import surface_splines     # numba: only when a grid is read
     return surface_splines.grid((x0, y0), (dx, dy), np.array(rows))
 
 

@@ -80,7 +80,8 @@ def count_along(length, gap, first) -> int:
     of length m: known before any is made (0 when gap is 0)."""
     if gap <= 0 or first >= length:
         return 0
-    return int(np.ceil((length - first) / gap))
+    n = (length - first) / gap          # inf for a gap of 1e-308: more than any limit
+    return int(np.ceil(n)) if n < 1e15 else 10 ** 15
 
 
 def along(road, width, gap, sides, beyond, clearance, with_s=False) -> list:

@@ -48,7 +48,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from bikesim import schema
-from bikesim.physics import surface_splines as ss
 from bikesim.world import heightgrid
 
 FLAT_SURFACE = np.zeros(1)        # kind FLAT (0): no data
@@ -63,6 +62,13 @@ STRAIGHT = 1e-6                   # 1/m: a road this little curved is a straight
 
 _POINTS_EXPECTED = ("a list of [distance, height] pairs (m along the road, m up), "
                     "at least two, distances increasing from 0")
+
+
+def _splines():
+    """bikesim.physics.surface_splines, imported when a course has terrain
+    (it brings numba, and numba's look at scipy, into the course's load)."""
+    from bikesim.physics import surface_splines
+    return surface_splines
 
 
 def _points_problem(v) -> str | None:
@@ -139,6 +145,7 @@ def _profile_points(error, file, text, road, elevation):
 
 
 def _bumps(error, file, text, road, tables):
+    ss = _splines()
     out = []
     for i, b in enumerate(tables):
         if b["at"] > road.length:
@@ -153,6 +160,7 @@ def line_profile(s, h, spacing, cross_fall=0.0, bumps=(), period=None, origin=(0
                  heading=0.0) -> np.ndarray:
     """The PROFILE along a line; with ``period`` (m) the profile goes round
     (its knots fit the period a whole number of times)."""
+    ss = _splines()
     if period is None:
         return ss.profile_from_points(s, h, spacing, origin, heading, cross_fall, bumps)
     spacing = period / max(1, round(period / spacing))
@@ -165,6 +173,7 @@ def line_profile(s, h, spacing, cross_fall=0.0, bumps=(), period=None, origin=(0
 
 def heights_along(profile, s, period=None) -> np.ndarray:
     """The profile's heights at distances s (m), wrapped by period."""
+    ss = _splines()
     s = np.asarray(s, float).ravel()
     s = s % period if period else s
     return ss.jets(profile, s, np.zeros_like(s))[:, 0]
@@ -231,6 +240,7 @@ def course_terrain(error, file, text, road, width, data) -> Terrain:
 def road_grid(road, width, s, h, spacing, cross_fall=0.0, bumps=()) -> Terrain:
     """The GRID that follows a (curved) road's profile (see the module's
     docstring), and how far its centre-line height departs from it."""
+    ss = _splines()
     period = road.length if road.closed else None
     profile = line_profile(s, h, spacing, 0.0, bumps, period)
     lo = np.array([road.x.min(), road.y.min()]) - MARGIN
@@ -278,5 +288,6 @@ def _relax(heights, fixed, sweeps=RELAX_SWEEPS) -> np.ndarray:
 
 def _departure(surface, profile, road, period) -> float:
     """The most |grid height - profile height| on the road's centre line (m)."""
+    ss = _splines()
     want = heights_along(profile, road.s, period)
     return float(np.abs(ss.jets(surface, road.x, road.y)[:, 0] - want).max())
