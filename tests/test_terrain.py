@@ -103,7 +103,9 @@ def test_a_height_grid_file_round_trips_and_becomes_the_courses_surface(tmp_path
     assert np.array_equal(heightgrid.load(tmp_path / "hills.csv"), surface)
     f = tmp_path / "c.toml"
     f.write_text('[road]\npath = "straight_30m"\n[road.elevation]\ngrid = "hills.csv"\n')
-    assert np.array_equal(world_course.load(f).surface, surface)
+    c = world_course.load(f)
+    assert np.array_equal(c.surface, surface)
+    assert tmp_path / "hills.csv" in c.inputs()         # never a run's output
 
 
 # --- the scene

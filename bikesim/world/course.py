@@ -176,8 +176,11 @@ class Course:
 
     def inputs(self) -> list:
         """The files the course was read from (pathlib.Path): the course
-        file and its road's path file, which a run must not overwrite."""
+        file, its road's path file and its height grid, which a run must
+        not overwrite."""
         out = [self.file] if self.file is not None else []
+        if self.terrain.file is not None:
+            out.append(self.terrain.file)
         road = pathlib.Path(self.road.name)
         try:
             if road.is_file():

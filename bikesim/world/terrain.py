@@ -117,9 +117,12 @@ class Terrain:
     departure : float
         The most the surface's height on the road's centre line departs
         from the profile (m): 0 for FLAT and PROFILE.
+    file : pathlib.Path or None
+        The height grid file it was read from.
     """
     surface: np.ndarray
     departure: float = 0.0
+    file: object = None
 
 
 def _refuse(error, file, text, path, message):
@@ -222,8 +225,9 @@ def course_terrain(error, file, text, road, width, data) -> Terrain:
             _refuse(error, file, text, ("road", "elevation", "grid"),
                     "road.elevation.grid: a height grid is the whole terrain: expected no "
                     "points, cross_fall or bumps beside it")
+        grid_file = file.parent / elevation["grid"]
         try:
-            return Terrain(heightgrid.load(file.parent / elevation["grid"]))
+            return Terrain(heightgrid.load(grid_file), file=grid_file)
         except heightgrid.GridError as e:
             _refuse(error, file, text, ("road", "elevation", "grid"), f"road.elevation.grid: {e}")
     if "points" not in elevation and not bump_tables and not elevation["cross_fall"]:
