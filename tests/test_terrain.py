@@ -112,7 +112,8 @@ def test_a_height_grid_file_round_trips_and_becomes_the_courses_surface(tmp_path
 def test_the_ground_mesh_lies_on_the_surface_with_its_normals():
     for name in ("hill_climb", "rolling_hills", "speed_bumps"):
         c = world_course.load(name)
-        rows = render_terrain.ground_mesh(c).astype(float)
+        vertices, indices = render_terrain.ground_mesh(c)
+        rows = vertices[indices].astype(float)
         pick = rows[:: max(1, len(rows) // 2000)]
         j = render_terrain.jets(c.surface, pick[:, 0], pick[:, 2])
         assert pick[:, 1] == pytest.approx(j[:, 0], abs=1e-4)          # float32

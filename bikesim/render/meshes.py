@@ -291,10 +291,12 @@ def course_meshes(course) -> np.ndarray:
     distance posts (a red top every 10 m) and buildings."""
     road = course.road
     surface = getattr(course, "surface", None)
-    # every 0.5 m; on terrain every 0.1 m, so the road follows a short bump
-    along = 0.5 if terrain.is_flat(surface) else 0.1
-    k = max(1, int(round(along / (road.s[1] - road.s[0]))))
+    k = max(1, int(round(0.5 / (road.s[1] - road.s[0]))))          # every 0.5 m
     idx = np.arange(0, len(road.s), k)
+    # over a speed bump every 0.1 m, so the road follows its shape
+    for at, half, _ in terrain.bump_spans(surface):
+        fine = np.flatnonzero(np.abs(road.s - at) <= half + 0.1)
+        idx = np.union1d(idx, fine[::max(1, k // 5)])
     if road.closed:
         idx = np.append(idx, 0)
     elif idx[-1] != len(road.s) - 1:

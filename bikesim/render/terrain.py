@@ -78,19 +78,26 @@ def drape(rows, surface, lift=True) -> np.ndarray:
 BUMP_COLOUR = (0.90, 0.74, 0.16)   # a speed bump's paint
 
 
+def bump_spans(surface) -> np.ndarray:
+    """(at, half_length, height) rows of a PROFILE's speed bumps (m), none
+    for other kinds."""
+    if is_flat(surface) or surface[0] != ss.PROFILE:
+        return np.zeros((0, 3))
+    return surface[ss.PROFILE_HEADER + int(surface[7]) + 1:].reshape(-1, 3)
+
+
 def bump_strips(course) -> np.ndarray:
     """Rows (position, normal, colour; world axes) of the paint over each
     speed bump of a PROFILE course, across the road, on the surface (the
     shading of its faces shows the bump's shape)."""
     from bikesim.render.meshes import _strip
     surface = course.surface
-    if is_flat(surface) or surface[0] != ss.PROFILE:
+    if not len(bump_spans(surface)):
         return np.zeros((0, 9))
-    n = int(surface[7])
     x0, y0, heading = surface[1], surface[2], surface[3]
     half = course.width / 2
     rows = []
-    for at, half_length, _ in surface[ss.PROFILE_HEADER + n + 1:].reshape(-1, 3):
+    for at, half_length, _ in bump_spans(surface):
         s = np.arange(at - half_length, at + half_length + 0.05, 0.1)
         xs, ys = x0 + s * math.cos(heading), y0 + s * math.sin(heading)
         rows.append(drape(_strip(xs, ys, np.full_like(s, heading), -half, half, 0.014,
@@ -105,18 +112,34 @@ def _extent(course):
             road.y.min() - MESH_MARGIN, road.y.max() + MESH_MARGIN)
 
 
+NEAR = 12.0               # m beyond the road where the ground mesh keeps its fine cells
+GROWTH = 1.5              # each cell beyond that this much larger than the one before
+
+
+def _axis(lo, hi, fine_lo, fine_hi, cell):
+    """Sample positions from lo to hi (m): every ``cell`` from fine_lo to
+    fine_hi, growing by ``GROWTH`` beyond them (far ground needs few
+    triangles, and llvmpipe pays for each)."""
+    inner = np.arange(fine_lo, fine_hi + 0.5 * cell, cell)
+    outer_hi, outer_lo, step, x = [], [], cell, 0.0
+    while inner[-1] + x < hi or inner[0] - x > lo:
+        step *= GROWTH
+        x += step
+        outer_hi.append(min(inner[-1] + x, hi))
+        outer_lo.append(max(inner[0] - x, lo))
+    return np.unique(np.concatenate([outer_lo, inner, outer_hi]))
+
+
 def _profile_samples(course):
     """(s, r) sample lines of a PROFILE's ground mesh, m along and right of
-    its line: every ``CELL`` m, and every 0.1 m over each speed bump (a
-    coarse cell's chord would cut through a bump's top or poke out of its
-    feet)."""
-    surface, road = course.surface, course.road
-    n = int(surface[7])
-    bumps = surface[ss.PROFILE_HEADER + n + 1:].reshape(-1, 3)
-    s = [np.arange(-MESH_MARGIN, road.length + MESH_MARGIN + CELL, CELL)]
-    for at, half, _ in bumps:
-        s.append(np.arange(at - half, at + half + 0.1, 0.1))
-    r = np.arange(-MESH_MARGIN, MESH_MARGIN + CELL, 2 * CELL)
+    its line: every ``CELL`` m near the road, and every 0.1 m over each
+    speed bump (a coarse cell's chord would cut through a bump's top or
+    poke out of its feet), coarser further out."""
+    road, half = course.road, course.width / 2 + NEAR
+    s = [_axis(-MESH_MARGIN, road.length + MESH_MARGIN, -NEAR, road.length + NEAR, CELL)]
+    for at, half_length, _ in bump_spans(course.surface):
+        s.append(np.arange(at - half_length, at + half_length + 0.1, 0.1))
+    r = _axis(-MESH_MARGIN, MESH_MARGIN, -half, half, CELL)
     s = np.unique(np.concatenate(s))
     return s[np.concatenate([[True], np.diff(s) > 0.05])], r    # no sliver cells
 
@@ -130,36 +153,38 @@ def _grid_points(course):
         gs, gr = np.meshgrid(s, r, indexing="ij")
         c, sn = math.cos(heading), math.sin(heading)
         return x0 + c * gs - sn * gr, y0 + sn * gs + c * gr
+    road = course.road
     x0, x1, y0, y1 = _extent(course)
     cell = max(CELL, math.sqrt((x1 - x0) * (y1 - y0) / MESH_CELLS))
-    xs = np.linspace(x0, x1, int(math.ceil((x1 - x0) / cell)) + 1)
-    ys = np.linspace(y0, y1, int(math.ceil((y1 - y0) / cell)) + 1)
+    near = course.width / 2 + NEAR
+    xs = _axis(x0, x1, road.x.min() - near, road.x.max() + near, cell)
+    ys = _axis(y0, y1, road.y.min() - near, road.y.max() + near, cell)
     return np.meshgrid(xs, ys, indexing="ij")
 
 
-def ground_mesh(course) -> np.ndarray:
-    """Triangles (rows of position and normal, world axes, float32) of
-    the ground round the course, on its surface: a PROFILE's in cells
-    along and across its line (fine over its bumps), any other's in
-    cells of ``CELL`` m (coarser if more than ``MESH_CELLS``); normals
-    from the surface."""
+def ground_mesh(course):
+    """The ground round the course on its surface, as an indexed mesh:
+    (vertices, float32 rows of world position and normal; indices, int32,
+    three a triangle, counter-clockwise seen from above). A PROFILE's in
+    cells along and across its line (fine over its bumps), any other's in
+    cells of ``CELL`` m (coarser if more than ``MESH_CELLS``); the normals
+    are the surface's. Shared vertices: llvmpipe lights each once, not six
+    times."""
     gx, gy = _grid_points(course)
-    shape = gx.shape
+    nx, ny = gx.shape
     j = jets(course.surface, gx.ravel(), gy.ravel())
-    pos = np.stack([gx.ravel(), j[:, 0], gy.ravel()], axis=1).reshape(*shape, 3)
-    nrm = world_normals(j).reshape(*shape, 3)
-    a, b = pos[:-1, :-1], pos[1:, :-1]
-    c, d = pos[1:, 1:], pos[:-1, 1:]
-    na, nb, nc, nd = nrm[:-1, :-1], nrm[1:, :-1], nrm[1:, 1:], nrm[:-1, 1:]
-    p = np.stack([a, b, c, a, c, d], axis=2).reshape(-1, 3)
-    n = np.stack([na, nb, nc, na, nc, nd], axis=2).reshape(-1, 3)
-    rows = np.hstack([p, n])
-    # counter-clockwise seen from above (the side the normals face)
-    t = rows.reshape(-1, 3, 6)
-    geo = np.cross(t[:, 1, :3] - t[:, 0, :3], t[:, 2, :3] - t[:, 0, :3])
-    flip = geo[:, 1] < 0
-    t[flip, 1], t[flip, 2] = t[flip, 2].copy(), t[flip, 1].copy()
-    return np.ascontiguousarray(t.reshape(-1, 6), dtype=np.float32)
+    vertices = np.hstack([np.stack([gx.ravel(), j[:, 0], gy.ravel()], axis=1),
+                          world_normals(j)])
+    node = np.arange(nx * ny).reshape(nx, ny)
+    a, b = node[:-1, :-1].ravel(), node[1:, :-1].ravel()
+    c, d = node[1:, 1:].ravel(), node[:-1, 1:].ravel()
+    tris = np.stack([np.stack([a, b, c], axis=1), np.stack([a, c, d], axis=1)],
+                    axis=1).reshape(-1, 3)
+    p = vertices[:, :3]
+    up = np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])[:, 1]
+    tris[up < 0] = tris[up < 0][:, [0, 2, 1]]
+    return (np.ascontiguousarray(vertices, dtype=np.float32),
+            np.ascontiguousarray(tris.ravel(), dtype=np.int32))
 
 
 CONTOUR = 0.1             # m of height between the terrain's contour lines (1.7 m apart at 6 %)
@@ -167,9 +192,10 @@ CONTOUR = 0.1             # m of height between the terrain's contour lines (1.7
 
 def ground_vao(ctx, program, course):
     """A vertex array of the course's ground mesh for the terrain shader."""
-    rows = ground_mesh(course)
-    return ctx.vertex_array(program, [(ctx.buffer(rows.tobytes()), "3f 3f", "in_pos",
-                                       "in_normal")])
+    vertices, indices = ground_mesh(course)
+    return ctx.vertex_array(program, [(ctx.buffer(vertices.tobytes()), "3f 3f", "in_pos",
+                                       "in_normal")], index_buffer=ctx.buffer(indices.tobytes()),
+                            index_element_size=4)
 
 
 def draw_ground(program, vao, texture, mvp_bytes, light, eye, fog_colour):
