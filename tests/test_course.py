@@ -14,7 +14,8 @@ from bikesim.world import course as world_course
 from bikesim.world import score as world_score
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SHIPPED = ("lane_change", "slalom", "figure_eight", "town_loop", "slow_race", "plank")
+SHIPPED = ("lane_change", "slalom", "figure_eight", "town_loop", "slow_race", "plank",
+           "hill_climb", "rolling_hills", "speed_bumps", "crosswind")
 
 
 def run_scored(tmp_path, *args):
