@@ -205,3 +205,22 @@ def test_the_crosswind_trace_blows_across_the_road_in_gusts():
     assert speed.min() >= 0 and 8.0 <= speed.max() <= 15.0
     # toward the right of the road (heading 0): a crosswind from the left
     assert np.all(np.abs(direction - math.pi / 2) < math.radians(30))
+
+
+def test_height_jet_dispatches_profile_and_grid():
+    """The terrain model evaluates every surface through surface.height_jet:
+    PROFILE and GRID give their own module's jets there, bit for bit."""
+    from bikesim.physics import surface
+    from bikesim.physics import surface_splines as ss
+    prof = ss.profile_from_points(np.array([0.0, 100.0, 200.0]),
+                                  np.array([0.0, 6.0, 6.0]), spacing=2.0)
+    xs = np.linspace(-1.0, 4.0, 6)
+    heights = np.add.outer(0.1 * xs, 0.05 * xs ** 2)
+    grd = ss.grid((-1.0, -1.0), (1.0, 1.0), heights)
+    for surf, own in ((prof, ss.profile_jet), (grd, ss.grid_jet)):
+        for x, y in ((50.0, 0.3), (1.3, 2.2), (0.7, -0.4)):
+            via, direct = np.zeros(10), np.zeros(10)
+            surface.height_jet(surf, x, y, via)
+            own(surf, x, y, direct)
+            assert np.array_equal(via, direct)
+            assert np.all(np.isfinite(via))

@@ -18,12 +18,15 @@ Kinds (the array layout after the kind code):
   to the bump's centre), zero beyond: C^(power - 1) across the rim, so
   power >= 4 for the C3 the equations need.
 
-PROFILE = 3 and GRID = 4 belong to ``surface_splines`` (their branches of
-the dispatch are added where that module is).
+PROFILE = 3 (a road profile with cross-fall and speed bumps) and GRID = 4
+(a height grid) are ``surface_splines``'s (their layouts are documented
+there); height_jet dispatches to them.
 """
 
 import numpy as np
 from numba import njit
+
+from bikesim.physics.surface_splines import grid_jet, profile_jet
 
 FLAT, INCLINE, BUMPS, PROFILE, GRID = 0, 1, 2, 3, 4
 N_JET = 10
@@ -92,6 +95,10 @@ def height_jet(surface, x, y, jet):
         _incline_jet(surface, x, y, jet)
     elif kind == BUMPS:
         _bumps_jet(surface, x, y, jet)
+    elif kind == PROFILE:
+        profile_jet(surface, x, y, jet)
+    elif kind == GRID:
+        grid_jet(surface, x, y, jet)
     else:
         for k in range(N_JET):
             jet[k] = np.nan
