@@ -37,7 +37,7 @@ from bikesim._data.generated_eom.whipple import contact, contact_of_trig, points
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "2cb0a5db892a9660"
+GENERATED_FINGERPRINT = "0df09256260dc7bd"
 
 
 @njit(inline="always", **HOT)
@@ -129,7 +129,7 @@ def settle(y, par, trig, c, drift_check):
 def rhs(y, u, par, dy, trig, wi, loads, red):
     """Time derivative dy of the state y under inputs u: the hot path, on
     the generated reduced equations. Scratch arrays: trig (12), wi (4),
-    loads (6), red (24). Returns a status code. For the outputs (contact
+    loads (N_LOADS), red (24). Returns a status code. For the outputs (contact
     forces, torques, energy) see full_rhs."""
     fill_trig(y, trig)
     return rhs_of_trig(y, u, par, dy, trig, wi, loads, red)
@@ -139,7 +139,8 @@ def rhs(y, u, par, dy, trig, wi, loads, red):
 def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     """rhs() with trig already filled (fill_trig or shift_trig): one
     straight-line function for the reduced equations, the small solve for
-    the free accelerations in scalars. (Arrays, not the Work tuple, and no
+    the free accelerations in scalars (the resistances are in the reduced
+    equations: their forces follow the speeds). (Arrays, not the Work tuple, and no
     reference counting: at this size the bookkeeping would cost more than
     the arithmetic.)"""
     steer_imposed = u[IN_STEER_MODE] > 0.5
@@ -148,7 +149,7 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     wi[1] = y[STEER_RATE]
     wi[2] = y[REAR_WHEEL_RATE]
     wi[3] = y[UPPER_LEAN_RATE]
-    assemble_loads(y, u, par, loads)
+    assemble_loads(y, u, par, loads, trig[10], trig[11])
     reduced(trig, wi, loads, par, red)
     # M4 (upper triangle, row by row) and F4: M4 a = F4 + imposed torques
     m00, m01, m02, m03 = red[0], red[1], red[2], red[3]

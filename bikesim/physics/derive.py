@@ -81,6 +81,9 @@ PARAMETER_NAMES = (
     "m_ff", "x_ff", "z_ff", "Ixx_ff", "Iyy_ff", "Izz_ff", "Ixz_ff",
     "m_fw", "Ixx_fw", "Iyy_fw",
     "x_push", "z_push",
+    # air drag (resistance.py): the centre of pressure (benchmark coordinates
+    # of the rear frame, m) and 0.5 rho CdA (kg/m) forward and sideways
+    "x_cp", "z_cp", "drag_forward", "drag_side",
     "sin_tilt", "cos_tilt",   # derived: sin and cos of steer_tilt
 )
 # Generated functions on the hot path take the sines and cosines of the
@@ -91,7 +94,16 @@ TRIG_NAMES = ("sin_lean", "sin_pitch", "sin_steer", "sin_xi", "sin_upper_lean",
 LOAD_NAMES = (
     "steer_torque", "handlebar_torque", "roll_torque", "lateral_force",
     "rear_wheel_torque", "front_wheel_torque",
+    # the wind's velocity (m/s, heading-frame comps: forward, right) and the
+    # rolling resistance's couple on each wheel at full rolling (N m: Crr r N)
+    "wind_forward", "wind_right", "rear_rolling_torque", "front_rolling_torque",
 )
+# The resistances' forces, functions of the speeds (and of the loads above)
+# that the generated code computes where the speeds are known: the air's
+# force at the centre of pressure (N, heading-frame comps forward, right)
+# and the rolling couples (N m, about each wheel's horizontal axle direction)
+RESISTANCE_NAMES = ("air_force_forward", "air_force_right",
+                    "rear_rolling_couple", "front_rolling_couple")
 SPEED_NAMES = (
     "u1", "u2", "yaw_rate", "lean_rate", "pitch_rate", "rear_wheel_rate",
     "steer_rate", "front_wheel_rate", "xi_rate", "upper_lean_rate",
@@ -100,6 +112,9 @@ CONFIG_NAMES = ("lean", "pitch", "steer", "xi", "upper_lean")
 # rad/s: brakes act as Coulomb friction regularised below this wheel rate
 # (so a braked wheel stops cleanly)
 BRAKE_SLIP_RATE = 0.5
+# rad/s: rolling resistance likewise fades in below this rolling rate (so a
+# stopped bicycle stays stopped)
+ROLLING_SLIP_RATE = 0.5
 
 
 def Rx(a):
@@ -161,6 +176,7 @@ class Derivation:
         r_ff = front_point(P["x_ff"], P["z_ff"])
         O_F = front_point(w_, -rF)
         r_push = rear_point(P["x_push"], P["z_push"])
+        r_cp = rear_point(P["x_cp"], P["z_cp"])
         d_E = rF * vec(sp.sin(xi), 0, sp.cos(xi))   # centre -> P, E comps
         P_contact = O_F + R_E * d_E
         self.O_F, self.P_contact = O_F, P_contact
@@ -202,7 +218,8 @@ class Derivation:
         c1 = vec(1, 0, 0)
         a1, a2 = vec(1, 0, 0), vec(0, 1, 0)
         w_C_A = w_B + dtheta * R_B[:, 1]
-        T_s, T_h, T_r, F_l, T_rw, T_fw = self.loads
+        T_s, T_h, T_r, F_l, T_rw, T_fw = self.loads[:6]
+        self.resistances = [sp.Symbol(n, real=True) for n in RESISTANCE_NAMES]
         self.load_power = (
             T_s * s_axis.dot(w_E_C - w_C)             # steer torque pair
             + T_h * c1.dot(w_E_C - w_C)               # hands on bar vs body
@@ -210,6 +227,7 @@ class Derivation:
             + F_l * a2.dot(self.velocity(r_push))     # lateral push
             + T_rw * vec(0, -1, 0).dot(w_RW - w_C)    # drive/brake, rear
             + T_fw * vec(0, -1, 0).dot(w_FW - w_E)    # brake, front
+            + self._resistance_power(r_cp, R_C * w_RW, R_E * w_FW)
         )
 
         # Constraints.
@@ -227,6 +245,46 @@ class Derivation:
             self.rate(f2),
         ]
         self.potential = sum(-b[1] * P["g"] * b[2][2] for b in self.bodies)
+
+    def _resistance_power(self, r_cp, w_rear, w_front):
+        """The resistances' virtual power, and (self.resistance_values) the
+        expressions of their forces in the speeds.
+
+        Air: the force (air_force_forward, air_force_right) at the centre
+        of pressure, -|v_air| (drag_forward va1, drag_side va2) with v_air
+        the horizontal velocity of the point less the wind's (heading-frame
+        comps; the vertical is left out).
+
+        Rolling: each wheel's normal force acts Crr r ahead of its contact,
+        along the ground, in the wheel's direction of travel t: the couple
+        (Crr r N) t x up = (Crr r N) h on the wheel (h: its axle's horizontal
+        direction, unit, to the right), against the ground, whose power is
+        that couple's component along h times the wheel's absolute angular
+        velocity. Its magnitude Crr r N is the load <wheel>_rolling_torque,
+        faded in below ROLLING_SLIP_RATE of the rolling rate -h . w."""
+        a2 = vec(0, 1, 0)
+        e2 = self.R_E[:, 1]
+        h_front = vec(e2[0], e2[1], 0) / sp.sqrt(e2[0] ** 2 + e2[1] ** 2)
+        v_cp = self.velocity(r_cp)
+        F_a1, F_a2, C_r, C_f = self.resistances
+        wind_1, wind_2, roll_r, roll_f = self.loads[6:]
+        P = self.P
+        va1 = v_cp[0].subs(self.u3, 0) - wind_1
+        va2 = v_cp[1].subs(self.u3, 0) - wind_2
+        speed_air = sp.sqrt(va1 ** 2 + va2 ** 2)
+        one = sp.Float(1.0)
+
+        def fade(rate):
+            return sp.Min(one, sp.Max(-one, rate / sp.Float(ROLLING_SLIP_RATE)))
+        spin_r = a2.dot(w_rear)
+        spin_f = h_front.dot(w_front)
+        self.resistance_values = [
+            (F_a1, -P["drag_forward"] * speed_air * va1),
+            (F_a2, -P["drag_side"] * speed_air * va2),
+            (C_r, roll_r * fade(-spin_r)),
+            (C_f, roll_f * fade(-spin_f)),
+        ]
+        return F_a1 * v_cp[0] + F_a2 * v_cp[1] + C_r * spin_r + C_f * spin_f
 
     def velocity(self, r):
         """Inertial velocity (A comps) of a point at r (rel. C, A comps)."""
@@ -395,6 +453,8 @@ def generate(d: Derivation) -> list:
     lower = [f"    M[{l}, {k}] = M[{k}, {l}]" for k in range(n)
              for l in range(k + 1, n)]
 
+    # the resistances' forces from the speeds (eom and vertical_row have w)
+    kin.extend((sym, expr.subs(d.u3, 0)) for sym, expr in d.resistance_values)
     kin_cse = []
 
     def two_stage(name, doc, args, unpack, outputs, tail=()):
@@ -713,6 +773,10 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     one = sp.Float(1.0)
     stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
         -one, W["front_wheel_rate"] / sp.Float(BRAKE_SLIP_RATE)))))
+    # so do the resistances' forces (the air's at the centre of pressure,
+    # the rolling couples)
+    stage_resist = [(sym, trig(expr).xreplace({W["u2"]: 0}))
+                    for sym, expr in d.resistance_values]
 
     # stage 4 (speeds): constraint biases, the bodies' bias accelerations
     # and angular velocities
@@ -797,7 +861,8 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         return temps + list(zip(names, red))
     # the small stages whose values build on each other go in order as they
     # are; the large ones of independent values get a CSE each
-    assigns = (cse(stage1, "p") + stage2 + stage3 + cse(stage4, "k") + stage_ca
+    assigns = (cse(stage1, "p") + stage2 + stage3 + cse(stage_resist, "r")
+               + cse(stage4, "k") + stage_ca
                + cse(stage5, "c"))
     temps, red = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("o"),
                         order="canonical")
@@ -811,7 +876,8 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         "lean's own row (out[9], out[13]) is left out: it is always imposed, "
         "and only the outputs need its torque. loads[5] is "
         "the front brake's magnitude (its torque follows the front wheel's "
-        "rate, computed here). A singular configuration (det_contact or "
+        "rate, computed here); the resistances' forces (RESISTANCE_NAMES) "
+        "are computed here from the speeds. A singular configuration (det_contact or "
         "det_front zero) gives infinities, which the caller checks.",
         ["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
         assigns + temps, list(zip([t for t, _ in outputs], red)))
@@ -838,6 +904,8 @@ def render(funcs, fingerprint: str) -> str:
         f"TRIG_NAMES = {TRIG_NAMES!r}",
         f"INDEPENDENT_NAMES = {INDEPENDENT_NAMES!r}",
         f"BRAKE_SLIP_RATE = {BRAKE_SLIP_RATE!r}",
+        f"ROLLING_SLIP_RATE = {ROLLING_SLIP_RATE!r}",
+        f"RESISTANCE_NAMES = {RESISTANCE_NAMES!r}",
     ]
     body = []
     for f in funcs:

@@ -165,7 +165,9 @@ def full_rhs(y, u, par, dy, out, want_out, work):
         return STATUS_SINGULAR
     # the loads, and the front brake as a torque (the front wheel's rate
     # is in w now) for the generated full equations
-    assemble_loads(y, u, par, loads)
+    cy = np.cos(y[YAW])
+    sy = np.sin(y[YAW])
+    assemble_loads(y, u, par, loads, sy, cy)
     torques = work.eom_loads
     eom_loads(loads, w[W_FW], torques)
     eom(trig, w, torques, par, work.M, work.F, work.gamma)
@@ -175,8 +177,6 @@ def full_rhs(y, u, par, dy, out, want_out, work):
         return status
 
     # Derivatives of the state.
-    cy = np.cos(y[YAW])
-    sy = np.sin(y[YAW])
     dy[X] = cy * w[W_U1] - sy * w[W_U2]
     dy[Y] = sy * w[W_U1] + cy * w[W_U2]
     dy[YAW] = w[W_YAW]

@@ -32,7 +32,13 @@ N_STATE = 14
  IN_STEER_RATE, IN_STEER_ACCEL, IN_SPEED, IN_SPEED_RATE, IN_UPPER_LEAN,
  IN_UPPER_LEAN_RATE, IN_UPPER_LEAN_ACCEL, IN_STEER_MODE,
  IN_SPEED_MODE) = range(17)
-N_INPUT = 17
+# the rider's pedalling power (W, at the pedals: the drivetrain's efficiency
+# and torque limit turn it into rear-wheel torque, beside IN_DRIVE_TORQUE)
+# and the wind: its speed (m/s) and the direction it blows TOWARD, in the
+# ground frame N, measured like yaw (rad: 0 along x, pi/2 along y, so a
+# head wind at yaw 0 has direction pi)
+IN_DRIVE_POWER, IN_WIND_SPEED, IN_WIND_DIRECTION = range(17, 20)
+N_INPUT = 20
 
 # --- output vector (describes the state at the start of a step)
 (OUT_STEER_TORQUE, OUT_DRIVE_TORQUE, OUT_HIP_TORQUE,
@@ -53,9 +59,13 @@ STATUS_OK, STATUS_NEWTON_FAILED, STATUS_SINGULAR, STATUS_NOT_FINITE = 0, 1, 2, 3
 # brake is held as its magnitude (N m, >= 0): the generated reduced()
 # turns it into a torque with the front wheel's rate, which it computes;
 # eom() and vertical_row() take that torque instead (loads.eom_loads).
+# The wind's velocity in heading-frame comps (m/s) and the rolling couples'
+# magnitudes Crr r N (N m) follow: the generated code turns them into the
+# resistances' forces with the speeds.
 (LOAD_STEER, LOAD_HANDLEBAR, LOAD_ROLL, LOAD_LATERAL, LOAD_REAR_WHEEL,
- LOAD_FRONT_BRAKE) = range(6)
-N_LOADS = 6
+ LOAD_FRONT_BRAKE, LOAD_WIND_FORWARD, LOAD_WIND_RIGHT, LOAD_REAR_ROLLING,
+ LOAD_FRONT_ROLLING) = range(10)
+N_LOADS = 10
 
 # --- a run's history between steps (Work.history)
 H_AB4_ENTRIES = 0      # past derivatives in Work.ab4_rates that still hold (0..3)
@@ -90,6 +100,14 @@ P_RR = 0                # par index of rR (generated PARAMETER_NAMES[0])
 # after the generated parameters (parameters.EXTRA_PARAMETER_NAMES): the
 # steer stop's angle (rad), stiffness (N m/rad) and damping (N m s/rad)
 P_STEER_STOP = len(_GENERATED_PARAMETERS)
+# then (parameters.EXTRA_PARAMETER_NAMES, resistance.py): the rolling
+# couples' magnitudes Crr r N at each wheel's static load (N m, rear then
+# front), the drivetrain's efficiency (-) and the largest rear-wheel torque
+# pedalling power gives (N m)
+P_ROLLING_REAR = P_STEER_STOP + 3
+P_ROLLING_FRONT = P_STEER_STOP + 4
+P_DRIVETRAIN_EFFICIENCY = P_STEER_STOP + 5
+P_MAX_DRIVE_TORQUE = P_STEER_STOP + 6
 
 # Work: the scratch and history of one run. The first group is the full
 # equations' (full_equations.full_rhs): q the configuration (lean, pitch,

@@ -5,8 +5,13 @@ the loads, assembled in one place (``assemble_loads``) with one meaning
 import numpy as np
 from numba import njit
 
-from bikesim.physics.layout import (HOT, IN_BRAKE_FRONT, IN_BRAKE_REAR,
+from bikesim.physics.layout import (HOT, IN_BRAKE_FRONT, IN_BRAKE_REAR, IN_DRIVE_POWER,
                                     IN_DRIVE_TORQUE, IN_HANDLEBAR_TORQUE,
+                                    IN_WIND_DIRECTION, IN_WIND_SPEED,
+                                    LOAD_FRONT_ROLLING, LOAD_REAR_ROLLING,
+                                    LOAD_WIND_FORWARD, LOAD_WIND_RIGHT,
+                                    P_DRIVETRAIN_EFFICIENCY, P_MAX_DRIVE_TORQUE,
+                                    P_ROLLING_FRONT, P_ROLLING_REAR,
                                     IN_LATERAL_FORCE, IN_ROLL_TORQUE,
                                     IN_SPEED_MODE, IN_STEER_MODE,
                                     IN_STEER_TORQUE, LEAN, LOAD_FRONT_BRAKE,
@@ -50,14 +55,29 @@ def saturate(x):
     return x
 
 
+@njit(inline="always", **HOT)
+def power_torque(power, rate, par):
+    """The rear wheel's torque (N m) from pedalling power (W) at the wheel's
+    rate relative to its frame (rad/s): efficiency * power / rate, at most
+    the drivetrain's torque limit in size (so at low speed and standing
+    still the limit, as a trainer's or a cycling game's start)."""
+    if power == 0.0:
+        return 0.0
+    delivered = par[P_DRIVETRAIN_EFFICIENCY] * power
+    limit = par[P_MAX_DRIVE_TORQUE]
+    return delivered / max(rate, abs(delivered) / limit)
+
+
 @njit(**HOT)
-def assemble_loads(y, u, par, loads):
+def assemble_loads(y, u, par, loads, sin_yaw, cos_yaw):
     """loads (N_LOADS, layout LOAD_*) at state y under inputs u: the steer
     torque with the steer stop's, the handlebar and roll torques, the
-    lateral push, the rear wheel's drive less its brake (a brake opposes
-    the wheel's rate relative to its frame, regularised below
-    BRAKE_SLIP_RATE) and the front brake's magnitude. Imposed coordinates
-    take the torque they need instead of the rider's (0 here)."""
+    lateral push, the rear wheel's drive (torque and pedalling power) less
+    its brake (a brake opposes the wheel's rate relative to its frame,
+    regularised below BRAKE_SLIP_RATE), the front brake's magnitude, the
+    wind in heading-frame comps (sin_yaw, cos_yaw: of the state's yaw) and
+    the rolling couples' magnitudes. Imposed coordinates take the torque
+    they need instead of the rider's (0 here)."""
     steer_imposed = u[IN_STEER_MODE] > 0.5
     speed_imposed = u[IN_SPEED_MODE] > 0.5
     loads[LOAD_STEER] = 0.0 if steer_imposed else (u[IN_STEER_TORQUE] + steer_stop_torque(
@@ -65,9 +85,23 @@ def assemble_loads(y, u, par, loads):
     loads[LOAD_HANDLEBAR] = u[IN_HANDLEBAR_TORQUE]
     loads[LOAD_ROLL] = u[IN_ROLL_TORQUE]
     loads[LOAD_LATERAL] = u[IN_LATERAL_FORCE]
+    rate = y[REAR_WHEEL_RATE]
     loads[LOAD_REAR_WHEEL] = 0.0 if speed_imposed else (
-        u[IN_DRIVE_TORQUE] - u[IN_BRAKE_REAR] * saturate(y[REAR_WHEEL_RATE] / BRAKE_SLIP_RATE))
+        u[IN_DRIVE_TORQUE] + power_torque(u[IN_DRIVE_POWER], rate, par)
+        - u[IN_BRAKE_REAR] * saturate(rate / BRAKE_SLIP_RATE))
     loads[LOAD_FRONT_BRAKE] = u[IN_BRAKE_FRONT]
+    wind = u[IN_WIND_SPEED]
+    if wind == 0.0:         # (the common case: no sine or cosine to take)
+        loads[LOAD_WIND_FORWARD] = 0.0
+        loads[LOAD_WIND_RIGHT] = 0.0
+    else:
+        # the wind's direction relative to the heading (both measured like yaw)
+        wx = wind * np.cos(u[IN_WIND_DIRECTION])
+        wy = wind * np.sin(u[IN_WIND_DIRECTION])
+        loads[LOAD_WIND_FORWARD] = cos_yaw * wx + sin_yaw * wy
+        loads[LOAD_WIND_RIGHT] = cos_yaw * wy - sin_yaw * wx
+    loads[LOAD_REAR_ROLLING] = par[P_ROLLING_REAR]
+    loads[LOAD_FRONT_ROLLING] = par[P_ROLLING_FRONT]
 
 
 @njit(**HOT)

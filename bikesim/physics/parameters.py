@@ -20,10 +20,15 @@ import numpy as np
 from bikesim._data.generated_eom.whipple import PARAMETER_NAMES
 
 from bikesim.errors import InputError
+from bikesim.physics import resistance as _resistance
+from bikesim.physics.resistance import AIR_DENSITY, NO_RESISTANCE, Resistance
 
 
 # after the generated ones in ModelParameters.as_array() (core.P_STEER_STOP)
-EXTRA_PARAMETER_NAMES = ("steer_stop_angle", "steer_stop_stiffness", "steer_stop_damping")
+EXTRA_PARAMETER_NAMES = ("steer_stop_angle", "steer_stop_stiffness", "steer_stop_damping",
+                         # resistance.py (layout.P_ROLLING_REAR ...)
+                         "rear_rolling_torque", "front_rolling_torque",
+                         "drivetrain_efficiency", "max_drive_torque")
 
 
 class ParameterError(InputError):
@@ -292,7 +297,9 @@ def _carve(b: Bicycle, rider: Rider):
 @dataclass(frozen=True)
 class ModelParameters:
     """Immutable model constants: bicycle, rider and the point where a
-    lateral push acts (benchmark coordinates of the rear frame).
+    lateral push acts (benchmark coordinates of the rear frame), the
+    resistances (resistance.Resistance: none by default) and the air's
+    density (kg/m^3).
 
     ``inertia_tolerance``: the fraction by which an inertia may break the
     triangle inequality (measured data; 0, exact, by default); ``warnings``
@@ -302,6 +309,8 @@ class ModelParameters:
     push_x: float = 0.3
     push_z: float = -0.9
     steer_stop: SteerStop = field(default_factory=SteerStop)
+    resistance: Resistance = NO_RESISTANCE
+    air_density: float = AIR_DENSITY
     inertia_tolerance: float = field(default=0.0, compare=False)
     warnings: tuple = field(default=(), init=False, compare=False)
 
@@ -319,6 +328,7 @@ class ModelParameters:
             if not lo <= value <= hi:
                 raise ParameterError(f"steer_stop.{name} = {value:g} {unit}: out of range: "
                                      f"expected {lo:g} to {hi:g} {unit}")
+        _resistance.check(self.resistance, self.air_density, ParameterError)
         object.__setattr__(self, "warnings", tuple(warnings))
 
     def as_array(self) -> np.ndarray:
@@ -345,6 +355,7 @@ class ModelParameters:
         stop = self.steer_stop
         v.update(steer_stop_angle=stop.angle, steer_stop_stiffness=stop.stiffness,
                  steer_stop_damping=stop.damping)
+        v.update(_resistance.parameter_values(b, self.resistance, self.air_density))
         arr = np.array([v[n] for n in PARAMETER_NAMES + EXTRA_PARAMETER_NAMES],
                        dtype=np.float64)
         arr.flags.writeable = False

@@ -64,6 +64,13 @@ class Inputs:
         rad, rad/s, rad/s^2: the rider's upper-body lean, always imposed.
     steer_mode : {"torque", "angle"}
     speed_mode : {"free", "imposed"}
+    drive_power : float
+        W at the pedals (speed free): the drivetrain's efficiency and torque
+        limit (resistance.Resistance) turn it into rear-wheel torque, added
+        to drive_torque.
+    wind_speed, wind_direction : float
+        m/s and rad: the wind's speed and the direction it blows toward in
+        the ground frame, measured like yaw (0 along x, pi/2 along y).
 
     Raises
     ------
@@ -87,6 +94,9 @@ class Inputs:
     upper_lean_accel: float = 0.0
     steer_mode: str = "torque"
     speed_mode: str = "free"
+    drive_power: float = 0.0
+    wind_speed: float = 0.0
+    wind_direction: float = 0.0
 
     def __post_init__(self):
         if self.steer_mode not in STEER_MODES:
