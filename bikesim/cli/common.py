@@ -6,6 +6,7 @@ the first-run compile as a step of its own, stop summaries."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import re
 import signal
 import sys
@@ -207,6 +208,7 @@ def setup(settings: Settings, rider: bool = True, check=None):
             key = "" if "# set:" in where else " model.bicycle:"
             raise type(e)(f"{where}:{key} {e}") from None
         raise
+    params = dataclasses.replace(params, air_density=cfg["physics"]["air_density"])
     for w in params.warnings:
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     compiled = jit.prepare(say)

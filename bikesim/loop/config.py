@@ -48,7 +48,9 @@ SCHEMA = {
     "physics": schema.table("the integrator", {
         "rate": _n("physics steps per second", "Hz", 10.0, 100000.0, 1000.0),
         "integrator": schema.choice("rk4: 4 RHS per step; ab4: 1 RHS per step, for real time",
-                                    ("rk4", "ab4"), "rk4")}),
+                                    ("rk4", "ab4"), "rk4"),
+        "air_density": _n("the air's density for the drag (1.225: ISA sea level, 15 C)",
+                          "kg/m^3", 0.0, 5.0, 1.225)}),
     "model": schema.table("the bicycle", {
         "bicycle": schema.text("a name in config/bicycles/, a .toml file or a "
                                "BicycleParameters .txt file", "benchmark",

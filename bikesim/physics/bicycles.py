@@ -12,6 +12,7 @@ from bikesim import schema
 from bikesim.errors import InputError
 from bikesim.physics.parameters import (BENCHMARK_NAMES, NO_RIDER, Bicycle,
                                         ModelParameters, ParameterError, Rider, SteerStop)
+from bikesim.physics.resistance import BOUNDS as RESISTANCE_BOUNDS, Resistance
 from bikesim.resources import config_file
 
 BICYCLE_DIR = config_file("bicycles")
@@ -82,6 +83,13 @@ SCHEMA = {
     "push": schema.table("where a lateral push acts", {
         "x": schema.number("push point, forward", "m", default=0.3),
         "z": schema.number("push point, down", "m", default=-0.9)}),
+    "resistance": schema.table(
+        "air drag, rolling resistance and the drivetrain (physics/resistance.py; sources "
+        "in config/bicycles/city.toml); absent keys: no resistance", {
+            f.name: schema.number(RESISTANCE_BOUNDS[f.name][3], RESISTANCE_BOUNDS[f.name][2],
+                                  RESISTANCE_BOUNDS[f.name][0], RESISTANCE_BOUNDS[f.name][1],
+                                  default=f.default)
+            for f in dataclasses.fields(Resistance)}),
     "steer_stop": schema.table("the steering's mechanical stop", {
         f.name: schema.number(_STOP_DOCS[f.name][1], _STOP_DOCS[f.name][0], default=f.default)
         for f in dataclasses.fields(SteerStop)}),
@@ -125,6 +133,7 @@ def load(name_or_path: str = "benchmark", tolerance: float = 0.0) -> ModelParame
         return ModelParameters(bicycle=Bicycle.from_benchmark(data["bicycle"]), rider=rider,
                                push_x=data["push"]["x"], push_z=data["push"]["z"],
                                steer_stop=SteerStop(**data["steer_stop"]),
+                               resistance=Resistance(**data["resistance"]),
                                inertia_tolerance=tolerance)
     except ParameterError as e:
         raise BicycleFileError(f"{path}: {e}") from None
