@@ -55,6 +55,43 @@ def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4"), output_eve
     return rows, rhs_cost
 
 
+def resistance_benchmark(seconds=20.0, dt=1e-3, repeats=5, integrator="rk4"):
+    """Microseconds per step (CPU time: the rides share the machine with
+    whatever else runs) of the same ride, straight at 5 m/s after a lean-rate
+    kick (self-stable), with the resistances off, on (drag, rolling
+    resistance, and the pedalling power that holds 5 m/s against them) and
+    on in a 3 m/s quartering wind; the three alternate within each repeat,
+    side by side. Returns {"off": us, "on": us, "wind": us}."""
+    from bikesim.physics.parameters import ModelParameters
+    from bikesim.physics.resistance import Resistance, static_normal_forces
+    n = int(round(seconds / dt))
+    on = ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=1.0, Crr_front=0.004,
+                                               Crr_rear=0.004))
+    r = on.resistance
+    rolling = sum(crr * load for crr, load in zip(
+        (r.Crr_rear, r.Crr_front), static_normal_forces(on.bicycle)))
+    power = 5.0 * (0.5 * on.air_density * r.CdA * 25.0 + rolling) / r.drivetrain_efficiency
+    cases = {"off": (ModelParameters(), Inputs()),
+             "on": (on, Inputs(drive_power=power)),
+             "wind": (on, Inputs(drive_power=power, wind_speed=3.0, wind_direction=2.0))}
+    rides = {}
+    for name, (params, u) in cases.items():
+        model = Model(params, integrator=integrator)
+        inputs = np.tile(u.as_array(), (n, 1))
+        model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs[:10], dt, n + 1)
+        rides[name] = (model, inputs)
+    fastest = {name: float("inf") for name in cases}
+    for _ in range(repeats):
+        for name, (model, inputs) in rides.items():
+            t = time.process_time()
+            _, _, done = model.simulate(model.state(speed=5.0, lean_rate=0.3), inputs, dt,
+                                        n + 1)
+            fastest[name] = min(fastest[name], time.process_time() - t)
+            if done < n:
+                raise RuntimeError(f"the {name} ride stopped after {done * dt:g} s")
+    return {name: t / n * 1e6 for name, t in fastest.items()}
+
+
 ACCURACY_STEPS_MS = (0.25, 0.5, 1.0, 2.0, 5.0)
 
 

@@ -70,6 +70,11 @@ def steps(plan) -> None:
               f"outputs at 100 Hz {us10:6.3f} us/step  {factor10:6.0f} x")
     print(f"  one RHS evaluation: {rhs_cost[False]:.3f} us "
           f"(the outputs, contact forces, torques, energy: {rhs_cost[True]:.3f} us)")
+    from bikesim.bench.physics import resistance_benchmark
+    cost = resistance_benchmark(plan.seconds, repeats=plan.repeats)
+    print(f"  rk4 with the resistances off {cost['off']:.3f} us/step, on (drag, rolling, "
+          f"pedalling power) {cost['on']:.3f} us ({cost['on'] / cost['off'] - 1:+.1%}), "
+          f"in a wind {cost['wind']:.3f} us ({cost['wind'] / cost['off'] - 1:+.1%})")
 
 
 def batch(plan) -> None:

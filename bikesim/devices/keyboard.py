@@ -40,7 +40,10 @@ class KeyboardSource:
     FILTER_OMEGA = 10.0         # rad/s, the lean follower
     STEER_OMEGA = 40.0          # rad/s, the steer-angle follower (25 ms)
     TURN_RATE = 0.5             # rad/s of commanded heading (heading assist)
-    DRIVE_TORQUE = 25.0         # N m, Up in free-speed mode
+    # W at the pedals, Up in free-speed mode: a brisk commuter's effort (the
+    # bicycle's drivetrain turns it into torque, limited at low speed); with
+    # the resistances on, letting go coasts and slows down
+    DRIVE_POWER = 250.0
     BRAKE_TORQUE = 35.0         # N m rear (and 2/3 of it front), Down
     SPEED_RAMP = 1.5            # m/s^2, Up/Down in imposed-speed mode
 
@@ -50,7 +53,7 @@ class KeyboardSource:
             raise ValueError(f"assist {assist!r}: expected one of {', '.join(ASSISTS)}")
         self.duration = None
         self.provides = {"steer_torque", "steer_angle", "speed", "lean_angle",
-                         "drive_torque", "brake_front", "brake_rear"}
+                         "drive_power", "brake_front", "brake_rear"}
         self.held = set()
         self.steer_mode = steer_mode
         self.speed_mode = speed_mode
@@ -135,7 +138,7 @@ class KeyboardSource:
                 row[core.IN_STEER_MODE] = 1.0
                 row[core.IN_STEER_ANGLE:core.IN_STEER_ACCEL + 1] = self.steer.x
             if self.speed_mode == "free":
-                row[core.IN_DRIVE_TORQUE] = self.DRIVE_TORQUE * up
+                row[core.IN_DRIVE_POWER] = self.DRIVE_POWER * up
                 row[core.IN_BRAKE_REAR] = self.BRAKE_TORQUE * down
                 row[core.IN_BRAKE_FRONT] = 0.66 * self.BRAKE_TORQUE * down
             else:

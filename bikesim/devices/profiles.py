@@ -32,6 +32,8 @@ TARGETS = {
     "steer_angle": core.IN_STEER_ANGLE, "steer_torque": core.IN_STEER_TORQUE,
     "handlebar_torque": core.IN_HANDLEBAR_TORQUE, "lean_angle": core.IN_UPPER_LEAN,
     "speed": core.IN_SPEED, "drive_torque": core.IN_DRIVE_TORQUE,
+    # a pedal or trigger as pedalling power: its range is the most power (W)
+    "drive_power": core.IN_DRIVE_POWER,
     "brake_front": core.IN_BRAKE_FRONT, "brake_rear": core.IN_BRAKE_REAR,
 }
 ACTIONS = ("pause", "reset", "steer_mode", "camera", "recenter")

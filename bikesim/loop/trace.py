@@ -59,6 +59,16 @@ CHANNELS = {
     "speed": (core.IN_SPEED, "m/s", "imposed speed", (-50.0, 50.0)),
     "drive_torque": (core.IN_DRIVE_TORQUE, "N m", "pedalling torque on the rear wheel",
                      (-10000.0, 10000.0)),
+    "drive_power": (core.IN_DRIVE_POWER, "W",
+                    "pedalling power at the pedals (the drivetrain makes it rear-wheel torque)",
+                    (-5000.0, 5000.0)),
+    # the wind blows TOWARD wind_direction in the ground frame, measured like
+    # yaw (0: along x, pi/2: along y), so a head wind at yaw 0 has direction pi
+    "wind_speed": (core.IN_WIND_SPEED, "m/s", "the wind's speed over the ground",
+                   (0.0, 60.0)),
+    "wind_direction": (core.IN_WIND_DIRECTION, "rad",
+                       "the direction the wind blows toward, measured like yaw",
+                       (-100.0, 100.0)),
     "brake_front": (core.IN_BRAKE_FRONT, "N m", "front brake torque (>= 0)", (0.0, 10000.0)),
     "brake_rear": (core.IN_BRAKE_REAR, "N m", "rear brake torque (>= 0)", (0.0, 10000.0)),
     "roll_torque": (core.IN_ROLL_TORQUE, "N m", "external roll torque on the rear frame",

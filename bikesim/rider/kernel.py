@@ -39,8 +39,9 @@ N_EXTRAS = 4
  P_MAX_TORQUE, P_MAX_LEAN, P_HEADING_GAIN, P_MAX_LAT, P_MAX_YAW_RATE,
  P_KP_SPEED, P_KI_SPEED, P_MAX_DRIVE, P_MAX_BRAKE, P_FRONT_SHARE,
  P_SPEED, P_HEADING, P_DELAY, P_LAG, P_CLOSED, P_LENGTH, P_DS, P_N_PATH,
- P_MAX_STEER, P_INERTIA, P_HEADING_DAMPING, P_SPEED_LEAN) = range(33)
-N_P = 33
+ P_MAX_STEER, P_INERTIA, P_HEADING_DAMPING, P_SPEED_LEAN,
+ P_DRAG, P_ROLLING) = range(35)
+N_P = 35
 (S_PHASE, S_INT_Y, S_INT_V, S_INDEX, S_TORQUE, S_APPLIED, S_DRIVE, S_BRAKE,
  S_RING, S_ERROR, S_PROGRESS, S_TARGET_LEAN, S_TARGET_SPEED, S_FINISHED,
  S_LAPS) = range(15)
@@ -251,8 +252,15 @@ def command(rp, rs, y, target, balance, kmax, turns, path, preview, px, py, pth,
         err = aim_v - v
         q = math.tan(y[core.LEAN]) / math.tan(rp[P_SPEED_LEAN])
         soft = 1.0 / (1.0 + q * q)
-        drive = rp[P_INERTIA] * soft * (rp[P_KP_SPEED] * err
-                                        + rp[P_KI_SPEED] * rs[S_INT_V])
+        # the resistances at the speed aimed at, fed forward (still air:
+        # the PI takes the wind) so that the loop holds the speed without
+        # an integral's long wind-up: the rear-wheel torque of
+        # 0.5 rho CdA v^2 + sum Crr N
+        ahead = 0.0
+        if aim_v > 0.0:
+            ahead = rp[P_RR] * (rp[P_DRAG] * aim_v * aim_v + rp[P_ROLLING])
+        drive = ahead + rp[P_INERTIA] * soft * (rp[P_KP_SPEED] * err
+                                                + rp[P_KI_SPEED] * rs[S_INT_V])
         if -rp[P_MAX_BRAKE] < drive < rp[P_MAX_DRIVE] or drive * err < 0.0:
             rs[S_INT_V] += err * rp[P_TC]
         if drive >= 0.0:

@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from bikesim.errors import InputError
+from bikesim.physics.resistance import static_normal_forces
 from bikesim.rider import kernel as K
 from bikesim.rider.design import DesignError, Tuning, design
 
@@ -136,6 +137,12 @@ class Rider:
         rp[K.P_INERTIA] = (b.mR + b.mB + b.mH + b.mF + b.IRyy / b.rR ** 2
                            + b.IFyy / b.rF ** 2) * b.rR     # kg m: torque per acceleration
         rp[K.P_MAX_DRIVE], rp[K.P_MAX_BRAKE] = t.max_drive_torque, t.max_brake_torque
+        # the resistances the speed hold feeds forward: 0.5 rho CdA (kg/m)
+        # and the rolling resistance's force at the static loads (N)
+        res = model.params.resistance
+        rear_load, front_load = static_normal_forces(b)
+        rp[K.P_DRAG] = 0.5 * model.params.air_density * res.CdA
+        rp[K.P_ROLLING] = res.Crr_rear * rear_load + res.Crr_front * front_load
         rp[K.P_FRONT_SHARE] = t.front_brake_share
         rp[K.P_SPEED] = np.nan if self.speed is None else self.speed
         rp[K.P_HEADING] = np.nan if self.heading is None else self.heading
