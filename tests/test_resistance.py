@@ -222,3 +222,48 @@ def test_drive_power_becomes_torque():
         expected = min(r.drivetrain_efficiency * power / rate if rate > 0 else math.inf,
                        r.max_drive_torque)
         assert out[core.OUT_DRIVE_TORQUE] == pytest.approx(expected, rel=1e-12)
+
+
+def test_linear_analysis_is_the_resistance_free_bicycles():
+    """Check 7's flat part: the bundled bicycles resist, but eig and linear
+    linearise the Whipple model (Meijaard's form has no drag): the same
+    matrices as the bicycle with its resistances taken out."""
+    from bikesim.physics.linear import canonical_matrices
+    params = load("benchmark")
+    assert params.resistance != NO_RESISTANCE
+    bare = Model(dataclasses.replace(params, resistance=NO_RESISTANCE))
+    for ours, theirs in zip(canonical_matrices(Model(params)), canonical_matrices(bare)):
+        assert np.array_equal(ours, theirs)
+
+
+@pytest.mark.parametrize("line, naming", [
+    ("CdA = -0.5", "resistance.CdA"),
+    ("Crr_rear = 0.5", "resistance.Crr_rear"),
+    ("cp_z = 0.4", "resistance.cp_z"),
+    ("drivetrain_efficiency = 1.2", "resistance.drivetrain_efficiency"),
+    ("CdA = \"big\"", "resistance.CdA"),
+    ("Cda = 0.5", "Cda"),
+])
+def test_bad_resistance_values_are_refused(tmp_path, run_cli, line, naming):
+    """A [resistance] value out of its range, of the wrong type or under an
+    unknown name: exit 2, the message names the file, the line and the key."""
+    from bikesim.physics.bicycles import resolve
+    text = resolve("benchmark").read_text()
+    key = line.split(" = ")[0]
+    lines = text.splitlines()
+    start = lines.index("[resistance]      # what pushes back (physics/resistance.py); all "
+                        "zero: none")
+    row = next(i for i in range(start, len(lines)) if lines[i].startswith(key + " ")) \
+        if key != "Cda" else start + 1
+    lines[row] = line if key != "Cda" else line + "\n" + lines[row]
+    f = tmp_path / "bad.toml"
+    f.write_text("\n".join(lines) + "\n")
+    code, _, err = run_cli("linear", "--bike", f)
+    assert code == 2
+    assert f"{f}: " in err and f"(line {row + 1})" in err and naming in err, err
+    assert "Traceback" not in err
+
+
+def test_bad_air_density_is_refused(run_cli):
+    code, _, err = run_cli("linear", "--set", "physics.air_density=-1")
+    assert code == 2 and "physics.air_density" in err and "Traceback" not in err

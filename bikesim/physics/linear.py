@@ -27,6 +27,20 @@ TO_MEIJAARD = np.array([1.0, 1.0])
 _STEP = 1e-4
 
 
+def _whipple(model: Model) -> Model:
+    """The model without its resistances (air drag, rolling resistance):
+    Meijaard's form has no place for them (the drag's v^2 would not be a
+    constant K2 or C1), and steady straight running with them is no
+    equilibrium; the linear analysis is the resistance-free bicycle's."""
+    import dataclasses
+
+    from bikesim.physics.resistance import NO_RESISTANCE
+    if model.params.resistance == NO_RESISTANCE:
+        return model
+    return Model(dataclasses.replace(model.params, resistance=NO_RESISTANCE),
+                 integrator=model.integrator)
+
+
 def _accelerations(model: Model, v: float, x: np.ndarray,
                    torques=(0.0, 0.0)) -> np.ndarray:
     """Lean and steer accelerations at lean, steer, lean rate, steer rate =
@@ -53,6 +67,7 @@ def _jacobian(f, n, h=_STEP):
 
 def mass_matrix(model: Model) -> np.ndarray:
     """The reduced lean/steer mass matrix at upright, zero steer."""
+    model = _whipple(model)
     st = model.state(speed=0.0)
     M4 = model.reduced_mass_matrix(st, Inputs(speed_mode="imposed", steer_mode="torque"))
     idx = [0, 1]   # lean, steer among the independent speeds
@@ -60,7 +75,9 @@ def mass_matrix(model: Model) -> np.ndarray:
 
 
 def state_matrix(model: Model, v: float) -> np.ndarray:
-    """A of x' = A x, x = [lean, steer, lean rate, steer rate], speed v."""
+    """A of x' = A x, x = [lean, steer, lean rate, steer rate], speed v
+    (the resistance-free model's: _whipple)."""
+    model = _whipple(model)
     J = _jacobian(lambda dx: _accelerations(model, v, dx), 4)
     A = np.zeros((4, 4))
     A[0, 2] = A[1, 3] = 1.0
@@ -72,7 +89,8 @@ def canonical_matrices(model: Model, v_ref: float = 5.0):
     """(M, C1, K0, K2) in Meijaard's coordinates, from the nonlinear model.
 
     K(v) = g K0 + v^2 K2 and C(v) = v C1 are read off the linearisation at
-    v = 0 and v = v_ref."""
+    v = 0 and v = v_ref (the resistance-free model's: _whipple)."""
+    model = _whipple(model)
     g = model.params.bicycle.g
     M = mass_matrix(model)
     A0 = state_matrix(model, 0.0)
@@ -89,6 +107,7 @@ def canonical_matrices(model: Model, v_ref: float = 5.0):
 
 def forcing_matrix(model: Model) -> np.ndarray:
     """d(accelerations)/d([roll torque, steer torque]) at upright: M^-1."""
+    model = _whipple(model)
     cols = []
     for j in range(2):
         t = [0.0, 0.0]
