@@ -69,7 +69,7 @@ class Resistance:
     Crr_front: float = 0.0
     Crr_rear: float = 0.0
     drivetrain_efficiency: float = 0.976
-    max_drive_torque: float = 100.0
+    max_drive_torque: float = 60.0
 
 
 NO_RESISTANCE = Resistance()
