@@ -36,7 +36,10 @@ if how == "pad":
     pad.axis(5, -1.0)                       # triggers released
     pygame.event.pump()
     device = pad.index
-app = App(Model(), cfg, size=(160, 90), clock=clock, device=device,
+from bikesim.physics import bicycles
+# the model of the configuration's bicycle (with its resistances), as the replay's
+app = App(Model(bicycles.load(cfg["model"]["bicycle"])), cfg, size=(160, 90), clock=clock,
+          device=device,
           assist="balance" if how == "keys" else "off")
 listeners = [TraceRecorder(record, cfg, app.engine.dt), open_log(log, cfg)]
 app.engine.listeners += listeners

@@ -267,3 +267,70 @@ def test_bad_resistance_values_are_refused(tmp_path, run_cli, line, naming):
 def test_bad_air_density_is_refused(run_cli):
     code, _, err = run_cli("linear", "--set", "physics.air_density=-1")
     assert code == 2 and "physics.air_density" in err and "Traceback" not in err
+
+
+def test_the_riders_speed_hold_feeds_the_resistances_forward():
+    """A heading rider told to hold 6 m/s on the resisting city bicycle,
+    from 6 m/s: the feed-forward of drag and rolling resistance holds the
+    speed from the start (the PI alone would first lose some while its
+    integral winds up)."""
+    from bikesim.rider.rider import Rider
+    model = Model(load("city"))
+    assert model.params.resistance.CdA > 0
+    rider = Rider(model, "heading", speed=6.0, heading=0.0)
+    n = 20000
+    states, _, done, _ = rider.simulate(model, model.state(speed=6.0),
+                                        np.tile(Inputs().as_array(), (n, 1)), 1e-3)
+    assert done == n
+    speed = _speeds(model, states)
+    assert np.abs(speed - 6.0).max() < 0.05
+    assert abs(speed[-5000:].mean() - 6.0) < 0.01
+
+
+def _centre_of_pressure(y, params):
+    """Ground-frame position (m) of the centre of pressure at state y,
+    from the coordinates' definitions (derive.py): rear contact, heading,
+    lean about its forward axis, pitch about the rear axle."""
+    r = params.resistance
+    rR = params.bicycle.rR
+    lean, pitch, yaw = y[core.LEAN], y[core.PITCH], y[core.YAW]
+
+    def rx(a):
+        return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+
+    def ry(a):
+        return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+
+    def rz(a):
+        return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    local = rx(lean) @ np.array([0.0, 0.0, -rR]) + rx(lean) @ ry(pitch) @ np.array(
+        [r.cp_x, 0.0, r.cp_z + rR])
+    return np.array([y[core.X], y[core.Y], 0.0]) + rz(yaw) @ local
+
+
+def test_the_air_does_the_work_of_its_force_at_the_centre_of_pressure():
+    """In a gusty crosswind, leaning, steering and rolling, the energy
+    changes at the power of the air's force at the centre of pressure: the
+    force 0.5 rho |v_air| (CdA va_x, CdA_side va_y) from the point's
+    velocity (by differences of its position from the state, independent
+    of the generated code) times that velocity. So its moments on lean and
+    steer are right."""
+    params = ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=1.1), air_density=RHO)
+    model = Model(params)
+    state = model.state(speed=5.0, lean=0.1, steer=0.05, lean_rate=0.5, steer_rate=0.3,
+                        yaw=0.3)
+    wind, direction, h = 6.0, 0.3 + math.pi - 0.8, 1e-4     # a head wind from the right
+    u = np.tile(Inputs(wind_speed=wind, wind_direction=direction).as_array(), (2, 1))
+    states, outs, done = model.simulate(state, u, h, 1)
+    assert done == 2
+    energy_rate = (outs[1, core.OUT_ENERGY] - outs[0, core.OUT_ENERGY]) / h
+    mid = 0.5 * (states[0] + states[1])
+    v = (_centre_of_pressure(states[1], params) - _centre_of_pressure(states[0], params)) / h
+    yaw = mid[core.YAW]
+    heading = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    v_air = heading @ (v[:2] - wind * np.array([math.cos(direction), math.sin(direction)]))
+    speed = np.hypot(*v_air)
+    force = -0.5 * RHO * speed * np.array([0.5 * v_air[0], 1.1 * v_air[1]])
+    power = force @ (heading @ v[:2])
+    assert abs(power) > 10.0
+    assert energy_rate == pytest.approx(power, rel=1e-7)

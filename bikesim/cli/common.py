@@ -209,6 +209,9 @@ def setup(settings: Settings, rider: bool = True, check=None):
             raise type(e)(f"{where}:{key} {e}") from None
         raise
     params = dataclasses.replace(params, air_density=cfg["physics"]["air_density"])
+    if not cfg["physics"]["resistance"]:
+        from bikesim.physics.resistance import NO_RESISTANCE
+        params = dataclasses.replace(params, resistance=NO_RESISTANCE)
     for w in params.warnings:
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     compiled = jit.prepare(say)

@@ -50,7 +50,9 @@ SCHEMA = {
         "integrator": schema.choice("rk4: 4 RHS per step; ab4: 1 RHS per step, for real time",
                                     ("rk4", "ab4"), "rk4"),
         "air_density": _n("the air's density for the drag (1.225: ISA sea level, 15 C)",
-                          "kg/m^3", 0.0, 5.0, 1.225)}),
+                          "kg/m^3", 0.0, 5.0, 1.225),
+        "resistance": schema.flag("false: leave out the bicycle's [resistance] (no drag, no "
+                                  "rolling resistance: the frictionless model)", True)}),
     "model": schema.table("the bicycle", {
         "bicycle": schema.text("a name in config/bicycles/, a .toml file or a "
                                "BicycleParameters .txt file", "benchmark",
