@@ -1,4 +1,6 @@
 """The bikesim command and bicycle files."""
+import dataclasses
+
 import pytest
 
 from bikesim.cli import main
@@ -7,8 +9,11 @@ from bikesim.physics.parameters import Bicycle, ModelParameters, Rider
 
 
 def test_shipped_benchmark_file_is_the_benchmark_with_default_rider():
+    # the bicycle and rider are the benchmark's; the file adds the world's
+    # resistances (issue 22), which the default parameters leave out
     p = bicycles.load("benchmark")
-    assert p == ModelParameters()
+    assert p.resistance.CdA > 0
+    assert dataclasses.replace(p, resistance=ModelParameters().resistance) == ModelParameters()
     assert p.bicycle == Bicycle() and p.rider == Rider()
 
 

@@ -165,8 +165,10 @@ DEMOS = {d.name: d for d in (
           (0.9, 3.0, "...the frame rolls left first, then the bicycle turns right")),
          _rider_lean, key=(0.5, 1.5)),
     Demo("two_mass_skate", "Stable without gyroscopes or trail",
+         # (the frictionless skate of Kooijman et al.: its rolling resistance's
+         # steer torque in a lean turns its slow mode unstable)
          ('model.bicycle="two_mass_skate"', "initial.speed=3.0",
-          'modes.speed="imposed"', "initial.lean_rate=0.15"),
+          'modes.speed="imposed"', "initial.lean_rate=0.15", "physics.resistance=false"),
          PUSH.format(f=0, end=12), 12.0,
          ((0.0, 1.5, "a two-mass skate: wheels with no spin inertia, negative trail"),
           (1.5, 12.0, "started with a lean rate, it recovers anyway (Kooijman et al. 2011)")),
