@@ -57,6 +57,15 @@ constraint rows
 Multipliers: the force on a wheel at its contact along the constraint's
 direction is -lambda (so the upward normal force is +lambda of r5, and of the
 virtual u3 row for the rear wheel).
+
+Resistances (RESISTANCE_NAMES, ``Derivation._resistance_power``): the air's
+force at the centre of pressure (x_cp, z_cp in the rear frame) from that
+point's horizontal velocity less the wind (loads wind_forward, wind_right,
+heading-frame comps) and the rolling couples (magnitudes Crr r N as the loads
+<wheel>_rolling_torque) enter the virtual power as forces of their own;
+``reduced``, ``eom`` and ``vertical_row`` compute them from the speeds. All
+of them zero give the resistance-free equations (to round-off: the sums
+hold zero terms).
 """
 
 from __future__ import annotations

@@ -195,7 +195,7 @@ class Model:
                 continue
             trig, red = np.zeros(12), np.zeros(24)
             core.fill_trig(y, trig)
-            reduced(trig, np.zeros(4), np.zeros(6), self.par, red)
+            reduced(trig, np.zeros(4), np.zeros(core.N_LOADS), self.par, red)
             m = np.array([[red[0], red[1], red[2]], [red[1], red[4], red[5]],
                           [red[2], red[5], red[7]]])
             inertias.append(1.0 / np.linalg.inv(m)[1, 1])
