@@ -37,7 +37,7 @@ from bikesim._data.generated_eom.whipple import contact, contact_of_trig, points
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "6f6b5952cc584233"
+GENERATED_FINGERPRINT = "fe82dfd237c2c820"
 
 
 @njit(inline="always", **HOT)

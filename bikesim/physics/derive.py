@@ -270,7 +270,9 @@ class Derivation:
         direction, unit, to the right), against the ground, whose power is
         that couple's component along h times the wheel's absolute angular
         velocity. Its magnitude Crr r N is the load <wheel>_rolling_torque,
-        faded in below ROLLING_SLIP_RATE of the rolling rate -h . w."""
+        faded in below ROLLING_SLIP_RATE of the wheel's rate relative to its
+        frame (the rolling rate -h . w but for the frame's own small turn
+        about h: cheaper, and all the fade needs is its sign near rest)."""
         a2 = vec(0, 1, 0)
         e2 = self.R_E[:, 1]
         h_front = vec(e2[0], e2[1], 0) / sp.sqrt(e2[0] ** 2 + e2[1] ** 2)
@@ -287,11 +289,12 @@ class Derivation:
             return sp.Min(one, sp.Max(-one, rate / sp.Float(ROLLING_SLIP_RATE)))
         spin_r = a2.dot(w_rear)
         spin_f = h_front.dot(w_front)
+        rear_rate, front_rate = self.w[5], self.w[7]
         self.resistance_values = [
             (F_a1, -P["drag_forward"] * speed_air * va1),
             (F_a2, -P["drag_side"] * speed_air * va2),
-            (C_r, roll_r * fade(-spin_r)),
-            (C_f, roll_f * fade(-spin_f)),
+            (C_r, roll_r * fade(rear_rate)),
+            (C_f, roll_f * fade(front_rate)),
         ]
         return F_a1 * v_cp[0] + F_a2 * v_cp[1] + C_r * spin_r + C_f * spin_f
 
