@@ -71,7 +71,8 @@ import sys
 import sympy as sp
 
 from bikesim.physics.derive import (BRAKE_SLIP_RATE, LOAD_NAMES, PARAMETER_NAMES,
-                                    Rx, Ry, Rz, _emit, _unpack, vec)
+                                    RESISTANCE_NAMES, Derivation, Rx, Ry, Rz, _emit,
+                                    _unpack, vec)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUTPUT = ROOT / "generated_eom" / "terrain.py"
@@ -155,6 +156,7 @@ class TerrainDerivation:
         r_ub = hip + R_U * vec(P["x_ub"] - P["x_hip"], 0, P["z_ub"] - P["z_hip"])
         self.O_R, self.O_F = O_R, front_point(w_, -rF)
         self.r_push = rear_point(P["x_push"], P["z_push"])
+        self.r_cp = rear_point(P["x_cp"], P["z_cp"])
         self.d_E = rF * vec(sp.sin(xi), 0, sp.cos(xi))
         self.P_contact = self.O_F + R_E * self.d_E
         dphi, dth, ddel, dal = W["lean_rate"], W["pitch_rate"], W["steer_rate"], \
@@ -212,7 +214,14 @@ class TerrainDerivation:
                      self.rate(f_P) + self.u3, self.rate(g_P)]
 
     def _loads(self):
-        T_s, T_h, T_r, F_l, T_rw, T_fw = self.loads
+        T_s, T_h, T_r, F_l, T_rw, T_fw = self.loads[:6]
+        # the resistances exactly as the flat model has them (the air's
+        # force on the centre of pressure's level air velocity, the rolling
+        # couples about the axles' level directions): the flat derivation's
+        # own terms, on this model's kinematics
+        self.resistances = [S(n) for n in RESISTANCE_NAMES]
+        resist = Derivation._resistance_power(self, self.r_cp, self.R_C * self.w_RW,
+                                              self.R_E * self.w_FW)
         W = self.W
         w_C_A = vec(W["lean_rate"], 0, W["yaw_rate"]) + W["pitch_rate"] * self.R_B[:, 1]
         self.load_power = (
@@ -222,6 +231,7 @@ class TerrainDerivation:
             + F_l * vec(0, 1, 0).dot(self.velocity(self.r_push))
             + T_rw * vec(0, -1, 0).dot(self.w_RW - self.w_C)
             + T_fw * vec(0, -1, 0).dot(self.w_FW - self.w_E)
+            + resist
         )
 
     def velocity(self, r):
@@ -344,6 +354,8 @@ def _cse_function(name, doc, args, unpack, targets_exprs, trig):
 def _dynamics(d, trig, unpack):
     """eom, vertical_row and constraint_jacobian."""
     kin, body_terms, D, gamma = _kinematics(d, trig)
+    # the resistances' forces from the speeds, before the loads' terms use them
+    kin += [(sym, trig(expr.xreplace({d.u3: 0}))) for sym, expr in d.resistance_values]
     g = d.P["g"]
     Q = [trig(sp.diff(d.load_power, s)) for s in d.speeds]
     n = len(d.w)

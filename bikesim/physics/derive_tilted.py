@@ -161,6 +161,8 @@ def generate(d: Derivation) -> list:
     rows = [r.subs(d.u3, 0) for r in d.rows]
     gamma = [sum(sp.diff(r, qk) * dqk for qk, dqk in zip(d.q, d.dq)) for r in rows]
     kin += [(sp.Symbol(f"gam_{i}", real=True), e) for i, e in enumerate(gamma) if e != 0]
+    # the resistances' forces from the speeds (as derive.generate's eom)
+    kin += [(sym, expr.subs(d.u3, 0)) for sym, expr in d.resistance_values]
     two_stage = _TwoStage(kin, trig)
     outputs = [(f"M[{k}, {l}]", mass(k, l)) for k in range(n) for l in range(k, n)]
     outputs += [(f"F[{k}]", force(k)) for k in range(n)]

@@ -90,7 +90,10 @@ class GradeBicycle(LinearBicycle):
     @classmethod
     def from_model(cls, model: Model, grade: float = 0.0,
                    v_ref: float = 5.0) -> "GradeBicycle":
-        """Linearised at v = 0 and +-v_ref (m/s) on the grade (percent)."""
+        """Linearised at v = 0 and +-v_ref (m/s) on the grade (percent),
+        the resistance-free bicycle's, as ``eig`` on the flat (linear._whipple)."""
+        from bikesim.physics.linear import _whipple
+        model = _whipple(model)
         A0 = state_matrix(model, grade, 0.0)
         Ap = state_matrix(model, grade, v_ref)
         Am = state_matrix(model, grade, -v_ref)

@@ -47,7 +47,7 @@ from bikesim.physics.terrain_outputs import terrain_outputs
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "3b1d2a9991b89553"
+GENERATED_FINGERPRINT = "6eec19e6dd2ac402"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
@@ -218,7 +218,8 @@ def terrain_rhs(y, u, par, surface, dy, work):
     if not _partition(y, par, work):
         return STATUS_SINGULAR
     w = work.w
-    assemble_loads(y, u, par, work.loads)
+    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
+    assemble_loads(y, u, par, work.loads, sy, cy)
     eom_loads(work.loads, w[T_FW], work.eom_loads)
     eom(work.trig, work.jc, work.jp, w, work.eom_loads, par, work.M, work.F, work.gamma)
     _reduce(work)
@@ -226,7 +227,6 @@ def terrain_rhs(y, u, par, surface, dy, work):
     status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
     if status != STATUS_OK:
         return status
-    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
     dy[X] = cy * w[T_U1] - sy * w[T_U2]
     dy[Y] = sy * w[T_U1] + cy * w[T_U2]
     dy[YAW] = w[T_YAW]

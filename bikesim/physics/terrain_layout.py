@@ -7,7 +7,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from bikesim.physics.layout import LEAN, N_STATE, PITCH, STEER, UPPER_LEAN, XI
+from bikesim.physics.layout import LEAN, N_LOADS, N_STATE, PITCH, STEER, UPPER_LEAN, XI
 
 XI_REAR = N_STATE
 N_TERRAIN_STATE = N_STATE + 1
@@ -49,7 +49,8 @@ def make_terrain_work():
         np.zeros((n, 4)),
         np.zeros((4, 4)), np.zeros(4), np.zeros(4),
         np.zeros(3, np.int64), np.zeros(3), np.zeros((3, 3)), np.zeros(n),
-        np.zeros(n), np.zeros(k), np.zeros(n + 1), np.zeros(6), np.zeros(6), np.zeros(n),
+        np.zeros(n), np.zeros(k), np.zeros(n + 1), np.zeros(N_LOADS), np.zeros(N_LOADS),
+        np.zeros(n),
         np.zeros((N_TERRAIN_STATE, 4)), np.zeros(N_TERRAIN_STATE),
         np.zeros(N_TERRAIN_STATE), np.zeros(2))
 

@@ -59,7 +59,7 @@ def _equations(y, u, par, slope, work):
         trig[5 + i] = np.cos(q[i])
     if not _partition(y, par, work):
         return STATUS_SINGULAR
-    assemble_loads(y, u, par, work.loads)
+    assemble_loads(y, u, par, work.loads, np.sin(y[YAW]), np.cos(y[YAW]))
     eom_loads(work.loads, w[W_FW], work.eom_loads)
     eom_tilted(trig, slope, w, work.eom_loads, par, work.M, work.F, work.gamma)
     _reduce(par, work)
