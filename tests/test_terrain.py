@@ -136,22 +136,71 @@ def test_on_flat_ground_the_derivatives_and_outputs_are_the_flat_models():
         assert np.max(np.abs(outt[keep] - out[keep]) / (1.0 + np.abs(out[keep]))) < 1e-12
 
 
-def test_on_flat_ground_a_5_s_rk4_run_is_the_flat_models():
-    flat, tm = Model(), TerrainModel()
+def _flat_ground_runs(surface, integrator):
+    flat, tm = Model(integrator=integrator), TerrainModel(surface=surface)
     dt, n = 1e-3, 5000
     t = np.arange(n) * dt
     inputs = np.zeros((n, L.N_INPUT))
     inputs[:, L.IN_STEER_TORQUE] = 0.5 * np.sin(2 * t) * (t < 2)
     inputs[:, L.IN_DRIVE_TORQUE] = 2.0
-    inputs[:, L.IN_BRAKE_FRONT] = 1.0 * (t > 4)
+    inputs[:, L.IN_BRAKE_FRONT] = 1.0 * (t > 4)      # AB4 restarts with RK4 here
     states, outs, done = flat.simulate(flat.state(speed=5.0, lean=0.05), inputs, dt)
-    tstates, touts, tdone = tm.simulate(tm.state(speed=5.0, lean=0.05), inputs, dt)
+    tstates, touts, tdone = tm.simulate(tm.state(speed=5.0, lean=0.05), inputs, dt,
+                                        integrator=integrator)
     assert done == tdone == n
-    assert tstates.shape == (n + 1, N_TERRAIN_STATE)
+    return states, outs, tstates, touts
+
+
+# FLAT is stepped by core.step; incline(0, b) is h = 0 through the terrain
+# equations and their own integrators
+@pytest.mark.parametrize("surface", [sf.flat(), sf.incline(0.0, 0.7)], ids=["FLAT", "h=0"])
+@pytest.mark.parametrize("integrator", ["rk4", "ab4"])
+def test_on_flat_ground_a_5_s_run_is_the_flat_models(surface, integrator):
+    states, outs, tstates, touts = _flat_ground_runs(surface, integrator)
+    assert tstates.shape == (len(states), N_TERRAIN_STATE)
     assert np.max(np.abs(tstates[:, :L.N_STATE] - states)) < 1e-11
     assert np.max(np.abs(tstates[:, XI_REAR])) == 0.0
     energy = outs[:, L.OUT_ENERGY]
     assert np.max(np.abs(touts[:, L.OUT_ENERGY] - energy)) < 1e-10 * abs(energy[0])
+    if integrator == "ab4":          # and AB4 is not RK4: the policy is the same
+        rk4 = _flat_ground_runs(surface, "rk4")[2]
+        assert np.max(np.abs(rk4 - tstates)) > 1e-10      # (4.8e-10)
+
+
+def test_ab4_starts_with_rk4_and_restarts_when_the_step_inputs_or_state_change():
+    tm = TerrainModel(surface=_bumpy_road())
+    y0 = tm.state(speed=5.0, lean=0.05, lean_rate=0.3, x=2.0)
+    u = np.zeros(L.N_INPUT)
+    u[L.IN_DRIVE_TORQUE] = 1.0
+
+    def steps(y, work, integrator, n, dt=1e-3, inputs=u):
+        out = []
+        for _ in range(n):
+            tm.step(y, inputs, dt, work, integrator)
+            out.append(y.copy())
+        return out
+    ab4, rk4 = tm.new_work(), tm.new_work()
+    ya, yr = y0.copy(), y0.copy()
+    a, r = steps(ya, ab4, "ab4", 4), steps(yr, rk4, "rk4", 4)
+    for k in range(3):                   # three RK4 steps gather the history
+        assert np.array_equal(a[k], r[k])
+    assert 1e-14 < np.max(np.abs(a[3] - r[3])) < 1e-8     # then Adams-Bashforth
+
+    def restarts_as_rk4(change):
+        wa, wr = tm.new_work(), tm.new_work()
+        ya, yr = y0.copy(), y0.copy()
+        steps(ya, wa, "ab4", 4)
+        steps(yr, wr, "rk4", 4)
+        yr[:] = ya
+        kw = change(wa)
+        return np.array_equal(steps(ya, wa, "ab4", 1, **kw)[0],
+                              steps(yr, wr, "rk4", 1, **kw)[0])
+    assert not restarts_as_rk4(lambda w: {})
+    assert restarts_as_rk4(lambda w: tm.reset(w) or {})
+    assert restarts_as_rk4(lambda w: {"dt": 2e-3})
+    pushed = u.copy()
+    pushed[L.IN_STEER_TORQUE] = 0.1
+    assert restarts_as_rk4(lambda w: {"inputs": pushed})
 
 
 @pytest.mark.parametrize("direction", [0.0, 2.0])

@@ -1,7 +1,9 @@
 """Benchmark of the terrain model against the flat core, side by side in
-one sitting: microseconds per RK4 step (state only, no outputs) of
+one sitting: microseconds per step (state only, no outputs) of
 ``core.simulate`` on flat ground and of ``terrain.terrain_simulate`` on
-FLAT and on BUMPS (the surface evaluation included). A report, not a test:
+FLAT (stepped by core.step), BUMPS and a road PROFILE (a 4 % climb with a
+cross-fall and speed bumps), the surface evaluation included, for each
+integrator against the flat core's same integrator. A report, not a test:
 ``python -m bikesim.bench.terrain``."""
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import numpy as np
 from bikesim.bench.timing import best
 from bikesim.physics import layout, surface as sf
 from bikesim.physics.model import Model
+from bikesim.physics.surface_splines import profile_from_points, speed_bump
 from bikesim.physics.terrain_model import TerrainModel
 
 NEVER = 10 ** 9     # output_every: no outputs
@@ -21,32 +24,42 @@ def _bumpy_road():
     return sf.bumps(centres, 0.03, 1.5)
 
 
-def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2):
-    """Rows (round, name, us per step, ratio to the flat core) of a 5 m/s
-    ride of ``seconds`` at step ``dt``, the best of ``repeats`` runs; the
-    rounds interleave the three so that a busy machine shows in all."""
+def _road_profile():
+    return profile_from_points([0.0, 20.0, 80.0, 150.0], [0.0, 0.0, 2.4, 2.4],
+                               cross_fall=0.02,
+                               bumps=[speed_bump(30.0, 3.0, 0.05), speed_bump(60.0, 3.0, 0.05)])
+
+
+def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4")):
+    """Rows (round, integrator, name, us per step, ratio to the flat
+    core's same integrator) of a 5 m/s ride of ``seconds`` at step ``dt``,
+    the best of ``repeats`` runs; the rounds interleave the models so that
+    a busy machine shows in all."""
     n = int(round(seconds / dt))
     inputs = np.zeros((n, layout.N_INPUT))
-    flat = Model()
     models = (("terrain FLAT", TerrainModel(surface=sf.flat())),
-              ("terrain BUMPS", TerrainModel(surface=_bumpy_road())))
+              ("terrain BUMPS", TerrainModel(surface=_bumpy_road())),
+              ("terrain PROFILE", TerrainModel(surface=_road_profile())))
     rows = []
     for r in range(rounds):
-        start = flat.state(speed=5.0, lean=0.05)
-        us_flat = best(lambda: flat.simulate(start.copy(), inputs, dt, output_every=NEVER),
-                       repeats) / n * 1e6
-        rows.append((r, "core flat", us_flat, 1.0))
-        for name, tm in models:
-            y0 = tm.state(speed=5.0, lean=0.05)
-            us = best(lambda: tm.simulate(y0.copy(), inputs, dt, output_every=NEVER),
-                      repeats) / n * 1e6
-            rows.append((r, name, us, us / us_flat))
+        for integrator in integrators:
+            flat = Model(integrator=integrator)
+            start = flat.state(speed=5.0, lean=0.05)
+            us_flat = best(lambda: flat.simulate(start.copy(), inputs, dt,
+                                                 output_every=NEVER), repeats) / n * 1e6
+            rows.append((r, integrator, "core flat", us_flat, 1.0))
+            for name, tm in models:
+                y0 = tm.state(speed=5.0, lean=0.05)
+                us = best(lambda: tm.simulate(y0.copy(), inputs, dt, output_every=NEVER,
+                                              integrator=integrator), repeats) / n * 1e6
+                rows.append((r, integrator, name, us, us / us_flat))
     return rows
 
 
 def main():
-    for r, name, us, ratio in run():
-        print(f"round {r}: {name:14s} {us:7.2f} us/step  ({ratio:.2f}x the flat core)")
+    for r, integrator, name, us, ratio in run():
+        print(f"round {r} {integrator}: {name:16s} {us:7.2f} us/step  "
+              f"({ratio:.2f}x the flat core)")
     return 0
 
 

@@ -22,27 +22,32 @@ speeds [u1, u2, yaw', pitch', front_wheel', xi', xi_rear'], independent
 w' = B w_i' + ca from a 7x7 LU of D's dependent columns, then the reduced
 system (B^T M B) w_i' = B^T (F - M ca) + tau solved with the imposed modes
 as ``full_equations._accelerations`` does.
+
+Stepping (``terrain_step``): RK4 or AB4 with core.step's policies. On a
+FLAT surface the equations are the flat ones, so the step is core.step's
+(on the first 14 slots; XI_REAR stays 0): today's trajectories and speed.
 """
 
 import numpy as np
 from numba import njit
 
-from bikesim.physics.core import apply_rheonomic
+from bikesim.physics.core import AB4, apply_rheonomic, reset_history, step as core_step
 from bikesim.physics.full_equations import _accelerations
 from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
                                     NEWTON_MAX_ITER, NEWTON_TOL, SETTLED_STEP,
                                     STATUS_NEWTON_FAILED, STATUS_NOT_FINITE, STATUS_OK,
                                     STATUS_SINGULAR, LEAN, LEAN_RATE, PITCH, REAR_WHEEL,
                                     REAR_WHEEL_RATE, STEER, STEER_RATE, FRONT_WHEEL, UPPER_LEAN,
-                                    UPPER_LEAN_RATE, X, XI, Y, YAW)
+                                    UPPER_LEAN_RATE, N_STATE, X, XI, Y, YAW)
 from bikesim.physics.linalg import lu_factor, lu_solve, solve_small
 from bikesim.physics.loads import assemble_loads, eom_loads
-from bikesim.physics.surface import height_jet
+from bikesim.physics.surface import FLAT, height_jet
 from bikesim._data.generated_eom.terrain import constraint_jacobian, contact, eom, front_contact
 from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_ANGLES, T_DEPENDENT, T_FW,
                                 T_INDEPENDENT, T_LEAN, T_PITCH, T_RW, T_STEER,
                                 T_U1, T_U2, T_UL, T_XI, T_XI_REAR, T_YAW,
-                                TH_CONTINUES, TH_NEWTON_UPDATES, XI_REAR)
+                                TH_AB4_DT, TH_AB4_ENTRIES, TH_CONTINUES,
+                                TH_NEWTON_UPDATES, XI_REAR)
 from bikesim.physics.terrain_outputs import terrain_outputs
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
@@ -174,8 +179,10 @@ def _partition(y, par, work):
 
 @njit(**HOT)
 def _reduce(work):
-    """ca (w' = B w_i' + ca), r = F - M ca, and M4 = B^T M B, F4 = B^T r."""
-    M, F, B, ca, r, b = work.M, work.F, work.B, work.ca, work.r, work.scratch
+    """ca (w' = B w_i' + ca), M4 = B^T M B and F4 = B^T (F - M ca), using
+    B's unit rows (the independent speeds), ca's zeros there and M's
+    symmetry (B^T M ca = (M B)^T ca)."""
+    M, F, B, ca, b, MB = work.M, work.F, work.B, work.ca, work.scratch, work.MB
     for i in range(N_ROWS):
         b[i] = -work.gamma[i]
     lu_solve(work.Dd, work.piv, b, N_ROWS)
@@ -184,26 +191,21 @@ def _reduce(work):
     for i in range(N_ROWS):
         ca[T_DEPENDENT[i]] = b[i]
     for i in range(N_SPEEDS):
-        s = F[i]
-        for j in range(N_SPEEDS):
-            s -= M[i, j] * ca[j]
-        r[i] = s
-    MB = work.MB
-    for i in range(N_SPEEDS):
         for c in range(4):
-            t = 0.0
-            for j in range(N_SPEEDS):
-                t += M[i, j] * B[j, c]
+            t = M[i, T_INDEPENDENT[c]]
+            for k in range(N_ROWS):
+                t += M[i, T_DEPENDENT[k]] * B[T_DEPENDENT[k], c]
             MB[i, c] = t
     for a in range(4):
-        s = 0.0
-        for i in range(N_SPEEDS):
-            s += B[i, a] * r[i]
+        s = F[T_INDEPENDENT[a]]
+        for k in range(N_ROWS):
+            d = T_DEPENDENT[k]
+            s += B[d, a] * F[d] - MB[d, a] * ca[d]
         work.F4[a] = s
         for c in range(a, 4):
-            s = 0.0
-            for i in range(N_SPEEDS):
-                s += B[i, a] * MB[i, c]
+            s = MB[T_INDEPENDENT[a], c]
+            for k in range(N_ROWS):
+                s += B[T_DEPENDENT[k], a] * MB[T_DEPENDENT[k], c]
             work.M4[a, c] = s
             work.M4[c, a] = s
 
@@ -266,20 +268,65 @@ def _rk4(y, u, par, surface, dt, work):
 
 
 @njit(**HOT)
-def terrain_step(y, u, par, surface, dt, out, work, want_out=True):
-    """One RK4 step of the terrain state y in place, as core.step: the
-    imposed coordinates take their values, the constraints are solved at
-    the start where the state is new (history[TH_CONTINUES] == 0) or an
-    imposed steer moved the front, and to round-off at the end (a large
-    first correction fails the step). With want_out, out (N_OUT) describes
-    the state at the step's start; out[OUT_STATUS] is set either way."""
+def reset_terrain_history(work):
+    """A state set from outside (as core.reset_history): no multistep
+    history, the state to be made consistent at the next step's start."""
+    work.history[TH_CONTINUES] = 0.0
+    work.history[TH_AB4_ENTRIES] = 0.0
+    reset_history(work.flat)
+
+
+@njit(**HOT)
+def _ab4_admit(u, dt, work):
+    """As core's: the past derivatives hold only while the step and every
+    input are as they were."""
+    history, last = work.history, work.ab4_inputs
+    if history[TH_AB4_DT] != dt:
+        history[TH_AB4_ENTRIES] = 0.0
+        history[TH_AB4_DT] = dt
+    for j in range(u.shape[0]):
+        if u[j] != last[j]:
+            history[TH_AB4_ENTRIES] = 0.0
+            last[j] = u[j]
+
+
+@njit(**HOT)
+def _ab4(y, dt, work):
+    """y_stage: the Adams-Bashforth step from the stage rate and the three
+    past ones (when three hold); then the stage rate becomes the newest."""
+    k, past, yt = work.stages, work.ab4_rates, work.y_stage
+    if work.history[TH_AB4_ENTRIES] >= 3.0:
+        c = dt / 24.0
+        for i in range(y.shape[0]):
+            yt[i] = y[i] + c * (55.0 * k[i, 0] - 59.0 * past[i, 0]
+                                + 37.0 * past[i, 1] - 9.0 * past[i, 2])
+    for i in range(past.shape[0]):
+        past[i, 2] = past[i, 1]
+        past[i, 1] = past[i, 0]
+        past[i, 0] = k[i, 0]
+
+
+@njit(**HOT)
+def _flat_step(y, u, par, dt, out, work, method, want_out):
+    """core.step on y's first N_STATE slots (the FLAT surface's equations
+    are the flat ones); work.y_start as terrain_step leaves it."""
+    y[XI_REAR] = 0.0
+    status = core_step(y[:N_STATE], u, par, dt, out, work.flat, method, want_out)
+    for i in range(N_STATE):
+        work.y_start[i] = work.flat.y_start[i]
+    work.y_start[XI_REAR] = 0.0
+    return status
+
+
+@njit(**HOT)
+def _begin(y, u, par, surface, out, work, want_out):
+    """A step's start: the imposed coordinates, Newton where the state is
+    new or an imposed steer moved the front, the stage rate and outputs."""
     history = work.history
-    out[OUT_STATUS] = STATUS_OK
     apply_rheonomic(y, u, par)
     if history[TH_CONTINUES] < 0.5 or u[IN_STEER_MODE] > 0.5:
         it = terrain_newton(y, par, surface, work, NEWTON_MAX_ITER, False)
         if it < 0:
-            out[OUT_STATUS] = STATUS_NEWTON_FAILED
             return STATUS_NEWTON_FAILED
         if it > 0 or history[TH_CONTINUES] < 0.5:
             history[TH_NEWTON_UPDATES] = it
@@ -288,7 +335,32 @@ def terrain_step(y, u, par, surface, dt, out, work, want_out=True):
     status = terrain_rhs(y, u, par, surface, work.stages[:, 0], work)
     if status == STATUS_OK and want_out:
         terrain_outputs(y, u, par, out, work)
-    if status == STATUS_OK:
+    return status
+
+
+@njit(**HOT)
+def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
+    """One step of the terrain state y in place, as core.step: method
+    core.RK4 (0) or core.AB4 (1: RK4 until three past derivatives with the
+    same dt and inputs exist; reset_terrain_history forgets them). The
+    imposed coordinates take their values, the constraints are solved at
+    the start where the state is new (history[TH_CONTINUES] == 0) or an
+    imposed steer moved the front, and to round-off at the end (a large
+    first correction fails the step). With want_out, out (N_OUT) describes
+    the state at the step's start; out[OUT_STATUS] is set either way. On
+    a FLAT surface it is core.step's step."""
+    if surface[0] == FLAT:
+        return _flat_step(y, u, par, dt, out, work, method, want_out)
+    history = work.history
+    out[OUT_STATUS] = STATUS_OK
+    status = _begin(y, u, par, surface, out, work, want_out)
+    if status == STATUS_OK and method == AB4:
+        _ab4_admit(u, dt, work)
+        if history[TH_AB4_ENTRIES] < 3.0:
+            status = _rk4(y, u, par, surface, dt, work)
+        _ab4(y, dt, work)
+        history[TH_AB4_ENTRIES] = min(history[TH_AB4_ENTRIES] + 1.0, 3.0)
+    elif status == STATUS_OK:
         status = _rk4(y, u, par, surface, dt, work)
     if status == STATUS_OK:
         yt = work.y_stage
@@ -302,21 +374,22 @@ def terrain_step(y, u, par, surface, dt, out, work, want_out=True):
             history[TH_NEWTON_UPDATES] = it
     if status != STATUS_OK:
         history[TH_CONTINUES] = 0.0
+        history[TH_AB4_ENTRIES] = 0.0
     out[OUT_STATUS] = status
     return status
 
 
 @njit(**HOT)
 def terrain_simulate(y, inputs, par, surface, dt, states, outs, work, output_every=1,
-                     phase=0):
+                     phase=0, method=0):
     """Step through inputs (n x N_INPUT) from y (updated in place), as
     core.simulate: states[k] (n + 1 rows) the state at the start of step
-    k, outs[k] its outputs where (phase + k) % output_every == 0. Returns
-    the completed steps."""
+    k, outs[k] its outputs where (phase + k) % output_every == 0; method
+    as terrain_step's. Returns the completed steps."""
     n = inputs.shape[0]
     for k in range(n):
         want = (phase + k) % output_every == 0
-        status = terrain_step(y, inputs[k], par, surface, dt, outs[k], work, want)
+        status = terrain_step(y, inputs[k], par, surface, dt, outs[k], work, want, method)
         for i in range(y.shape[0]):
             states[k, i] = work.y_start[i]
         if status != STATUS_OK:

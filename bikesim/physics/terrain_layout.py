@@ -7,7 +7,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from bikesim.physics.layout import LEAN, N_STATE, PITCH, STEER, UPPER_LEAN, XI
+from bikesim.physics.layout import LEAN, N_INPUT, N_STATE, PITCH, STEER, UPPER_LEAN, XI, make_work
 
 XI_REAR = N_STATE
 N_TERRAIN_STATE = N_STATE + 1
@@ -20,20 +20,26 @@ T_DEPENDENT = np.array([T_U1, T_U2, T_YAW, T_PITCH, T_FW, T_XI, T_XI_REAR])
 T_INDEPENDENT = np.array([T_LEAN, T_STEER, T_RW, T_UL])
 # the configuration angles in trig's order (generated TRIG_NAMES)
 T_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN, XI_REAR])
-# history slots
-TH_CONTINUES, TH_NEWTON_UPDATES = 0, 1
+# history slots: 1 where y is the consistent state the last step left (0:
+# set from outside), the Newton updates that made it so, the past
+# derivatives in ab4_rates that still hold (0..3) and the step they were
+# taken with (s)
+TH_CONTINUES, TH_NEWTON_UPDATES, TH_AB4_ENTRIES, TH_AB4_DT = 0, 1, 2, 3
+N_TERRAIN_HISTORY = 4
 
 # The scratch and history of one terrain run: trig (sin, cos of T_ANGLES),
 # jn (a jet in N), jc jp (the jets at C and P in A), pc (front_contact()),
 # con (contact()), Jn res (Newton's 3x3), D Dd piv B w (the partitioning),
 # M F gamma ca MB M4 F4 acc fidx sol A r (the equations), wd lam vrow (the
-# multipliers), loads eom_loads scratch, stages y_stage y_start (RK4) and
-# history (TH_*).
+# multipliers), loads eom_loads scratch, stages y_stage y_start (RK4),
+# history (TH_*), ab4_rates (the last three derivatives, newest first),
+# ab4_inputs (the inputs they were taken under) and flat (the flat core's
+# Work: a FLAT surface is stepped by core.step).
 TerrainWork = namedtuple("TerrainWork", [
     "trig", "jn", "jc", "jp", "pc", "con", "Jn", "res",
     "D", "Dd", "piv", "B", "w", "M", "F", "gamma", "ca", "MB", "M4", "F4", "acc",
     "fidx", "sol", "A", "r", "wd", "lam", "vrow", "loads", "eom_loads", "scratch",
-    "stages", "y_stage", "y_start", "history"])
+    "stages", "y_stage", "y_start", "history", "ab4_rates", "ab4_inputs", "flat"])
 
 
 @njit(cache=True)
@@ -51,6 +57,7 @@ def make_terrain_work():
         np.zeros(3, np.int64), np.zeros(3), np.zeros((3, 3)), np.zeros(n),
         np.zeros(n), np.zeros(k), np.zeros(n + 1), np.zeros(6), np.zeros(6), np.zeros(n),
         np.zeros((N_TERRAIN_STATE, 4)), np.zeros(N_TERRAIN_STATE),
-        np.zeros(N_TERRAIN_STATE), np.zeros(2))
+        np.zeros(N_TERRAIN_STATE), np.zeros(N_TERRAIN_HISTORY),
+        np.zeros((N_TERRAIN_STATE, 3)), np.full(N_INPUT, np.nan), make_work())
 
 

@@ -6,13 +6,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from bikesim.physics import layout
+from bikesim.physics import core, layout
 from bikesim.physics.model import SolveError, STATUS_TEXT
 from bikesim.physics.parameters import ModelParameters
 from bikesim.physics.state import Inputs
 from bikesim.physics.surface import flat
 from bikesim.physics import terrain
 from bikesim.physics.terrain_layout import N_TERRAIN_STATE, make_terrain_work
+
+
+def _method(integrator: str) -> int:
+    try:
+        return core.INTEGRATORS[integrator]
+    except KeyError:
+        raise ValueError(f"integrator {integrator!r}: one of {sorted(core.INTEGRATORS)}") \
+            from None
 
 
 def _input_array(inputs) -> np.ndarray:
@@ -112,21 +120,29 @@ class TerrainModel:
         terrain.terrain_outputs(y, u, self.par, out, self._work)
         return out
 
-    def step(self, y: np.ndarray, inputs, dt: float, work=None) -> np.ndarray:
-        """One RK4 step of y (changed in place); returns the outputs of
-        the state at the step's start. ``work`` continues a run
-        (``new_work()``); without one the step is a run of its own."""
+    def reset(self, work) -> None:
+        """Forget a run's history (its state is about to be set from
+        outside): Newton at the next step's start, AB4 restarts with RK4."""
+        terrain.reset_terrain_history(work)
+
+    def step(self, y: np.ndarray, inputs, dt: float, work=None,
+             integrator: str = "rk4") -> np.ndarray:
+        """One step of y (changed in place) with integrator "rk4" or "ab4"
+        (core.step's policies); returns the outputs of the state at the
+        step's start. ``work`` continues a run (``new_work()``); without
+        one the step is a run of its own."""
         work = work if work is not None else self.new_work()
         out = np.zeros(layout.N_OUT)
         status = terrain.terrain_step(y, _input_array(inputs), self.par, self.surface,
-                                      float(dt), out, work)
+                                      float(dt), out, work, True, _method(integrator))
         if status != layout.STATUS_OK:
             raise SolveError(STATUS_TEXT[status])
         return out
 
     def simulate(self, y: np.ndarray, inputs: np.ndarray, dt: float,
-                 output_every: int = 1, phase: int = 0, work=None):
-        """len(inputs) RK4 steps in numba from y (changed in place).
+                 output_every: int = 1, phase: int = 0, work=None, integrator: str = "rk4"):
+        """len(inputs) steps in numba from y (changed in place), with
+        integrator "rk4" or "ab4" (core.step's policies).
 
         Returns
         -------
@@ -145,5 +161,6 @@ class TerrainModel:
         states = np.full((n + 1, N_TERRAIN_STATE), np.nan)
         outs = np.full((n, layout.N_OUT), np.nan)
         done = terrain.terrain_simulate(y, inputs, self.par, self.surface, float(dt),
-                                        states, outs, work, int(output_every), int(phase))
+                                        states, outs, work, int(output_every), int(phase),
+                                        _method(integrator))
         return states, outs, done
