@@ -279,3 +279,27 @@ def test_the_normal_force_rises_over_a_bump_and_a_fast_bump_lifts_the_wheel():
     assert min(slow[:, L.OUT_REAR_NORMAL].min(), slow[:, L.OUT_FRONT_NORMAL].min()) > 0
     _, fast = _over_one_bump(8.0, 0.03, 0.5)
     assert fast[:, L.OUT_FRONT_NORMAL].min() < 0 and fast[:, L.OUT_REAR_NORMAL].min() < 0
+
+
+def test_a_fast_bump_fires_the_loops_lift_off_event_for_each_wheel_in_turn():
+    # the outputs' normal forces mean what the flat model's do (the push of
+    # the ground on the wheel, along the surface normal; negative: the
+    # bilateral contact would pull the wheel down), so the loop's event
+    # detector reads a terrain batch unchanged
+    from bikesim.loop.events import EventDetector
+    states, outs = _over_one_bump(8.0, 0.03, 0.5)
+    tm, dt = TerrainModel(), 5e-4
+    n = len(outs)
+    cfg = {"fall_lean": 1.2, "friction": 0.8, "lift_off_time": 1.0}
+    events, keep, stop, _ = EventDetector().detect(
+        tm, cfg, 0.0, 0, dt, states, outs, n, np.zeros((n, L.N_INPUT)), np.arange(n))
+    lifts = [e for e in events if e.kind == "lift_off"]
+    assert stop is None and keep == n and not [e for e in events if e.kind == "fall"]
+    wheels = [e.values["wheel"] for e in lifts]
+    assert wheels[0] == "front" and "rear" in wheels
+    for e in lifts:             # each where its wheel is on the bump
+        k = int(round(e.time / dt))
+        assert e.values["normal"] < 0.0 and outs[k - 1, L.OUT_REAR_NORMAL if e.values[
+            "wheel"] == "rear" else L.OUT_FRONT_NORMAL] >= 0.0
+        ahead = 0.0 if e.values["wheel"] == "rear" else PAR["wheelbase"]
+        assert abs(states[k, L.X] + ahead - 3.0) < 0.5
