@@ -25,8 +25,11 @@ def _bumpy_road():
 
 
 def _road_profile():
-    return profile_from_points([0.0, 20.0, 80.0, 150.0], [0.0, 0.0, 2.4, 2.4],
-                               cross_fall=0.02,
+    """Rolling +-2 % grades with two speed bumps: ridden hands-free at 5
+    m/s it stays up for the whole ride (a steady climb or a cross-fall
+    would slow or turn it until it falls, and a run that stops early would
+    time fewer steps)."""
+    return profile_from_points([0.0, 40.0, 80.0, 120.0, 160.0], [0.0, 0.8, 0.0, 0.8, 0.0],
                                bumps=[speed_bump(30.0, 3.0, 0.05), speed_bump(60.0, 3.0, 0.05)])
 
 
@@ -34,7 +37,14 @@ def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4")):
     """Rows (round, integrator, name, us per step, ratio to the flat
     core's same integrator) of a 5 m/s ride of ``seconds`` at step ``dt``,
     the best of ``repeats`` runs; the rounds interleave the models so that
-    a busy machine shows in all."""
+    a busy machine shows in all. Upright and steered straight, the
+    bicycle rides along the line of bumps and the road all the way.
+
+    Raises
+    ------
+    RuntimeError
+        When a ride stops early (a fall or a failed step).
+    """
     n = int(round(seconds / dt))
     inputs = np.zeros((n, layout.N_INPUT))
     models = (("terrain FLAT", TerrainModel(surface=sf.flat())),
@@ -44,12 +54,15 @@ def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4")):
     for r in range(rounds):
         for integrator in integrators:
             flat = Model(integrator=integrator)
-            start = flat.state(speed=5.0, lean=0.05)
+            start = flat.state(speed=5.0)
             us_flat = best(lambda: flat.simulate(start.copy(), inputs, dt,
                                                  output_every=NEVER), repeats) / n * 1e6
             rows.append((r, integrator, "core flat", us_flat, 1.0))
             for name, tm in models:
-                y0 = tm.state(speed=5.0, lean=0.05)
+                y0 = tm.state(speed=5.0)
+                if tm.simulate(y0.copy(), inputs, dt, output_every=NEVER,
+                               integrator=integrator)[2] != n:
+                    raise RuntimeError(f"{name}: the ride stopped early")
                 us = best(lambda: tm.simulate(y0.copy(), inputs, dt, output_every=NEVER,
                                               integrator=integrator), repeats) / n * 1e6
                 rows.append((r, integrator, name, us, us / us_flat))
