@@ -455,8 +455,10 @@ def test_ride_without_a_display_says_so(tmp_path):
     env = {k: v for k, v in os.environ.items()
            if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
     env.update(PYTHONPATH=str(ROOT), PYGAME_HIDE_SUPPORT_PROMPT="1")
+    # 8 s: the benchmark bicycle coasts against air and rolling resistance,
+    # so its weave dies out more slowly than the frictionless one's did in 3 s
     r = subprocess.run([sys.executable, "-m", "bikesim", "ride", "--fast",
-                        "--seconds", "3"], capture_output=True, text=True, env=env,
+                        "--seconds", "8"], capture_output=True, text=True, env=env,
                        timeout=120)
     assert "no display" in r.stderr and "bikesim ride --headless" in r.stderr
     assert "Traceback" not in r.stderr
