@@ -179,7 +179,7 @@ class Settings:
                            sources=self.sources)
 
 
-def setup(settings: Settings, rider: bool = True, check=None):
+def setup(settings: Settings, rider: bool = True, check=None, surface=None):
     """Configuration and model (an InputError naming the file and key if
     either cannot be used; the initial state checked, see
     ``check_initial_state``). The model's compile (first run only) happens
@@ -187,12 +187,14 @@ def setup(settings: Settings, rider: bool = True, check=None):
     the command puts no rider controller in the loop, so the rider's loop
     (a third of a first run's compile) is not compiled. ``check(cfg)``: a
     command's own rules on the configuration, before the compile (a
-    mistake is said at once, not a minute later). Returns (cfg, model,
+    mistake is said at once, not a minute later). ``surface``: the ground
+    (a course's ``Course.surface``): on any but FLAT the model steps the
+    terrain kernel (``physics.ground.model_on``). Returns (cfg, model,
     seconds spent compiling)."""
     if rider:
         import bikesim.rider.kernel  # noqa: F401  (its loop joins the compile step)
     from bikesim.physics import bicycles, jit
-    from bikesim.physics.model import Model
+    from bikesim.physics.ground import model_on
     from bikesim.physics.parameters import ParameterError
     cfg = settings.load()
     if check is not None:
@@ -216,7 +218,7 @@ def setup(settings: Settings, rider: bool = True, check=None):
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     compiled = jit.prepare(say)
     try:
-        model = Model(params, integrator=cfg["physics"]["integrator"])
+        model = model_on(params, cfg["physics"]["integrator"], surface)
         model.check_step(1.0 / cfg["physics"]["rate"])
     except ParameterError as e:     # adds the bicycle's name
         raise UserError(f"{cfg['model']['bicycle']}: {e}") from None
@@ -269,6 +271,19 @@ def load_path(args):
         return None
     from bikesim.world.path import load
     return load(args.path)
+
+
+def course_surface(course):
+    """A course's ground surface array, or None (no course: flat ground)."""
+    return None if course is None else course.surface
+
+
+def on_terrain(course) -> bool:
+    """Does a ride on this course (or None) step the terrain model (its
+    states and logs then carry xi_rear)?"""
+    from bikesim.physics.surface import FLAT
+    surface = course_surface(course)
+    return surface is not None and int(round(float(surface[0]))) != FLAT
 
 
 def load_course(args):

@@ -12,6 +12,7 @@ from bikesim import files
 from bikesim.cli.common import (EXIT_STOPPED, SECONDS, Settings, UserError,
                                 add_camera_option, add_frames_options, add_picture_options,
                                 add_rider_options, add_window_options, course_start,
+                                course_surface, on_terrain,
                                 frame_size, interrupted_code, interrupted_name, load_course,
                                 load_path, make_rider, number, output, path_start, rider_check,
                                 rider_mode, setup, stop_summary)
@@ -155,7 +156,7 @@ def _ride_listeners(plan, cfg):
         if plan.record:
             listeners.append(TraceRecorder(plan.record, cfg, 1.0 / cfg["physics"]["rate"]))
         if plan.log:
-            listeners.append(open_log(plan.log, cfg))
+            listeners.append(open_log(plan.log, cfg, terrain=on_terrain(plan.course)))
     except OSError as e:
         for listener in listeners:
             listener.close()
@@ -168,7 +169,8 @@ def cmd_ride(args) -> int:
     plan = plan_ride(args)
     # a window ride may turn an assist on (B): it needs the rider's loop
     cfg, model, _ = setup(plan.settings, rider=plan.rider is not None or not plan.headless,
-                          check=rider_check(plan.rider, plan.speed_option))
+                          check=rider_check(plan.rider, plan.speed_option),
+                          surface=course_surface(plan.course))
     if plan.headless:
         return _ride_headless(plan, cfg, model)
     return _ride_window(plan, cfg, model)
@@ -329,7 +331,7 @@ def cmd_snapshot(args) -> int:
     course = load_course(args)
     settings = Settings.of(args)
     settings.defaults.update(course_start(course))
-    cfg, model, _ = setup(settings)
+    cfg, model, _ = setup(settings, surface=course_surface(course))
     y = Engine(model, cfg, ZeroSource()).state.vector
     off = Offscreen(model.params, size, args.camera, course=course)
     try:

@@ -18,7 +18,8 @@ from bikesim import files
 from bikesim.cli.common import (EXIT_STOPPED, Settings, UserError, frame_size,
                                 interrupted_code, interrupted_name, load_course, load_path,
                                 make_rider, output, output_folder, path_start, rider_check,
-                                rider_mode, setup, stop_summary, course_start)
+                                rider_mode, setup, stop_summary, course_start,
+                                course_surface)
 
 
 def inputs_of(args, *extra):
@@ -186,7 +187,8 @@ def _listeners(plan: RunPlan, fmt, cfg, model, rider):
     """The log, the frames, a path rider's errors and a course's scorer."""
     from bikesim.loop.log import open_log
     try:
-        log = open_log(plan.out, cfg, fmt, rider.extras if rider else ())
+        log = open_log(plan.out, cfg, fmt, rider.extras if rider else (),
+                       terrain=getattr(model, "on_terrain", False))
     except OSError as e:
         raise UserError(files.write_error(plan.out, "log", e)) from None
     ran = Ran(listeners=[log])
@@ -219,7 +221,8 @@ def execute(plan: RunPlan) -> Ran:
     from bikesim.loop.log import log_format
     from bikesim.loop.progress import Progress
     cfg, model, _ = setup(plan.settings, rider=plan.rider is not None,
-                          check=rider_check(plan.rider, plan.speed_option))
+                          check=rider_check(plan.rider, plan.speed_option),
+                          surface=course_surface(plan.course))
     rider = make_rider(plan.rider, cfg, model, plan.path)
     fmt = plan.fmt or log_format(plan.out, cfg["log"]["format"])
     duration = _duration(plan, cfg)

@@ -21,7 +21,7 @@ import numpy as np
 from bikesim.loop.config import ConfigError
 from bikesim.loop.events import Event, EventDetector  # noqa: F401  (Event: re-exported)
 from bikesim.physics import core
-from bikesim.physics.model import Model, RunData, State
+from bikesim.physics.model import Model, State
 
 HOLD_TIME_CONSTANT = 0.1   # s: a steer caught for angle mode comes to rest
 
@@ -236,7 +236,7 @@ class Engine:
         self.detector = EventDetector()   # falls, lift-off, skids across batches
         self._last_reset = None         # the step a scheduled reset was done at
         self.pacer: Pacer | None = None   # while a paced run goes on
-        self.data = RunData()           # the run's history between steps
+        self.data = model.new_data()    # the run's history between steps (the terrain's on a surface)
         self._state = self._initial_state()
 
     @property

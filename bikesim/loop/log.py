@@ -61,6 +61,9 @@ COLUMNS = (
        ("residual_height", "o", core.OUT_RESIDUAL_HEIGHT),
        ("residual_lowest", "o", core.OUT_RESIDUAL_LOWEST)])
 NAMES = ["time"] + [c for c, _, _ in COLUMNS] + ["events"]
+# a terrain ride's 15th state entry (rad: the rear rim angle of
+# physics.ground), logged after the standard columns like a rider's extras
+XI_REAR_COLUMN = "xi_rear"
 _S = np.array([i for _, s, i in COLUMNS if s == "s"])
 
 
@@ -77,7 +80,10 @@ def _table(batch, rows, extras=()):
         table, index = parts[src]
         out[:, j] = table[index, i]
     for j, name in enumerate(extras, start=len(COLUMNS) + 1):
-        out[:, j] = batch.extras[name][rows]
+        if name == XI_REAR_COLUMN:
+            out[:, j] = batch.states[rows, core.N_STATE]
+        else:
+            out[:, j] = batch.extras[name][rows]
     return out
 
 
@@ -228,13 +234,15 @@ def log_format(path, configured: str = "auto", option: str = "log.format") -> st
     return fmt
 
 
-def open_log(path, cfg, fmt: str | None = None, extras=()):
+def open_log(path, cfg, fmt: str | None = None, extras=(), terrain=False):
     """A CSV or NPZ log at path (fmt from log_format, else worked out here);
-    extras: a rider's columns (its ``extras``), after the standard ones.
+    extras: a rider's columns (its ``extras``), after the standard ones;
+    terrain: the states carry xi_rear (a ``GroundModel``'s), logged last.
     The log names its bicycle and settings (those a recording carries)."""
     from bikesim.loop.record import settings_of
     fmt = fmt or log_format(path, cfg["log"]["format"])
     cls = NpzLog if fmt == "npz" else CsvLog
+    extras = tuple(extras) + ((XI_REAR_COLUMN,) if terrain else ())
     return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
                cfg["log"]["flush_interval"], extras, settings_of(cfg))
 
@@ -255,8 +263,11 @@ class LoadedLog:
         return self.columns["time"]
 
     def states(self) -> np.ndarray:
-        """(rows x N_STATE) state vectors."""
-        return np.column_stack([self.columns[n] for n in STATE_NAMES])
+        """(rows x N_STATE) state vectors, N_STATE + 1 with a terrain
+        ride's xi_rear last."""
+        names = list(STATE_NAMES) + ([XI_REAR_COLUMN] if XI_REAR_COLUMN in self.columns
+                                     else [])
+        return np.column_stack([self.columns[n] for n in names])
 
     def outputs(self) -> np.ndarray:
         """(rows x N_OUT) outputs where the log has them (NaN elsewhere)."""

@@ -71,8 +71,12 @@ class Poses:
 
 def poses(y: np.ndarray, params, height: float = 0.0) -> Poses:
     """Body transforms for the state vector y (bikesim.physics.model.STATE_NAMES),
-    all raised by height (m: the terrain's h under the rear contact, so the
-    bicycle of a flat-ground state stands on the terrain there)."""
+    the rear contact at height (m: the terrain's h under it). A terrain
+    state (15 entries, ``physics.ground``) places the rear wheel's centre
+    from its rim angle xi_rear as the terrain model does (O_R = C - R_B rR
+    (sin xi_rear, 0, cos xi_rear)) and its pitch, the whole bicycle exact
+    on the surface; a flat state (14) stands on the terrain there, raised
+    by height."""
     b, r = params.bicycle, params.rider
     rR, rF, lam = b.rR, b.rF, b.lam
     R_A = _rz(y[core.YAW])
@@ -80,7 +84,8 @@ def poses(y: np.ndarray, params, height: float = 0.0) -> Poses:
     R_C = R_B @ _ry(y[core.PITCH])
     R_S = _ry(lam) @ _rz(y[core.STEER]) @ _ry(-lam)
     C = np.array([y[core.X], y[core.Y], -height])
-    O_R = C + R_B @ np.array([0.0, 0.0, -rR])
+    xi_rear = y[core.N_STATE] if len(y) > core.N_STATE else 0.0
+    O_R = C - R_B @ np.array([rR * math.sin(xi_rear), 0.0, rR * math.cos(xi_rear)])
     T_C = _affine(R_C, O_R)
     s0 = np.array([b.w + b.c, 0.0, rR])
     T_E = T_C @ _affine(R_S, s0 - R_S @ s0)

@@ -40,8 +40,8 @@ N_EXTRAS = 4
  P_KP_SPEED, P_KI_SPEED, P_MAX_DRIVE, P_MAX_BRAKE, P_FRONT_SHARE,
  P_SPEED, P_HEADING, P_DELAY, P_LAG, P_CLOSED, P_LENGTH, P_DS, P_N_PATH,
  P_MAX_STEER, P_INERTIA, P_HEADING_DAMPING, P_SPEED_LEAN,
- P_DRAG, P_ROLLING) = range(35)
-N_P = 35
+ P_DRAG, P_ROLLING, P_WEIGHT) = range(36)
+N_P = 36
 (S_PHASE, S_INT_Y, S_INT_V, S_INDEX, S_TORQUE, S_APPLIED, S_DRIVE, S_BRAKE,
  S_RING, S_ERROR, S_PROGRESS, S_TARGET_LEAN, S_TARGET_SPEED, S_FINISHED,
  S_LAPS) = range(15)
@@ -182,9 +182,13 @@ def _lean_torque(balance, i, a, y, turn):
 
 
 @njit(cache=True)
-def command(rp, rs, y, target, balance, kmax, turns, path, preview, px, py, pth, pk):
+def command(rp, rs, y, target, balance, kmax, turns, path, preview, px, py, pth, pk,
+            grade=0.0):
     """One control update: sets rs[S_TORQUE], rs[S_DRIVE], rs[S_BRAKE]
-    (before delay and lag) and the logged quantities. The loops work on
+    (before delay and lag) and the logged quantities. grade: the sine of
+    the road's angle along the heading at the rear contact (uphill
+    positive; 0 on flat ground), whose weight component the speed hold
+    feeds forward (and brakes for, downhill). The loops work on
     departures from the nonlinear model's steady turn at the curvature they
     aim at (``turns``), so that a hard turn needs no integrator to hold."""
     v = y[core.REAR_WHEEL_RATE] * rp[P_RR]
@@ -255,10 +259,12 @@ def command(rp, rs, y, target, balance, kmax, turns, path, preview, px, py, pth,
         # the resistances at the speed aimed at, fed forward (still air:
         # the PI takes the wind) so that the loop holds the speed without
         # an integral's long wind-up: the rear-wheel torque of
-        # 0.5 rho CdA v^2 + sum Crr N
+        # 0.5 rho CdA v^2 + sum Crr N + m g sin(a) (negative downhill:
+        # the brakes hold the speed there)
         ahead = 0.0
         if aim_v > 0.0:
-            ahead = rp[P_RR] * (rp[P_DRAG] * aim_v * aim_v + rp[P_ROLLING])
+            ahead = rp[P_RR] * (rp[P_DRAG] * aim_v * aim_v + rp[P_ROLLING]
+                                + rp[P_WEIGHT] * grade)
         drive = ahead + rp[P_INERTIA] * soft * (rp[P_KP_SPEED] * err
                                                 + rp[P_KI_SPEED] * rs[S_INT_V])
         if -rp[P_MAX_BRAKE] < drive < rp[P_MAX_DRIVE] or drive * err < 0.0:
@@ -344,6 +350,48 @@ def steady_turns(par, work, speeds, kmax, turns):
 
 
 @njit(cache=True)
+def rider_inputs(k, u, y, dt, targets, rp, rs, ring, balance, kmax, turns, path, preview,
+                 px, py, pth, pk, extras, grade):
+    """The rider's part of step k, shared by the flat and the terrain
+    loops: a control update when due (delayed through the ring, lagged),
+    its torques added to the input row u in place, extras[k] logged.
+    grade as ``command``. Returns True at the end of the path (no step
+    is then taken)."""
+    every = int(rp[P_EVERY])
+    if int(rs[S_PHASE]) == 0:
+        command(rp, rs, y, targets[k], balance, kmax, turns, path, preview,
+                px, py, pth, pk, grade)
+        if rs[S_FINISHED] > 0.5:       # the end of the path: stop here
+            return True
+        # the reaction delay: a ring of the last commands
+        pos = int(rs[S_RING])
+        ring[pos, 0] = rs[S_TORQUE]
+        ring[pos, 1] = rs[S_DRIVE]
+        ring[pos, 2] = rs[S_BRAKE]
+        late = (pos - int(rp[P_DELAY])) % ring.shape[0]
+        rs[S_RING] = (pos + 1) % ring.shape[0]
+        rs[S_TORQUE] = ring[late, 0]
+        rs[S_DRIVE] = ring[late, 1]
+        rs[S_BRAKE] = ring[late, 2]
+    rs[S_PHASE] = (int(rs[S_PHASE]) + 1) % every
+    lag = rp[P_LAG]
+    if lag > 0.0:
+        rs[S_APPLIED] += (rs[S_TORQUE] - rs[S_APPLIED]) * dt / (lag + dt)
+    else:
+        rs[S_APPLIED] = rs[S_TORQUE]
+    u[core.IN_STEER_TORQUE] += rs[S_APPLIED]
+    if not math.isnan(rs[S_TARGET_SPEED]) and u[core.IN_SPEED_MODE] < 0.5:
+        u[core.IN_DRIVE_TORQUE] = rs[S_DRIVE]
+        u[core.IN_BRAKE_FRONT] = rp[P_FRONT_SHARE] * rs[S_BRAKE]
+        u[core.IN_BRAKE_REAR] = (1.0 - rp[P_FRONT_SHARE]) * rs[S_BRAKE]
+    extras[k, X_PATH_ERROR] = rs[S_ERROR]
+    extras[k, X_PATH_PROGRESS] = rs[S_PROGRESS]
+    extras[k, X_TARGET_LEAN] = rs[S_TARGET_LEAN]
+    extras[k, X_TARGET_SPEED] = rs[S_TARGET_SPEED]
+    return False
+
+
+@njit(cache=True)
 def simulate_ridden(y, inputs, par, dt, states, outs, work, method, output_every, phase,
                     targets, rp, rs, ring, balance, kmax, turns, path, preview,
                     px, py, pth, pk, extras):
@@ -352,42 +400,13 @@ def simulate_ridden(y, inputs, par, dt, states, outs, work, method, output_every
     the steps completed: fewer than asked if a step failed or the path
     ended (rs[S_FINISHED]; states[k] is then the final state)."""
     n = inputs.shape[0]
-    every = int(rp[P_EVERY])
-    delay = int(rp[P_DELAY])
-    lag = rp[P_LAG]
     for k in range(n):
         u = inputs[k]
-        if int(rs[S_PHASE]) == 0:
-            command(rp, rs, y, targets[k], balance, kmax, turns, path, preview,
-                    px, py, pth, pk)
-            if rs[S_FINISHED] > 0.5:       # the end of the path: stop here
-                for i in range(y.shape[0]):
-                    states[k, i] = y[i]
-                return k
-            # the reaction delay: a ring of the last commands
-            pos = int(rs[S_RING])
-            ring[pos, 0] = rs[S_TORQUE]
-            ring[pos, 1] = rs[S_DRIVE]
-            ring[pos, 2] = rs[S_BRAKE]
-            late = (pos - delay) % ring.shape[0]
-            rs[S_RING] = (pos + 1) % ring.shape[0]
-            rs[S_TORQUE] = ring[late, 0]
-            rs[S_DRIVE] = ring[late, 1]
-            rs[S_BRAKE] = ring[late, 2]
-        rs[S_PHASE] = (int(rs[S_PHASE]) + 1) % every
-        if lag > 0.0:
-            rs[S_APPLIED] += (rs[S_TORQUE] - rs[S_APPLIED]) * dt / (lag + dt)
-        else:
-            rs[S_APPLIED] = rs[S_TORQUE]
-        u[core.IN_STEER_TORQUE] += rs[S_APPLIED]
-        if not math.isnan(rs[S_TARGET_SPEED]) and u[core.IN_SPEED_MODE] < 0.5:
-            u[core.IN_DRIVE_TORQUE] = rs[S_DRIVE]
-            u[core.IN_BRAKE_FRONT] = rp[P_FRONT_SHARE] * rs[S_BRAKE]
-            u[core.IN_BRAKE_REAR] = (1.0 - rp[P_FRONT_SHARE]) * rs[S_BRAKE]
-        extras[k, X_PATH_ERROR] = rs[S_ERROR]
-        extras[k, X_PATH_PROGRESS] = rs[S_PROGRESS]
-        extras[k, X_TARGET_LEAN] = rs[S_TARGET_LEAN]
-        extras[k, X_TARGET_SPEED] = rs[S_TARGET_SPEED]
+        if rider_inputs(k, u, y, dt, targets, rp, rs, ring, balance, kmax, turns, path,
+                        preview, px, py, pth, pk, extras, 0.0):
+            for i in range(y.shape[0]):
+                states[k, i] = y[i]
+            return k
         status = core.step(y, u, par, dt, outs[k], work, method,
                            (phase + k) % output_every == 0)
         for i in range(y.shape[0]):

@@ -143,6 +143,8 @@ class Rider:
         rear_load, front_load = static_normal_forces(b)
         rp[K.P_DRAG] = 0.5 * model.params.air_density * res.CdA
         rp[K.P_ROLLING] = res.Crr_rear * rear_load + res.Crr_front * front_load
+        # the weight whose component along a grade the speed hold feeds forward (N)
+        rp[K.P_WEIGHT] = rear_load + front_load
         rp[K.P_FRONT_SHARE] = t.front_brake_share
         rp[K.P_SPEED] = np.nan if self.speed is None else self.speed
         rp[K.P_HEADING] = np.nan if self.heading is None else self.heading
@@ -226,8 +228,11 @@ class Rider:
             targets = np.full((n, K.N_TARGETS), np.nan)
         extras = np.zeros((n, K.N_EXTRAS))
         g = self.gains
+        loop = K.simulate_ridden
+        if getattr(model, "on_terrain", False):      # compiled on a terrain ride only
+            from bikesim.rider.terrain_kernel import simulate_ridden_terrain as loop
         states, outs, done = model.simulate_with(
-            K.simulate_ridden, state, inputs, dt,
+            loop, state, inputs, dt,
             np.ascontiguousarray(targets, dtype=np.float64), self.rp, self.rs, self.ring,
             g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras,
             output_every=output_every, phase=phase, data=data)

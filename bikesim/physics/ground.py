@@ -1,0 +1,202 @@
+"""The riding loop's one door to the terrain model: a ``Model`` on a
+surface (``GroundModel``, made by ``model_on``) and the compiled adapter
+functions that step it (``ground_step``, ``ground_simulate``, ``grade``).
+
+Everything the loop, the rider and the commands do on uneven ground goes
+through this module, so that a change of the terrain kernel's signature
+(an integrator argument, a faster step) is met in one place. On FLAT
+ground ``model_on`` gives today's ``Model``: the flat core, its speed and
+its 14-column states. On any other surface the states carry
+``N_TERRAIN_STATE`` = 15 columns, the last the rear rim angle
+``xi_rear`` (rad; 0 on flat ground) that places the rear wheel's centre
+above its contact (``derive_terrain``: O_R = C - R_B rR (sin xi_rear, 0,
+cos xi_rear)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from bikesim.physics import layout, terrain
+from bikesim.physics.model import Model, RunData, SolveError, STATUS_TEXT
+from bikesim.physics.state import Inputs, State
+from bikesim.physics.surface import FLAT, height_jet
+from bikesim.physics.terrain_layout import (N_TERRAIN_STATE, TH_CONTINUES, XI_REAR,  # noqa: F401
+                                            make_terrain_work)
+
+XI_REAR_NAME = "xi_rear"      # the 15th state column's name in logs (rad)
+
+
+@njit(cache=True)
+def ground_step(y, u, par, surface, dt, out, work, want_out):
+    """One step of the terrain state y (N_TERRAIN_STATE) in place: the
+    terrain kernel's ``terrain_step`` (RK4). Returns its status."""
+    return terrain.terrain_step(y, u, par, surface, dt, out, work, want_out)
+
+
+@njit(cache=True)
+def ground_simulate(y, inputs, par, surface, dt, states, outs, work, output_every, phase):
+    """len(inputs) terrain steps as ``terrain.terrain_simulate``; returns
+    the steps completed."""
+    return terrain.terrain_simulate(y, inputs, par, surface, dt, states, outs, work,
+                                    output_every, phase)
+
+
+@njit(cache=True)
+def grade(surface, x, y, yaw, jet):
+    """The sine of the road's angle along the heading at ground point
+    (x, y) (m, frame N), yaw the heading (rad): positive uphill. jet: a
+    scratch of 10."""
+    height_jet(surface, x, y, jet)
+    slope = jet[1] * math.cos(yaw) + jet[2] * math.sin(yaw)
+    return slope / math.sqrt(1.0 + slope * slope)
+
+
+def is_flat(surface) -> bool:
+    """Is the surface array None or of kind FLAT?"""
+    return surface is None or int(round(float(surface[0]))) == FLAT
+
+
+class GroundRunData(RunData):
+    """A ``RunData`` of a terrain run: the terrain kernel's scratch and
+    history (``terrain_layout.TerrainWork``) in ``work``."""
+
+    __slots__ = ()
+
+    def __init__(self):  # noqa: D107  (RunData's, with the terrain's work)
+        self.work = make_terrain_work()
+
+    def reset(self) -> None:
+        self.work.history[TH_CONTINUES] = 0.0
+
+    @property
+    def continues(self) -> bool:
+        return bool(self.work.history[TH_CONTINUES] > 0.5)
+
+
+class GroundModel(Model):
+    """``Model`` on a surface that is not flat: the same constants and
+    interface, stepping through the terrain kernel (RK4 whatever the
+    integrator asked: the terrain kernel has no AB4 yet).
+
+    Parameters
+    ----------
+    params : ModelParameters, optional
+    integrator : {"rk4", "ab4"}
+        Kept as asked (the step stability check); the steps are RK4.
+    surface : ndarray
+        A surface array (``bikesim.physics.surface``), not FLAT.
+
+    Attributes
+    ----------
+    surface : ndarray
+        Read-only copy.
+    n_state : int
+        N_TERRAIN_STATE (15): states and logs carry ``xi_rear`` last.
+    """
+
+    on_terrain = True
+    n_state = N_TERRAIN_STATE
+
+    def __init__(self, params=None, integrator="rk4", surface=None):
+        super().__init__(params, integrator)
+        self.surface = np.array(surface, dtype=np.float64)
+        self.surface.flags.writeable = False
+        self._tscratch = make_terrain_work()
+
+    def new_data(self) -> GroundRunData:
+        return GroundRunData()
+
+    def state(self, speed=0.0, lean=0.0, steer=0.0, yaw=0.0, x=0.0, y=0.0,
+              lean_rate=0.0, steer_rate=0.0, upper_lean=0.0,
+              upper_lean_rate=0.0) -> State:
+        """As ``Model.state``, on the surface: pitch, xi and xi_rear solved
+        (a State of N_TERRAIN_STATE)."""
+        v = np.zeros(N_TERRAIN_STATE)
+        v[layout.X], v[layout.Y], v[layout.YAW] = x, y, yaw
+        v[layout.LEAN], v[layout.STEER] = lean, steer
+        v[layout.LEAN_RATE], v[layout.STEER_RATE] = lean_rate, steer_rate
+        v[layout.REAR_WHEEL_RATE] = speed / self.rR
+        v[layout.UPPER_LEAN], v[layout.UPPER_LEAN_RATE] = upper_lean, upper_lean_rate
+        if terrain.terrain_newton(v, self.par, self.surface, self._tscratch,
+                                  layout.NEWTON_MAX_ITER, False) < 0:
+            raise SolveError(f"no contact solution for lean={lean}, steer={steer} "
+                             f"at ({x}, {y})")
+        return State(v)
+
+    def step(self, state, inputs, dt, data=None) -> np.ndarray:
+        data = data if data is not None else self.new_data()
+        u = inputs.as_array() if isinstance(inputs, Inputs) else inputs
+        out = np.zeros(layout.N_OUT)
+        status = ground_step(state.vector, np.ascontiguousarray(u, float), self.par,
+                             self.surface, float(dt), out, data.work, True)
+        if status != layout.STATUS_OK:
+            data.reset()
+            raise SolveError(STATUS_TEXT[status])
+        state.t += dt
+        return out
+
+    def simulate(self, state, inputs, dt, output_every=1, phase=0, data=None):
+        return self.simulate_with(ground_simulate, state, inputs, dt,
+                                  output_every=output_every, phase=phase, data=data)
+
+    def simulate_with(self, loop, state, inputs, dt, *extra, output_every=1, phase=0,
+                      data=None):
+        """As ``Model.simulate_with``, the loop taking the surface after
+        par: ``loop(y, inputs, par, surface, dt, states, outs, work,
+        output_every, phase, *extra)`` (``ground_simulate``, the rider's
+        ``terrain_kernel.simulate_ridden_terrain``)."""
+        data = data if data is not None else self.new_data()
+        inputs = np.ascontiguousarray(inputs, dtype=np.float64)
+        n = inputs.shape[0]
+        states = np.full((n + 1, N_TERRAIN_STATE), np.nan)
+        outs = np.full((n, layout.N_OUT), np.nan)
+        done = loop(state.vector, inputs, self.par, self.surface, dt, states, outs,
+                    data.work, int(output_every), int(phase), *extra)
+        if done < n:
+            data.reset()
+        state.t += done * dt
+        return states, outs, done
+
+    def outputs_at(self, vector, inputs) -> np.ndarray:
+        y = np.array(vector, dtype=np.float64)
+        out = np.full(layout.N_OUT, np.nan)
+        if y.shape[0] != N_TERRAIN_STATE:
+            return out
+        it = terrain.terrain_newton(y, self.par, self.surface, self._tscratch,
+                                    layout.NEWTON_MAX_ITER, False)
+        if it < 0:
+            return out
+        u = np.ascontiguousarray(inputs, float)
+        dy = np.zeros(N_TERRAIN_STATE)
+        status = terrain.terrain_rhs(y, u, self.par, self.surface, dy, self._tscratch)
+        if status == layout.STATUS_OK:
+            terrain.terrain_outputs(y, u, self.par, out, self._tscratch)
+        out[layout.OUT_NEWTON_ITERATIONS] = it
+        out[layout.OUT_STATUS] = status
+        return out
+
+    def height(self, x: float, y: float) -> float:
+        """The surface's height h at ground point (x, y) (m, up positive)."""
+        jet = np.zeros(10)
+        height_jet(self.surface, float(x), float(y), jet)
+        return float(jet[0])
+
+
+def model_on(params=None, integrator: str = "rk4", surface=None) -> Model:
+    """The model for a ride on a surface: ``Model`` (the flat core) when
+    the surface is None or FLAT, else a ``GroundModel``.
+
+    Parameters
+    ----------
+    params : ModelParameters, optional
+    integrator : {"rk4", "ab4"}
+    surface : ndarray, optional
+        A surface array (a course's ``Course.surface``).
+    """
+    if is_flat(surface):
+        return Model(params, integrator)
+    return GroundModel(params, integrator, surface)
