@@ -216,6 +216,9 @@ def setup(settings: Settings, rider: bool = True, check=None, surface=None):
         params = dataclasses.replace(params, resistance=NO_RESISTANCE)
     for w in params.warnings:
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
+    if surface is not None and int(round(float(surface[0]))) != 0:    # not FLAT
+        from bikesim.physics.ground import register_compile
+        register_compile(rider)
     compiled = jit.prepare(say)
     try:
         model = model_on(params, cfg["physics"]["integrator"], surface)

@@ -200,3 +200,27 @@ def model_on(params=None, integrator: str = "rk4", surface=None) -> Model:
     if is_flat(surface):
         return Model(params, integrator)
     return GroundModel(params, integrator, surface)
+
+
+def _compile_ground():
+    """ground_simulate (and ground_step, which it calls) on a terrain
+    run's argument types."""
+    from bikesim.physics import jit
+    par, _, _, _, inputs, _, outs = jit.sample_arguments()
+    surface = np.array([1.0, 0.0, 0.0])             # INCLINE of angle 0: flat
+    surface.flags.writeable = False                 # as GroundModel's (numba's type)
+    y = np.zeros(N_TERRAIN_STATE)
+    states = np.zeros((inputs.shape[0] + 1, N_TERRAIN_STATE))
+    ground_simulate(y, inputs, par, surface, 1e-3, states, outs, make_terrain_work(), 1, 0)
+    grade(surface, 0.0, 0.0, 0.0, np.zeros(10))
+
+
+def register_compile(rider: bool) -> None:
+    """Add the terrain stepping loop (and, with rider, the rider's terrain
+    loop) to the compile step (``physics.jit.prepare``): a terrain ride
+    compiles them, said with the rest, before its clocks start."""
+    from bikesim.physics import jit
+    jit.register("terrain stepping loop", ground_simulate, _compile_ground)
+    if rider:
+        from bikesim.rider import terrain_kernel
+        terrain_kernel.register_compile()

@@ -40,3 +40,30 @@ def simulate_ridden_terrain(y, inputs, par, surface, dt, states, outs, work, out
     for i in range(y.shape[0]):
         states[n, i] = y[i]
     return n
+
+
+def _compile_sample():
+    """simulate_ridden_terrain on arguments of the types the rider uses."""
+    from bikesim.physics import jit
+    from bikesim.physics.terrain_layout import N_TERRAIN_STATE, make_terrain_work
+    from bikesim.rider import kernel as K
+    par, _, _, _, inputs, _, outs = jit.sample_arguments()
+    y = np.zeros(N_TERRAIN_STATE)
+    states = np.zeros((inputs.shape[0] + 1, N_TERRAIN_STATE))
+    rp, rs = np.zeros(K.N_P), np.zeros(K.N_S)
+    rp[K.P_EVERY], rp[K.P_NS], rp[K.P_DV], rp[K.P_N_PATH], rp[K.P_DS] = 1, 3, 1.0, 1, 1.0
+    rp[K.P_RR], rp[K.P_G], rp[K.P_SPEED], rp[K.P_SPEED_LEAN] = 0.3, 9.81, np.nan, 0.1
+    z = np.zeros(1)
+    surface = np.array([1.0, 0.0, 0.0])             # INCLINE of angle 0: flat
+    surface.flags.writeable = False                 # as GroundModel's (numba's type)
+    simulate_ridden_terrain(y, inputs, par, surface, 1e-3, states, outs,
+                            make_terrain_work(), 1, 0, np.full((1, K.N_TARGETS), np.nan),
+                            rp, rs, np.zeros((1, 3)), np.zeros((3, 4)), np.full(3, 0.1),
+                            np.zeros((3, 5, 3)), np.zeros((3, 7)), np.zeros((3, 2)),
+                            z, z, z, z, np.zeros((1, K.N_EXTRAS)))
+
+
+def register_compile() -> None:
+    """Add the rider's terrain loop to the compile step."""
+    from bikesim.physics import jit
+    jit.register("rider on terrain", simulate_ridden_terrain, _compile_sample)
