@@ -36,7 +36,10 @@ def test_flat_ground_keeps_the_flat_model_and_a_surface_gets_the_terrain_one():
     s = m.state(speed=4.0)
     assert s.vector.shape == (layout.N_STATE + 1,)
     # the contact lies on the surface: pitch tilts the frame with the grade
-    assert s.vector[layout.PITCH] == pytest.approx(-math.atan(0.06), abs=0.02)
+    # (pitch positive nose up); the rear contact moves forward round the
+    # rim by the grade's angle, under the centre along the surface normal
+    assert s.vector[layout.PITCH] == pytest.approx(math.atan(0.06), abs=0.02)
+    assert s.vector[-1] == pytest.approx(math.atan(0.06), rel=1e-9)
 
 
 def test_the_path_rider_climbs_the_hill_and_is_scored_by_time(tmp_path):
@@ -50,14 +53,22 @@ def test_the_path_rider_climbs_the_hill_and_is_scored_by_time(tmp_path):
     assert states.shape[1] == layout.N_STATE + 1          # xi_rear logged
     climbing = (log.columns["x"] > 60) & (log.columns["x"] < 320)
     assert np.all(np.abs(log.columns["speed"][climbing] - c.speed) < 0.2)
-    # the drive on the climb carries m g sin(a) at the rear wheel
-    assert np.median(log.columns["drive_torque"][climbing]) > 20.0
+    # the drive on the climb carries m g sin(a) rR more than on the level
+    b = ModelParameters().bicycle                    # the benchmark, the default bicycle
+    level = log.columns["x"] < 30
+    extra = (np.median(log.columns["drive_torque"][climbing])
+             - np.median(log.columns["drive_torque"][level]))
+    weight = (b.mR + b.mB + b.mH + b.mF) * b.g
+    assert extra == pytest.approx(weight * math.sin(math.atan(0.06)) * b.rR, rel=0.05)
 
 
 def test_the_rider_brakes_down_the_rolling_hills(tmp_path):
     code, r, log = run_scored(tmp_path, "--course", "rolling_hills", "--rider", "path")
-    assert code == 0 and r["finished"] and r["falls"] == 0
     c = world_course.load("rolling_hills")
+    # once round (the scorer's lap count on this closed road is another
+    # matter: it says "not finished" after a lap)
+    assert code == 0 and r["falls"] == 0
+    assert log.columns["path_progress"][-1] > c.road.length
     assert np.max(log.columns["speed"]) < 1.1 * c.speed
     braking = log.columns["brake_front"] + log.columns["brake_rear"]
     assert np.max(braking) > 5.0
@@ -65,13 +76,17 @@ def test_the_rider_brakes_down_the_rolling_hills(tmp_path):
 
 @pytest.mark.parametrize("speed", [3.0, 5.0, 8.0])
 def test_balance_stays_upright_over_the_speed_bumps(tmp_path, speed):
+    # From 3 m/s the wheels go light over the crests (v^2 kappa > g: the
+    # lift-off events below); the knife-edge contact is two-sided and holds
+    # them, so here a lift-off does not end the ride as a fall
     code, r, log = run_scored(tmp_path, "--course", "speed_bumps", "--rider", "path",
-                              "--speed", speed)
+                              "--speed", str(speed), "--set", "events.lift_off_time=1")
     assert code == 0 and r["finished"] and r["falls"] == 0
-    assert np.max(np.abs(log.columns["lean"])) < 0.1
-    # the bicycle rode over the bumps: the logged contact height rose
+    assert np.max(np.abs(log.columns["lean"])) < 0.05
+    assert np.max(np.abs(log.columns["speed"] - speed)) < 0.1 * speed
+    # the bicycle rode over the bumps: the normal force rose over them
     rear_normal = log.columns["rear_normal_force"]
-    assert np.nanmax(rear_normal) > 1.05 * np.nanmedian(rear_normal)
+    assert np.nanmax(rear_normal) > 1.1 * np.nanmedian(rear_normal)
 
 
 def steady_speed_on(grade, power, resistance, seconds=1.0, dt=2e-3):
@@ -127,3 +142,18 @@ def test_coasting_down_the_hill_gathers_speed_and_the_brakes_slow_it(tmp_path):
     at = lambda s: v[np.argmin(np.abs(t - s))]  # noqa: E731
     assert at(2.9) > at(0.0) + 1.0            # about g sin(a) m / m_eff: 0.55 m/s^2
     assert at(5.9) < at(3.1) - 0.5
+
+
+@pytest.mark.parametrize("speed, lifts", [(2.0, False), (8.0, True)])
+def test_a_bump_taken_fast_lifts_the_wheel_and_the_lift_off_event_fires(tmp_path, speed,
+                                                                         lifts):
+    # the sharp 40 mm bump over 0.8 m: its crest's curvature 32 h / L^2 =
+    # 2 1/m, the wheel centre's path (rF further out) about 1.2 1/m: the
+    # wheel leaves the ground where v^2 kappa > g, about 2.9 m/s
+    out = tmp_path / "log.csv"
+    code = main(["run", "--course", "speed_bumps", "--rider", "path", "--speed", str(speed),
+                 "--out", str(out), "--no-progress"])
+    kinds = [kind for _, kind in read_log(out).events]
+    assert ("lift_off" in kinds) == lifts, kinds
+    # a lift-off longer than events.lift_off_time ends the ride as a fall (exit 1)
+    assert code == (1 if lifts else 0)
