@@ -218,7 +218,10 @@ def setup(settings: Settings, rider: bool = True, check=None, surface=None):
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     if surface is not None and int(round(float(surface[0]))) != 0:    # not FLAT
         from bikesim.physics.ground import register_compile
-        register_compile(rider)
+        register_compile()
+        if rider:
+            from bikesim.rider import terrain_kernel
+            terrain_kernel.register_compile()
     compiled = jit.prepare(say)
     try:
         model = model_on(params, cfg["physics"]["integrator"], surface)

@@ -215,12 +215,10 @@ def _compile_ground():
     grade(surface, 0.0, 0.0, 0.0, np.zeros(10))
 
 
-def register_compile(rider: bool) -> None:
-    """Add the terrain stepping loop (and, with rider, the rider's terrain
-    loop) to the compile step (``physics.jit.prepare``): a terrain ride
-    compiles them, said with the rest, before its clocks start."""
+def register_compile() -> None:
+    """Add the terrain stepping loop to the compile step
+    (``physics.jit.prepare``): a terrain ride compiles it, said with the
+    rest, before its clocks start (the rider's terrain loop registers
+    itself: ``rider.terrain_kernel.register_compile``)."""
     from bikesim.physics import jit
     jit.register("terrain stepping loop", ground_simulate, _compile_ground)
-    if rider:
-        from bikesim.rider import terrain_kernel
-        terrain_kernel.register_compile()
