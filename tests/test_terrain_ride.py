@@ -42,6 +42,23 @@ def test_flat_ground_keeps_the_flat_model_and_a_surface_gets_the_terrain_one():
     assert s.vector[-1] == pytest.approx(math.atan(0.06), rel=1e-9)
 
 
+def test_a_ground_model_steps_with_the_integrator_asked():
+    # physics.integrator = "ab4" on terrain is the terrain kernel's AB4 (RK4
+    # until three past derivatives hold, as the flat core): the same ride as
+    # RK4 to integration accuracy, but not the same numbers
+    surface = incline(math.atan(0.06), 0.3)
+    finals = {}
+    for integrator in ("rk4", "ab4"):
+        m = model_on(None, integrator, surface)
+        state = m.state(speed=5.0, lean_rate=0.2)
+        inputs = np.zeros((2000, layout.N_INPUT))
+        _, _, done = m.simulate(state, inputs, 1e-3)
+        assert done == 2000
+        finals[integrator] = state.vector.copy()
+    difference = np.max(np.abs(finals["rk4"] - finals["ab4"]))
+    assert 0.0 < difference < 1e-5
+
+
 def test_the_path_rider_climbs_the_hill_and_is_scored_by_time(tmp_path):
     code, r, log = run_scored(tmp_path, "--course", "hill_climb", "--rider", "path")
     assert code == 0 and r["finished"] and r["falls"] == 0
@@ -74,13 +91,11 @@ def test_the_rider_brakes_down_the_rolling_hills(tmp_path):
     assert np.max(braking) > 5.0
 
 
-@pytest.mark.parametrize("speed, rate", [(3.0, 1000), (5.0, 4000), (8.0, 4000)])
+@pytest.mark.parametrize("speed, rate", [(3.0, 1000), (5.0, 1000), (8.0, 1000)])
 def test_balance_stays_upright_over_the_speed_bumps(tmp_path, speed, rate):
-    # From 3 m/s the wheels go light over the crests (v^2 kappa > g: the
-    # lift-off events below); the knife-edge contact is two-sided and holds
-    # them, so here a lift-off does not end the ride as a fall. From 5 m/s
-    # the sharp bump needs steps of 0.25 ms: at 1 ms the terrain step's
-    # contact solve fails on it (solve_failed at x = 73.6 m)
+    # From about 5.8 m/s the wheels go light over the crests (v^2 kappa > g:
+    # the lift-off events below); the knife-edge contact is two-sided and
+    # holds them, so here a lift-off does not end the ride as a fall
     code, r, log = run_scored(tmp_path, "--course", "speed_bumps", "--rider", "path",
                               "--speed", str(speed), "--set", "events.lift_off_time=1",
                               "--set", f"physics.rate={rate}",
@@ -149,12 +164,13 @@ def test_coasting_down_the_hill_gathers_speed_and_the_brakes_slow_it(tmp_path):
     assert at(5.9) < at(3.1) - 0.5
 
 
-@pytest.mark.parametrize("speed, lifts", [(2.0, False), (8.0, True)])
+@pytest.mark.parametrize("speed, lifts", [(5.0, False), (8.0, True)])
 def test_a_bump_taken_fast_lifts_the_wheel_and_the_lift_off_event_fires(tmp_path, speed,
                                                                          lifts):
-    # the sharp 40 mm bump over 0.8 m: its crest's curvature 32 h / L^2 =
-    # 2 1/m, the wheel centre's path (rF further out) about 1.2 1/m: the
-    # wheel leaves the ground where v^2 kappa > g, about 2.9 m/s
+    # the short 40 mm bump over 2 m: its crest's curvature 32 h / L^2 =
+    # 0.32 1/m, the wheel centre's path (rF further out) about 0.29 1/m: the
+    # wheel leaves the ground where v^2 kappa > g, about 5.8 m/s (7.0 and
+    # 7.7 m/s on the other two)
     out = tmp_path / "log.csv"
     code = main(["run", "--course", "speed_bumps", "--rider", "path", "--speed", str(speed),
                  "--out", str(out), "--no-progress"])

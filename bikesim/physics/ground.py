@@ -31,18 +31,20 @@ XI_REAR_NAME = "xi_rear"      # the 15th state column's name in logs (rad)
 
 
 @njit(cache=True)
-def ground_step(y, u, par, surface, dt, out, work, want_out):
+def ground_step(y, u, par, surface, dt, out, work, want_out, method):
     """One step of the terrain state y (N_TERRAIN_STATE) in place: the
-    terrain kernel's ``terrain_step`` (RK4). Returns its status."""
-    return terrain.terrain_step(y, u, par, surface, dt, out, work, want_out)
+    terrain kernel's ``terrain_step``, method core.RK4 or core.AB4.
+    Returns its status."""
+    return terrain.terrain_step(y, u, par, surface, dt, out, work, want_out, method)
 
 
 @njit(cache=True)
-def ground_simulate(y, inputs, par, surface, dt, states, outs, work, output_every, phase):
-    """len(inputs) terrain steps as ``terrain.terrain_simulate``; returns
-    the steps completed."""
+def ground_simulate(y, inputs, par, surface, dt, states, outs, work, method, output_every,
+                    phase):
+    """len(inputs) terrain steps as ``terrain.terrain_simulate`` (method
+    core.RK4 or core.AB4); returns the steps completed."""
     return terrain.terrain_simulate(y, inputs, par, surface, dt, states, outs, work,
-                                    output_every, phase)
+                                    output_every, phase, method)
 
 
 @njit(cache=True)
@@ -79,14 +81,14 @@ class GroundRunData(RunData):
 
 class GroundModel(Model):
     """``Model`` on a surface that is not flat: the same constants and
-    interface, stepping through the terrain kernel (RK4 whatever the
-    integrator asked: the terrain kernel has no AB4 yet).
+    interface, stepping through the terrain kernel with the integrator
+    asked (RK4, or AB4 with the flat core's policy).
 
     Parameters
     ----------
     params : ModelParameters, optional
     integrator : {"rk4", "ab4"}
-        Kept as asked (the step stability check); the steps are RK4.
+        As ``Model``'s.
     surface : ndarray
         A surface array (``bikesim.physics.surface``), not FLAT.
 
@@ -132,7 +134,7 @@ class GroundModel(Model):
         u = inputs.as_array() if isinstance(inputs, Inputs) else inputs
         out = np.zeros(layout.N_OUT)
         status = ground_step(state.vector, np.ascontiguousarray(u, float), self.par,
-                             self.surface, float(dt), out, data.work, True)
+                             self.surface, float(dt), out, data.work, True, self._method)
         if status != layout.STATUS_OK:
             data.reset()
             raise SolveError(STATUS_TEXT[status])
@@ -147,7 +149,7 @@ class GroundModel(Model):
                       data=None):
         """As ``Model.simulate_with``, the loop taking the surface after
         par: ``loop(y, inputs, par, surface, dt, states, outs, work,
-        output_every, phase, *extra)`` (``ground_simulate``, the rider's
+        method, output_every, phase, *extra)`` (``ground_simulate``, the rider's
         ``terrain_kernel.simulate_ridden_terrain``)."""
         data = data if data is not None else self.new_data()
         inputs = np.ascontiguousarray(inputs, dtype=np.float64)
@@ -155,7 +157,7 @@ class GroundModel(Model):
         states = np.full((n + 1, N_TERRAIN_STATE), np.nan)
         outs = np.full((n, layout.N_OUT), np.nan)
         done = loop(state.vector, inputs, self.par, self.surface, dt, states, outs,
-                    data.work, int(output_every), int(phase), *extra)
+                    data.work, self._method, int(output_every), int(phase), *extra)
         if done < n:
             data.reset()
         state.t += done * dt
@@ -211,7 +213,7 @@ def _compile_ground():
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     y = np.zeros(N_TERRAIN_STATE)
     states = np.zeros((inputs.shape[0] + 1, N_TERRAIN_STATE))
-    ground_simulate(y, inputs, par, surface, 1e-3, states, outs, make_terrain_work(), 1, 0)
+    ground_simulate(y, inputs, par, surface, 1e-3, states, outs, make_terrain_work(), 0, 1, 0)
     grade(surface, 0.0, 0.0, 0.0, np.zeros(10))
 
 

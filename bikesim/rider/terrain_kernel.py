@@ -15,9 +15,9 @@ from bikesim.rider.kernel import rider_inputs
 
 
 @njit(cache=True)
-def simulate_ridden_terrain(y, inputs, par, surface, dt, states, outs, work, output_every,
-                            phase, targets, rp, rs, ring, balance, kmax, turns, path,
-                            preview, px, py, pth, pk, extras):
+def simulate_ridden_terrain(y, inputs, par, surface, dt, states, outs, work, method,
+                            output_every, phase, targets, rp, rs, ring, balance, kmax,
+                            turns, path, preview, px, py, pth, pk, extras):
     """``kernel.simulate_ridden`` on the surface: y has N_TERRAIN_STATE
     entries and the loop takes the surface after par (``GroundModel.
     simulate_with``). Returns the steps completed."""
@@ -32,7 +32,7 @@ def simulate_ridden_terrain(y, inputs, par, surface, dt, states, outs, work, out
                 states[k, i] = y[i]
             return k
         status = ground_step(y, u, par, surface, dt, outs[k], work,
-                             (phase + k) % output_every == 0)
+                             (phase + k) % output_every == 0, method)
         for i in range(y.shape[0]):
             states[k, i] = work.y_start[i]
         if status != layout.STATUS_OK:
@@ -57,7 +57,7 @@ def _compile_sample():
     surface = np.array([1.0, 0.0, 0.0])             # INCLINE of angle 0: flat
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     simulate_ridden_terrain(y, inputs, par, surface, 1e-3, states, outs,
-                            make_terrain_work(), 1, 0, np.full((1, K.N_TARGETS), np.nan),
+                            make_terrain_work(), 0, 1, 0, np.full((1, K.N_TARGETS), np.nan),
                             rp, rs, np.zeros((1, 3)), np.zeros((3, 4)), np.full(3, 0.1),
                             np.zeros((3, 5, 3)), np.zeros((3, 7)), np.zeros((3, 2)),
                             z, z, z, z, np.zeros((1, K.N_EXTRAS)))
