@@ -1,8 +1,9 @@
 """Benchmark of the terrain model against the flat core, side by side in
 one sitting: microseconds per step (state only, no outputs) of
 ``core.simulate`` on flat ground and of ``terrain.terrain_simulate`` on
-FLAT (stepped by core.step), BUMPS and a road PROFILE (a 4 % climb with a
-cross-fall and speed bumps), the surface evaluation included, for each
+FLAT (stepped by core.step), a 1 % descent (INCLINE, the terrain
+equations), BUMPS and a road PROFILE (rolling grades with speed bumps),
+the surface evaluation included, for each
 integrator against the flat core's same integrator. A report, not a test:
 ``python -m bikesim.bench.terrain``."""
 
@@ -48,6 +49,7 @@ def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4")):
     n = int(round(seconds / dt))
     inputs = np.zeros((n, layout.N_INPUT))
     models = (("terrain FLAT", TerrainModel(surface=sf.flat())),
+              ("terrain INCLINE", TerrainModel(surface=sf.incline(0.01, np.pi))),
               ("terrain BUMPS", TerrainModel(surface=_bumpy_road())),
               ("terrain PROFILE", TerrainModel(surface=_road_profile())))
     rows = []
