@@ -1,5 +1,5 @@
 """Benchmark of the terrain model against the flat core, side by side in
-one sitting: microseconds per step (state only, no outputs) of
+one sitting: CPU microseconds per step (state only, no outputs) of
 ``core.simulate`` on flat ground and of ``terrain.terrain_simulate`` on
 FLAT (stepped by core.step), a 1 % descent (INCLINE, the terrain
 equations), BUMPS and a road PROFILE (rolling grades with speed bumps),
@@ -9,15 +9,28 @@ integrator against the flat core's same integrator. A report, not a test:
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
-from bikesim.bench.timing import best
 from bikesim.physics import layout, surface as sf
 from bikesim.physics.model import Model
 from bikesim.physics.surface_splines import profile_from_points, speed_bump
 from bikesim.physics.terrain_model import TerrainModel
 
 NEVER = 10 ** 9     # output_every: no outputs
+
+
+def best(fn, repeats):
+    """The shortest CPU time (s, ``time.process_time``) of fn() over
+    repeats calls: on a shared machine the wall time also counts the
+    other processes' turns, the minimum CPU time is the cost."""
+    shortest = float("inf")
+    for _ in range(repeats):
+        t = time.process_time()
+        fn()
+        shortest = min(shortest, time.process_time() - t)
+    return shortest
 
 
 def _bumpy_road():
