@@ -394,9 +394,6 @@ def _dynamics(d, trig, unpack):
         unpack["trig"] + unpack["jets"] + unpack["par"], kin,
         [(f"D[{i}, {k}]", D[i, k]) for i in range(D.rows) for k in range(n)
          if D[i, k] != 0]))
-    from bikesim.physics.derive_terrain_reduced import reduced_functions
-    funcs += reduced_functions(_two_stage, kin, body_terms, Q, gamma, g, unpack,
-                               (SPEED_NAMES, DEPENDENT_NAMES, INDEPENDENT_NAMES))
     return funcs
 
 

@@ -21,11 +21,7 @@ speeds [u1, u2, yaw', pitch', front_wheel', xi', xi_rear'], independent
 [lean', steer', rear_wheel', upper_lean'] (as the flat core): w = B w_i,
 w' = B w_i' + ca from a 7x7 LU of D's dependent columns, then the reduced
 system (B^T M B) w_i' = B^T (F - M ca) + tau solved with the imposed modes
-as ``full_equations._accelerations`` does. The hot path generates B^T M B
-and B^T (F - M ca) directly from the bodies' partial velocities (Kane's
-form: ``constraint_bias``, ``reduced_eom``); the outputs form the 11x11
-M and reduce it numerically (``terrain_outputs.terrain_full_equations``),
-the independent check of the reduced equations.
+as ``full_equations._accelerations`` does.
 
 Stepping (``terrain_step``): RK4 or AB4 with core.step's policies. On a
 FLAT surface the equations are the flat ones, so the step is core.step's
@@ -46,8 +42,7 @@ from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
 from bikesim.physics.linalg import lu_factor, lu_solve, solve_small
 from bikesim.physics.loads import assemble_loads, eom_loads
 from bikesim.physics.surface import FLAT, height_jet
-from bikesim._data.generated_eom.terrain import (constraint_bias, constraint_jacobian, contact,
-                                                  front_contact, reduced_eom)
+from bikesim._data.generated_eom.terrain import constraint_jacobian, contact, eom, front_contact
 from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_ANGLES, T_DEPENDENT, T_FW,
                                 T_INDEPENDENT, T_LEAN, T_PITCH, T_RW, T_STEER,
                                 T_U1, T_U2, T_UL, T_XI, T_XI_REAR, T_YAW,
@@ -57,7 +52,7 @@ from bikesim.physics.terrain_outputs import terrain_outputs
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "43e19c9b89677174"
+GENERATED_FINGERPRINT = "6eec19e6dd2ac402"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
@@ -183,12 +178,11 @@ def _partition(y, par, work):
 
 
 @njit(**HOT)
-def _reduced_equations(par, work):
-    """The generated reduced equations (Kane's form, no 11x11 M): gamma at
-    w, ca (w' = B w_i' + ca) from D's dependent LU, then M4 = B^T M B and
-    F4 = B^T (F - M ca) from the partial velocities."""
-    w, ca, b = work.w, work.ca, work.scratch
-    constraint_bias(work.trig, work.jc, work.jp, w, par, work.gamma)
+def _reduce(work):
+    """ca (w' = B w_i' + ca), M4 = B^T M B and F4 = B^T (F - M ca), using
+    B's unit rows (the independent speeds), ca's zeros there and M's
+    symmetry (B^T M ca = (M B)^T ca)."""
+    M, F, B, ca, b, MB = work.M, work.F, work.B, work.ca, work.scratch, work.MB
     for i in range(N_ROWS):
         b[i] = -work.gamma[i]
     lu_solve(work.Dd, work.piv, b, N_ROWS)
@@ -196,16 +190,31 @@ def _reduced_equations(par, work):
         ca[i] = 0.0
     for i in range(N_ROWS):
         ca[T_DEPENDENT[i]] = b[i]
-    reduced_eom(work.trig, work.jc, work.jp, w, work.B, ca, work.eom_loads, par,
-                work.M4, work.F4)
+    for i in range(N_SPEEDS):
+        for c in range(4):
+            t = M[i, T_INDEPENDENT[c]]
+            for k in range(N_ROWS):
+                t += M[i, T_DEPENDENT[k]] * B[T_DEPENDENT[k], c]
+            MB[i, c] = t
+    for a in range(4):
+        s = F[T_INDEPENDENT[a]]
+        for k in range(N_ROWS):
+            d = T_DEPENDENT[k]
+            s += B[d, a] * F[d] - MB[d, a] * ca[d]
+        work.F4[a] = s
+        for c in range(a, 4):
+            s = MB[T_INDEPENDENT[a], c]
+            for k in range(N_ROWS):
+                s += B[T_DEPENDENT[k], a] * MB[T_DEPENDENT[k], c]
+            work.M4[a, c] = s
+            work.M4[c, a] = s
 
 
 @njit(**HOT)
 def terrain_rhs(y, u, par, surface, dy, work):
     """Time derivative dy (N_TERRAIN_STATE) of the terrain state y under
-    inputs u (N_INPUT) on surface, from the generated reduced equations.
-    Leaves the partitioning of y in work (for terrain_outputs, which
-    forms the full equations afresh). Returns a status code."""
+    inputs u (N_INPUT) on surface. Leaves the equations of y in work (for
+    terrain_outputs). Returns a status code."""
     fill_terrain_trig(y, work.trig)
     fill_jets(y, par, surface, work)
     if not _partition(y, par, work):
@@ -214,7 +223,8 @@ def terrain_rhs(y, u, par, surface, dy, work):
     cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
     assemble_loads(y, u, par, work.loads, sy, cy)
     eom_loads(work.loads, w[T_FW], work.eom_loads)
-    _reduced_equations(par, work)
+    eom(work.trig, work.jc, work.jp, w, work.eom_loads, par, work.M, work.F, work.gamma)
+    _reduce(work)
     acc = work.acc
     status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
     if status != STATUS_OK:

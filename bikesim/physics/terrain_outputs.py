@@ -1,10 +1,7 @@
 """The terrain model's outputs (numba): contact forces from the
 multipliers, the torques of imposed coordinates, energy at the terrain's
-height and the contact residuals, from the full equations (the generated
-11x11 ``eom``, reduced numerically by ``_reduce``), formed afresh at the
-partitioning ``terrain_rhs`` left in the work. ``terrain_rhs`` itself
-steps with the generated reduced equations: this path is their
-independent check (``terrain_full_equations``)."""
+height and the contact residuals, from the equations ``terrain_rhs`` left
+in the work."""
 
 import numpy as np
 from numba import njit
@@ -19,11 +16,10 @@ from bikesim.physics.layout import (HOT, IN_SPEED_MODE, IN_STEER_MODE, IN_STEER_
                                     OUT_REAR_WHEEL_ACCEL, OUT_RESIDUAL_HEIGHT,
                                     OUT_RESIDUAL_LOWEST, OUT_SPEED, OUT_STEER_ACCEL,
                                     OUT_STEER_TORQUE, OUT_XI_RATE, OUT_YAW_RATE)
-from bikesim.physics.full_equations import _accelerations
-from bikesim.physics.linalg import lu_solve, lu_solve_transposed
-from bikesim._data.generated_eom.terrain import contact, eom, potential_energy, vertical_row
-from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_DEPENDENT, T_FW, T_INDEPENDENT,
-                                            T_PITCH, T_U1, T_U2, T_XI, T_YAW, TH_NEWTON_UPDATES)
+from bikesim.physics.linalg import lu_solve_transposed
+from bikesim._data.generated_eom.terrain import contact, potential_energy, vertical_row
+from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_DEPENDENT, T_FW, T_PITCH, T_U1, T_U2,
+                                T_XI, T_YAW, TH_NEWTON_UPDATES)
 
 # slots of the multipliers (generated CONSTRAINT_NAMES)
 L_REAR_X, L_REAR_Y, L_FRONT_X, L_FRONT_Y, L_REAR_TANGENT, L_FRONT_HEIGHT, \
@@ -46,50 +42,6 @@ def resolve_force(fx, fy, fz, hx, hy, dx, dy):
     lx, ly, lz = ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
     return (fx * tx + fy * ty + fz * tz, fx * lx + fy * ly + fz * lz,
             -(fx * nx + fy * ny + fz * nz))
-
-
-@njit(**HOT)
-def _reduce(work):
-    """ca (w' = B w_i' + ca), M4 = B^T M B and F4 = B^T (F - M ca), using
-    B's unit rows (the independent speeds), ca's zeros there and M's
-    symmetry (B^T M ca = (M B)^T ca)."""
-    M, F, B, ca, b, MB = work.M, work.F, work.B, work.ca, work.scratch, work.MB
-    for i in range(N_ROWS):
-        b[i] = -work.gamma[i]
-    lu_solve(work.Dd, work.piv, b, N_ROWS)
-    for i in range(N_SPEEDS):
-        ca[i] = 0.0
-    for i in range(N_ROWS):
-        ca[T_DEPENDENT[i]] = b[i]
-    for i in range(N_SPEEDS):
-        for c in range(4):
-            t = M[i, T_INDEPENDENT[c]]
-            for k in range(N_ROWS):
-                t += M[i, T_DEPENDENT[k]] * B[T_DEPENDENT[k], c]
-            MB[i, c] = t
-    for a in range(4):
-        s = F[T_INDEPENDENT[a]]
-        for k in range(N_ROWS):
-            d = T_DEPENDENT[k]
-            s += B[d, a] * F[d] - MB[d, a] * ca[d]
-        work.F4[a] = s
-        for c in range(a, 4):
-            s = MB[T_INDEPENDENT[a], c]
-            for k in range(N_ROWS):
-                s += B[T_DEPENDENT[k], a] * MB[T_DEPENDENT[k], c]
-            work.M4[a, c] = s
-            work.M4[c, a] = s
-
-
-@njit(**HOT)
-def terrain_full_equations(u, par, work):
-    """The full equations at the partitioning terrain_rhs left in work:
-    M, F, gamma (11x11 eom), ca, M4, F4 by _reduce and the accelerations
-    work.acc under inputs u, as terrain_rhs had them from the reduced
-    equations (to round-off). Returns a status code."""
-    eom(work.trig, work.jc, work.jp, work.w, work.eom_loads, par, work.M, work.F, work.gamma)
-    _reduce(work)
-    return _accelerations(u, par, work.M4, work.F4, work.acc, work.fidx, work.sol, work.A)
 
 
 @njit(**HOT)
@@ -124,10 +76,8 @@ def _contact_forces(par, work, out):
 @njit(**HOT)
 def terrain_outputs(y, u, par, out, work):
     """out (N_OUT) of the state y, right after terrain_rhs(y, ...) left its
-    partitioning in work: torques of the imposed coordinates, contact
-    forces, energy (kinetic + potential at the terrain's height),
-    residuals, from the full equations (terrain_full_equations)."""
-    terrain_full_equations(u, par, work)
+    equations in work: torques of the imposed coordinates, contact forces,
+    energy (kinetic + potential at the terrain's height), residuals."""
     w, B, ca, acc, M4, F4, wd = work.w, work.B, work.ca, work.acc, work.M4, work.F4, work.wd
     for i in range(N_SPEEDS):
         wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
