@@ -24,6 +24,7 @@ from bikesim.physics import layout, terrain
 from bikesim.physics.model import Model, RunData, SolveError, STATUS_TEXT
 from bikesim.physics.state import Inputs, State
 from bikesim.physics.surface import FLAT, height_jet
+from bikesim.physics.terrain_model import consistent_state
 from bikesim.physics.terrain_layout import (N_TERRAIN_STATE, TH_CONTINUES, XI_REAR,  # noqa: F401
                                             make_terrain_work)
 
@@ -117,17 +118,9 @@ class GroundModel(Model):
               upper_lean_rate=0.0) -> State:
         """As ``Model.state``, on the surface: pitch, xi and xi_rear solved
         (a State of N_TERRAIN_STATE)."""
-        v = np.zeros(N_TERRAIN_STATE)
-        v[layout.X], v[layout.Y], v[layout.YAW] = x, y, yaw
-        v[layout.LEAN], v[layout.STEER] = lean, steer
-        v[layout.LEAN_RATE], v[layout.STEER_RATE] = lean_rate, steer_rate
-        v[layout.REAR_WHEEL_RATE] = speed / self.rR
-        v[layout.UPPER_LEAN], v[layout.UPPER_LEAN_RATE] = upper_lean, upper_lean_rate
-        if terrain.terrain_newton(v, self.par, self.surface, self._tscratch,
-                                  layout.NEWTON_MAX_ITER, False) < 0:
-            raise SolveError(f"no contact solution for lean={lean}, steer={steer} "
-                             f"at ({x}, {y})")
-        return State(v)
+        return State(consistent_state(self.par, self.surface, self._tscratch, speed, lean,
+                                      steer, yaw, x, y, lean_rate, steer_rate, upper_lean,
+                                      upper_lean_rate))
 
     def step(self, state, inputs, dt, data=None) -> np.ndarray:
         data = data if data is not None else self.new_data()

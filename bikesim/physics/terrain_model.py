@@ -31,6 +31,23 @@ def _input_array(inputs) -> np.ndarray:
     return np.ascontiguousarray(inputs, dtype=np.float64)
 
 
+def consistent_state(par, surface, work, speed, lean, steer, yaw, x, y, lean_rate,
+                     steer_rate, upper_lean, upper_lean_rate) -> np.ndarray:
+    """A terrain state (N_TERRAIN_STATE) with pitch, xi and xi_rear solved
+    on surface (units as ``TerrainModel.state``; work a TerrainWork for
+    the solve). Raises SolveError where the contacts have no solution."""
+    v = np.zeros(N_TERRAIN_STATE)
+    v[layout.X], v[layout.Y], v[layout.YAW] = x, y, yaw
+    v[layout.LEAN], v[layout.STEER] = lean, steer
+    v[layout.LEAN_RATE], v[layout.STEER_RATE] = lean_rate, steer_rate
+    v[layout.REAR_WHEEL_RATE] = speed / par[layout.P_RR]
+    v[layout.UPPER_LEAN], v[layout.UPPER_LEAN_RATE] = upper_lean, upper_lean_rate
+    if terrain.terrain_newton(v, par, surface, work, layout.NEWTON_MAX_ITER, False) < 0:
+        raise SolveError(f"no contact solution for lean={lean}, steer={steer} "
+                         f"at ({x}, {y})")
+    return v
+
+
 class TerrainModel:
     """The bicycle on a surface: constants and the compiled functions.
 
@@ -87,17 +104,9 @@ class TerrainModel:
         SolveError
             When the contact constraints have no solution there.
         """
-        v = np.zeros(N_TERRAIN_STATE)
-        v[layout.X], v[layout.Y], v[layout.YAW] = x, y, yaw
-        v[layout.LEAN], v[layout.STEER] = lean, steer
-        v[layout.LEAN_RATE], v[layout.STEER_RATE] = lean_rate, steer_rate
-        v[layout.REAR_WHEEL_RATE] = speed / self.rR
-        v[layout.UPPER_LEAN], v[layout.UPPER_LEAN_RATE] = upper_lean, upper_lean_rate
-        if terrain.terrain_newton(v, self.par, self.surface, self._work,
-                                  layout.NEWTON_MAX_ITER, False) < 0:
-            raise SolveError(f"no contact solution for lean={lean}, steer={steer} "
-                             f"at ({x}, {y})")
-        return v
+        return consistent_state(self.par, self.surface, self._work, speed, lean, steer,
+                                yaw, x, y, lean_rate, steer_rate, upper_lean,
+                                upper_lean_rate)
 
     def derivative(self, y: np.ndarray, inputs=None) -> np.ndarray:
         """dy/dt (N_TERRAIN_STATE) of a consistent state y under inputs
