@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from bikesim.bench import timing
 from bikesim.physics import layout, surface as sf
 from bikesim.physics.model import Model
 from bikesim.physics.surface_splines import profile_from_points, speed_bump
@@ -22,15 +23,9 @@ NEVER = 10 ** 9     # output_every: no outputs
 
 
 def best(fn, repeats):
-    """The shortest CPU time (s, ``time.process_time``) of fn() over
-    repeats calls: on a shared machine the wall time also counts the
-    other processes' turns, the minimum CPU time is the cost."""
-    shortest = float("inf")
-    for _ in range(repeats):
-        t = time.process_time()
-        fn()
-        shortest = min(shortest, time.process_time() - t)
-    return shortest
+    """The shortest CPU time (s) of fn() over repeats calls: on a shared
+    machine the wall time also counts the other processes' turns."""
+    return timing.best(fn, repeats, clock=time.process_time)
 
 
 def _bumpy_road():

@@ -5,12 +5,14 @@ from __future__ import annotations
 import time
 
 
-def best(fn, repeats):
-    """The shortest wall time (s) of fn() over repeats calls: machines are
-    noisy, the minimum is the cost."""
+def best(fn, repeats, clock=time.perf_counter):
+    """The shortest time (s) of fn() over repeats calls on clock (wall time
+    by default; ``time.process_time`` for CPU time, which on a shared
+    machine leaves out the other processes' turns): machines are noisy,
+    the minimum is the cost."""
     shortest = float("inf")
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         fn()
-        shortest = min(shortest, time.perf_counter() - t)
+        shortest = min(shortest, clock() - t)
     return shortest
