@@ -42,6 +42,15 @@ CONE_PENALTY = 2.0           # s per cone hit
 SEARCH = 3.0                 # m either side of the last progress searched
 
 
+def _distinct(road) -> int:
+    """How many of the road's points are distinct: a closed road's last
+    point (s = length) is its first again, so the seam is searched once.
+    Left in, the start found that last point (the first in the search
+    order) and scored the start as a lap done: the finish, one lap round,
+    was behind the rider from the first sample."""
+    return len(road.s) - 1 if road.closed else len(road.s)
+
+
 class Scorer(Listener):
     """Scores a ride on a course as an engine listener (see the module).
 
@@ -126,7 +135,7 @@ class Scorer(Listener):
         """(road index, metres along past it, signed offset) of the road
         point nearest (x, y), searched near the last progress."""
         road = self.course.road
-        n = len(road.s)
+        n = _distinct(road)
         w = int(SEARCH / DS)
         idx = np.arange(self.index - w, self.index + w + 1)
         idx = idx % n if road.closed else idx[(idx >= 0) & (idx < n)]
@@ -140,11 +149,13 @@ class Scorer(Listener):
         """(progress with laps, signed offset) of the rear contact; moves the
         progress on (and counts laps round a closed road)."""
         road = self.course.road
-        n = len(road.s)
+        n = _distinct(road)
         i, along, side = self._nearest(x, y)
+        # round the seam forwards a lap more, backwards a lap less: a start
+        # a little behind the seam is a little below 0, not a lap gone
         if road.closed and self.index > 0.75 * n and i < 0.25 * n:
             self.laps += 1
-        elif road.closed and self.index < 0.25 * n and i > 0.75 * n and self.laps > 0:
+        elif road.closed and self.index < 0.25 * n and i > 0.75 * n:
             self.laps -= 1
         self.index = i
         return self.laps * road.length + road.s[i] + along, side
