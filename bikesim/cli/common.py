@@ -292,6 +292,30 @@ def on_terrain(course) -> bool:
     return surface is not None and int(round(float(surface[0]))) != FLAT
 
 
+def log_course(course):
+    """How a log names a course (or None): see
+    ``bikesim.world.course.reference``."""
+    if course is None:
+        return None
+    from bikesim.world.course import reference
+    return reference(course)
+
+
+def course_of_log(log):
+    """The course a log was ridden on, loaded, or None: a log that names
+    none (one from before logs named their course) replays on flat ground,
+    and so does one whose course cannot be read now (said on stderr)."""
+    if not log.course:
+        return None
+    from bikesim.world.course import load
+    try:
+        return load(log.course)
+    except InputError as e:
+        print(f"{log.path}: its course cannot be read ({e}); replayed on flat "
+              "ground", file=sys.stderr)
+        return None
+
+
 def load_course(args):
     """The --course option's course, or None (a CourseError naming the
     file and key)."""

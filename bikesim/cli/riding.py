@@ -12,7 +12,7 @@ from bikesim import files
 from bikesim.cli.common import (EXIT_STOPPED, SECONDS, Settings, UserError,
                                 add_camera_option, add_frames_options, add_picture_options,
                                 add_rider_options, add_window_options, course_start,
-                                course_surface, on_terrain,
+                                course_surface, on_terrain, course_of_log, log_course,
                                 frame_size, interrupted_code, interrupted_name, load_course,
                                 load_path, make_rider, number, output, path_start, rider_check,
                                 rider_mode, setup, stop_summary)
@@ -156,7 +156,8 @@ def _ride_listeners(plan, cfg):
         if plan.record:
             listeners.append(TraceRecorder(plan.record, cfg, 1.0 / cfg["physics"]["rate"]))
         if plan.log:
-            listeners.append(open_log(plan.log, cfg, terrain=on_terrain(plan.course)))
+            listeners.append(open_log(plan.log, cfg, terrain=on_terrain(plan.course),
+                                      course=log_course(plan.course)))
     except OSError as e:
         for listener in listeners:
             listener.close()
@@ -303,13 +304,16 @@ def cmd_replay(args) -> int:
     settings = Settings.of(args)
     settings.sets = list(log.settings)
     _, model, _ = setup(settings)
+    course = course_of_log(log)
     try:
         player = LogPlayer(log, model.params, size, args.msaa, args.camera,
-                           args.fullscreen)
+                           args.fullscreen, course=course)
     except (NoDisplayError, RenderError) as e:
         raise UserError(f"replay: no display to open the window on ({e}); "
                         "bikesim run RIDE.csv --out LOG.csv --video ride.mp4 renders "
                         "a recorded ride to a video instead") from None
+    if course is not None:
+        print(f"course {course.name}: {course.description}")
     print(f"replaying {args.log}: {log.times[0]:.2f} to {log.times[-1]:.2f} s, "
           f"{len(log.times)} rows; Space pauses, Left/Right scrub, [ ] speed, "
           "C camera, H for all keys, Esc quits")

@@ -19,7 +19,7 @@ from bikesim.cli.common import (EXIT_STOPPED, Settings, UserError, frame_size,
                                 interrupted_code, interrupted_name, load_course, load_path,
                                 make_rider, output, output_folder, path_start, rider_check,
                                 rider_mode, setup, stop_summary, course_start,
-                                course_surface)
+                                course_surface, log_course)
 
 
 def inputs_of(args, *extra):
@@ -188,7 +188,8 @@ def _listeners(plan: RunPlan, fmt, cfg, model, rider):
     from bikesim.loop.log import open_log
     try:
         log = open_log(plan.out, cfg, fmt, rider.extras if rider else (),
-                       terrain=getattr(model, "on_terrain", False))
+                       terrain=getattr(model, "on_terrain", False),
+                       course=log_course(plan.course))
     except OSError as e:
         raise UserError(files.write_error(plan.out, "log", e)) from None
     ran = Ran(listeners=[log])

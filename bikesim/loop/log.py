@@ -7,7 +7,10 @@ previous row. The bicycle and the settings the run had (the sections a
 recording carries, as ``section.key=value``) head the file, so that a
 replay needs no ``--bike``: ``# set:`` comment lines above the CSV header
 (read the CSV with ``comment="#"`` in pandas, or skip lines starting with
-``#``), a ``settings`` array of strings in the NPZ. A headless run's log is byte-identical across repeated runs
+``#``), a ``settings`` array of strings in the NPZ. A ride on a course names it
+(``# course: REF`` below the settings, a one-string ``course`` array in the
+NPZ: the name of a shipped course or a course file's absolute path), so
+that a replay draws the course's road and terrain. A headless run's log is byte-identical across repeated runs
 (floats written in Python's shortest round-trip form). The CSV is flushed
 every flush_interval seconds of wall time and on close, so an interrupted
 run keeps what it had; NPZ is written on close (Ctrl-C and SIGTERM
@@ -122,13 +125,15 @@ class CsvLog(_Sampler):
     lines above the column header."""
 
     def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=(),
-                 settings=()):
+                 settings=(), course=None):
         super().__init__(physics_rate, log_rate, extras)
         self.path = pathlib.Path(path)
         files.check_write(self.path, "log")       # never over a file this run read
         self.file = open(self.path, "w", newline="")
-        if settings:
+        if settings or course:
             self.file.write(HEADER + "\n" + "".join(f"# set: {s}\n" for s in settings))
+        if course:
+            self.file.write(f"# course: {course}\n")
         self.file.write(",".join(self.names) + "\n")
         self.file.flush()
         self.flush_interval = flush_interval
@@ -174,10 +179,11 @@ class NpzLog(_Sampler):
     settings ("section.key=value") as the ``settings`` array of strings."""
 
     def __init__(self, path, physics_rate, log_rate, flush_interval=0.5, extras=(),
-                 settings=()):
+                 settings=(), course=None):
         super().__init__(physics_rate, log_rate, extras)
         self.path = pathlib.Path(path)
         self.settings = list(settings)
+        self.course = course
         self.tables = []
         self.event_log = []
         self._closed = False
@@ -202,6 +208,8 @@ class NpzLog(_Sampler):
         arrays["event_kind"] = np.array([e[1] for e in self.event_log], str)
         arrays["event_message"] = np.array([e[2] for e in self.event_log], str)
         arrays["settings"] = np.array(self.settings, str)
+        if self.course:
+            arrays["course"] = np.array([self.course], str)
         files.check_write(self.path, "log")       # never over a file this run read
         with zipfile.ZipFile(self.path, "w", zipfile.ZIP_DEFLATED) as zf:
             for name, arr in arrays.items():
@@ -234,17 +242,20 @@ def log_format(path, configured: str = "auto", option: str = "log.format") -> st
     return fmt
 
 
-def open_log(path, cfg, fmt: str | None = None, extras=(), terrain=False):
+def open_log(path, cfg, fmt: str | None = None, extras=(), terrain=False,
+             course: str | None = None):
     """A CSV or NPZ log at path (fmt from log_format, else worked out here);
     extras: a rider's columns (its ``extras``), after the standard ones;
-    terrain: the states carry xi_rear (a ``GroundModel``'s), logged last.
-    The log names its bicycle and settings (those a recording carries)."""
+    terrain: the states carry xi_rear (a ``GroundModel``'s), logged last;
+    course: the course ridden, as ``bikesim.world.course.reference`` gives
+    it (None: none). The log names its bicycle and settings (those a
+    recording carries) and its course."""
     from bikesim.loop.record import settings_of
     fmt = fmt or log_format(path, cfg["log"]["format"])
     cls = NpzLog if fmt == "npz" else CsvLog
     extras = tuple(extras) + ((XI_REAR_COLUMN,) if terrain else ())
     return cls(path, cfg["physics"]["rate"], cfg["log"]["rate"],
-               cfg["log"]["flush_interval"], extras, settings_of(cfg))
+               cfg["log"]["flush_interval"], extras, settings_of(cfg), course)
 
 
 @dataclass
@@ -252,11 +263,14 @@ class LoadedLog:
     """A log read back: columns (name -> array, rows with numbers only: an
     event-only last row is left out), events [(time, kind)] and the
     settings it names ("section.key=value", for ``config.load``'s sets;
-    none in a log from before logs named them)."""
+    none in a log from before logs named them) and the course it was
+    ridden on (its reference; None: none, or a log from before logs named
+    it, replayed on flat ground)."""
     path: pathlib.Path
     columns: dict
     events: list
     settings: list = field(default_factory=list)
+    course: str | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -301,5 +315,5 @@ def read_log(path) -> LoadedLog:
     if fmt == "npz":        # read by numpy, not files.text_lines: noted here
         files.note_read(path, "log", LogReadError)
     reader = logread.read_npz if fmt == "npz" else logread.read_csv
-    columns, events, settings = reader(path, NAMES[:-1])
-    return LoadedLog(path, columns, events, settings)
+    columns, events, settings, course = reader(path, NAMES[:-1])
+    return LoadedLog(path, columns, events, settings, course)

@@ -21,6 +21,8 @@ it is checked whole before anything is drawn, and every problem is a
 * ``# set:`` lines (a ``settings`` array in an NPZ) are
   ``section.key=value`` texts that keep their place (``config.SetText``),
   so a bad value is blamed on the log's line, not on ``--set``.
+* a ``# course:`` line (a one-string ``course`` array in an NPZ) names the
+  course ridden: one line of at most ``MAX_COURSE_REFERENCE`` characters.
 * sizes: at most ``MAX_LOG_BYTES`` of numbers (refused before they are
   allocated: an NPZ's array headers are read first) and ``MAX_COLUMNS``
   columns. The CSV is read line by line in Python, so Ctrl-C and SIGTERM
@@ -57,7 +59,8 @@ MAX_COLUMNS = 1024
 # over MAX_TIME s); a larger number is a damaged file, not a state to draw
 MAX_MAGNITUDE = 1e9
 REQUIRED = ("time",) + tuple(STATE_NAMES)
-NPZ_OTHER = ("event_time", "event_kind", "event_message", "settings")
+NPZ_OTHER = ("event_time", "event_kind", "event_message", "settings", "course")
+MAX_COURSE_REFERENCE = 4096   # characters: a course name or a file's path
 _SIZE_REASON = (f"at most {MAX_LOG_BYTES // 2**20} MiB of numbers, so that a "
                 "replay's copies fit in about 2 GiB of memory")
 
@@ -209,15 +212,28 @@ class _CsvRows:
             self.events.append((t, kind))
 
 
-def read_csv(path, standard) -> tuple[dict, list, list]:
-    """A CSV log's (columns, events, settings); see the module docstring."""
+def course_reference(where: str, text: str) -> str:
+    """The course a log names, checked: one non-empty line, not too long."""
+    text = text.strip()
+    if not text or len(text) > MAX_COURSE_REFERENCE or "\n" in text or "\x00" in text:
+        raise LogReadError(f"{where}: course {shown(text[:80])!r}: expected a course's "
+                           f"name or file (one line of 1 to {MAX_COURSE_REFERENCE} "
+                           "characters)")
+    return text
+
+
+def read_csv(path, standard) -> tuple[dict, list, list, str | None]:
+    """A CSV log's (columns, events, settings, course); see the module
+    docstring."""
     path = pathlib.Path(path)
-    rows, settings = None, []
+    rows, settings, course = None, [], None
     for line_no, line in text_lines(path, "log", LogReadError):
         if rows is None:
             if line.startswith("#"):
                 if line.startswith("# set:"):
                     settings.append(setting(f"{path}:{line_no}", line[6:].strip()))
+                elif line.startswith("# course:"):
+                    course = course_reference(f"{path}:{line_no}", line[9:])
             elif line.strip():
                 rows = _CsvRows(path, line_no, _header(path, line_no, line))
             continue
@@ -233,7 +249,7 @@ def read_csv(path, standard) -> tuple[dict, list, list]:
     lines = rows.lines
     check_table(path, columns, set(standard) | set(REQUIRED),
                 lambda k: f"{path}:{lines[k]}")
-    return columns, rows.events, settings
+    return columns, rows.events, settings, course
 
 
 # --- NPZ: array headers first (shape and type, no data), then the arrays
@@ -340,8 +356,9 @@ def _npz_events(path, arrays) -> list:
     return events
 
 
-def read_npz(path, standard) -> tuple[dict, list, list]:
-    """An NPZ log's (columns, events, settings); see the module docstring."""
+def read_npz(path, standard) -> tuple[dict, list, list, str | None]:
+    """An NPZ log's (columns, events, settings, course); see the module
+    docstring."""
     path = pathlib.Path(path)
     with _open_zip(path) as zf:
         headers = _npz_headers(path, zf)
@@ -350,7 +367,7 @@ def read_npz(path, standard) -> tuple[dict, list, list]:
             raise LogReadError(f"{path}: not a bikesim log: no {', '.join(missing[:3])} "
                                "array")
         for name, (_, shape, dtype) in headers.items():
-            if name in ("event_kind", "event_message", "settings"):
+            if name in ("event_kind", "event_message", "settings", "course"):
                 _npz_kind(path, name, shape, dtype, "U", "text (an array of strings)")
             else:
                 _npz_kind(path, name, shape, dtype, "fiu", "numbers (float64)")
@@ -367,4 +384,10 @@ def read_npz(path, standard) -> tuple[dict, list, list]:
                 lambda k: f"{path}: row {k + 1} of {rows}")
     settings = [setting(f"{path}: settings[{k}]", str(v))
                 for k, v in enumerate(arrays.get("settings", np.zeros(0, str)).tolist())]
-    return columns, _npz_events(path, arrays), settings
+    course = arrays.get("course")
+    if course is not None:
+        if len(course) != 1:
+            raise LogReadError(f"{path}: course: {len(course)} values: expected one "
+                               "course's name or file")
+        course = course_reference(f"{path}: course", str(course[0]))
+    return columns, _npz_events(path, arrays), settings, course

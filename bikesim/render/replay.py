@@ -45,10 +45,14 @@ class LogPlayer:
         The window's (width, height) px, MSAA samples, first camera, fullscreen.
     clock : callable
         The playback clock (s).
+    course : bikesim.world.course.Course, optional
+        The course the ride was on (``log.course``, loaded): its road,
+        scenery and terrain are drawn and the HUD shows the grade. None:
+        flat ground.
     """
 
     def __init__(self, log, params, size=(1280, 720), samples=None, camera="chase",
-                 fullscreen=False, clock=time.monotonic):
+                 fullscreen=False, clock=time.monotonic, course=None):
         import pygame
 
         from bikesim.render.view import View
@@ -60,8 +64,9 @@ class LogPlayer:
         self.outputs = log.outputs()
         self.inputs = log.inputs()
         self.ctx, self.vsync = open_window(size, fullscreen)
+        self.course = course
         self.view = View(self.ctx, params, pygame.display.get_window_size(), samples,
-                         camera, keys=REPLAY_KEYS)
+                         camera, course=course, keys=REPLAY_KEYS)
         self.clock = clock
         self.t = float(self.times[0])
         self.speed = 1.0
@@ -171,6 +176,7 @@ class LogPlayer:
         info = hud_info(y, out, u, self.t, camera=self.camera.mode, time_scale=self.speed,
                         fps=self.fps, paused=self.paused,
                         pause_hint="Space to play, comma/period one row", assist="(replay)",
+                        surface=None if self.course is None else self.course.surface,
                         warnings=[f"{kind} at {t:.2f} s" for t, kind in self.events_near()])
         size = self.view.size
         overlays = self.hud.overlays(y, out, info, size)

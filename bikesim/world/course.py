@@ -366,6 +366,17 @@ def _buildings(file, text, road, width, tables) -> list:
     return [Building(**b) for b in tables]
 
 
+def reference(course: Course) -> str | None:
+    """How a log names the course (``load`` reads it back): a shipped
+    course's name, any other course file's absolute path; None for a
+    course made in memory (no file)."""
+    if course.file is None:
+        return None
+    file = pathlib.Path(course.file).resolve()
+    shipped = (pathlib.Path(COURSE_DIR).resolve() / f"{file.stem}.toml")
+    return file.stem if file == shipped else str(file)
+
+
 def load(name_or_path) -> Course:
     """Read a course file (``SCHEMA``; see the module's docstring).
 
