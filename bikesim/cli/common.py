@@ -217,8 +217,10 @@ def setup(settings: Settings, rider: bool = True, check=None, surface=None):
     for w in params.warnings:
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     if surface is not None and int(round(float(surface[0]))) != 0:    # not FLAT
+        from bikesim.physics import terrain_geometry
         from bikesim.physics.ground import register_compile
         register_compile()
+        terrain_geometry.register_compile()
         if rider:
             from bikesim.rider import terrain_kernel
             terrain_kernel.register_compile()

@@ -17,6 +17,7 @@ import numpy as np
 
 from bikesim.physics import core
 from bikesim.physics.model import STATUS_TEXT
+from bikesim.physics.terrain_geometry import lowest_heights_of
 
 # every kind of Event (a log read back names only these)
 EVENT_KINDS = ("fall", "lift_off", "skid", "solve_failed", "reset")
@@ -115,7 +116,8 @@ class EventDetector:
         if len(self._heights) < n:
             self._heights = np.zeros(n)
         heights = self._heights[:n]
-        core.lowest_heights(states[:n], model.par, heights)
+        # on the model's ground: a terrain state's parts above the surface
+        lowest_heights_of(model, states[:n], heights)
         fallen = (np.abs(lean) > ev_cfg["fall_lean"]) | (heights < 0.0)
         if not fallen.any():
             return None

@@ -32,6 +32,7 @@ import numpy as np
 from bikesim import files, userdirs
 from bikesim.loop.engine import Listener
 from bikesim.physics import core
+from bikesim.physics.terrain_geometry import front_contacts_of
 from bikesim.world.course import CONE_RADIUS, Course
 from bikesim.world.path import DS
 
@@ -73,7 +74,7 @@ class Scorer(Listener):
 
     def __init__(self, course: Course, model):
         self.course = course
-        self.par = model.par
+        self.model = model
         # as arrays: every cone is measured at every sample (at most
         # course.MAX_CONES of them)
         cones = np.array(course.all_cones(), dtype=float).reshape(-1, 2)
@@ -113,7 +114,7 @@ class Scorer(Listener):
             pick = np.append(pick, len(batch.times) - 1)
         states = np.ascontiguousarray(batch.states[pick])
         fronts = np.zeros((len(pick), 2))
-        core.front_contacts(states, self.par, fronts)
+        front_contacts_of(self.model, states, fronts)     # on the course's ground
         for k, t in enumerate(batch.times[pick]):
             self._sample(float(t), states[k, core.X], states[k, core.Y], fronts[k])
             if self.ended:
