@@ -55,8 +55,9 @@ class HudInfo:
         N m: the most it may give (the profile's max_torque). None: no force
         feedback.
     power : float or None
-        W: the rear wheel's drive torque times its rate (negative: the
-        wheel is held back). None: not shown.
+        W: the rider's drive torque on the rear wheel times its rate (the
+        rear brake's torque not counted: ``pedalling_power``); at imposed
+        speed the power it takes (negative: held back). None: not shown.
     grade : float or None
         The ground's slope along the heading at the rear contact (0.06:
         climbing 6 %). None: no ground known (not shown).
@@ -168,12 +169,28 @@ def hud_info(y, out, inputs, t, events=None, *, camera="", fallen=False, warning
             fields[name] = tuple(fields[name])
     if feedback is not None:
         fields["feedback_torque"], fields["feedback_limit"] = map(float, feedback)
-    fields.setdefault("power", float(out[core.OUT_DRIVE_TORQUE] * y[core.REAR_WHEEL_RATE]))
+    fields.setdefault("power", pedalling_power(y, out, inputs))
     if surface is not None:
         from bikesim.render import terrain
         fields.setdefault("grade", terrain.grade(surface, y[core.X], y[core.Y], y[core.YAW]))
     return HudInfo(t=t, camera=camera.replace("_", " "),
                    warnings=tuple(found) + tuple(warnings), **fields)
+
+
+def pedalling_power(y, out, inputs) -> float:
+    """The power (W) the rider's drive puts into the rear wheel: its drive
+    torque times its rate. In free speed the outputs' drive torque is the
+    drive less the rear brake's torque (``physics.loads``), and the brake's
+    work is not pedalling: it is added back, so braking down a hill shows
+    the power pedalled (0 when coasting), not minus kilowatts. Imposed
+    speed: the power the imposed speed takes (negative: braking needed)."""
+    from bikesim.physics.loads import BRAKE_SLIP_RATE
+    rate = float(y[core.REAR_WHEEL_RATE])
+    torque = float(out[core.OUT_DRIVE_TORQUE])
+    if inputs is not None and inputs[core.IN_SPEED_MODE] <= 0.5:
+        torque += float(inputs[core.IN_BRAKE_REAR]) * min(max(rate / BRAKE_SLIP_RATE,
+                                                               -1.0), 1.0)
+    return torque * rate
 
 
 def readout_lines(y, out, info) -> list:

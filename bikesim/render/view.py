@@ -172,7 +172,9 @@ class RideView(View):
         if r.course is not None:
             course["surface"] = r.course.surface
         if r.course_result is not None:
-            course = dict(course_lines=r.course_result.lines(), finished=r.finish_text,
+            # beside the surface, not instead of it: a scored course's HUD
+            # had lost its grade
+            course.update(course_lines=r.course_result.lines(), finished=r.finish_text,
                           minimap=(r.course, y[core.X], y[core.Y], y[core.YAW]))
         return hud_info(y, r.latest.out, r.latest.inputs, r.engine.t, r.cfg["events"],
                         camera=self.camera.mode, fallen=r.latest.fallen,
