@@ -120,3 +120,27 @@ def test_the_replay_of_a_course_ride_draws_the_courses_terrain(tmp_path):
     # straight 6 % profile, away from its rounded corners)
     assert res["height"] == pytest.approx(HILL_HEIGHT, abs=1e-3)
     assert res["std"] > 10 and res["differ"] > 2
+
+
+@pytest.mark.parametrize("named", [True, False])
+def test_bikesim_replay_hands_the_logs_course_to_the_player(tmp_path, monkeypatch,
+                                                             run_cli, named):
+    log = write_log(tmp_path / "ride.csv", "hill_climb" if named else None)
+    seen = []
+
+    class Player:                          # no window: what replay gives the player
+        def __init__(self, loaded, params, *a, course=None):
+            seen.append(course)
+
+        def run(self):
+            pass
+
+        def close(self):
+            pass
+    monkeypatch.setattr("bikesim.render.replay.LogPlayer", Player)
+    code, out, err = run_cli("replay", log)
+    assert code == 0, err
+    if named:
+        assert seen[0].name == "hill_climb" and "course hill_climb" in out
+    else:
+        assert seen == [None] and "course" not in out

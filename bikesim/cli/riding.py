@@ -306,8 +306,9 @@ def cmd_replay(args) -> int:
     _, model, _ = setup(settings)
     course = course_of_log(log)
     try:
+        on_course = {} if course is None else {"course": course}
         player = LogPlayer(log, model.params, size, args.msaa, args.camera,
-                           args.fullscreen, course=course)
+                           args.fullscreen, **on_course)
     except (NoDisplayError, RenderError) as e:
         raise UserError(f"replay: no display to open the window on ({e}); "
                         "bikesim run RIDE.csv --out LOG.csv --video ride.mp4 renders "
