@@ -217,8 +217,10 @@ def setup(settings: Settings, rider: bool = True, check=None, surface=None):
     for w in params.warnings:
         say(f"bikesim: warning: {cfg['model']['bicycle']}: {w}")
     if surface is not None and int(round(float(surface[0]))) != 0:    # not FLAT
+        from bikesim.physics import terrain_geometry
         from bikesim.physics.ground import register_compile
         register_compile()
+        terrain_geometry.register_compile()
         if rider:
             from bikesim.rider import terrain_kernel
             terrain_kernel.register_compile()
@@ -290,6 +292,30 @@ def on_terrain(course) -> bool:
     from bikesim.physics.surface import FLAT
     surface = course_surface(course)
     return surface is not None and int(round(float(surface[0]))) != FLAT
+
+
+def log_course(course):
+    """How a log names a course (or None): see
+    ``bikesim.world.course.reference``."""
+    if course is None:
+        return None
+    from bikesim.world.course import reference
+    return reference(course)
+
+
+def course_of_log(log):
+    """The course a log was ridden on, loaded, or None: a log that names
+    none (one from before logs named their course) replays on flat ground,
+    and so does one whose course cannot be read now (said on stderr)."""
+    if not log.course:
+        return None
+    from bikesim.world.course import load
+    try:
+        return load(log.course)
+    except InputError as e:
+        print(f"{log.path}: its course cannot be read ({e}); replayed on flat "
+              "ground", file=sys.stderr)
+        return None
 
 
 def load_course(args):

@@ -32,6 +32,7 @@ import numpy as np
 from bikesim import files, userdirs
 from bikesim.loop.engine import Listener
 from bikesim.physics import core
+from bikesim.physics.terrain_geometry import front_contacts_of
 from bikesim.world.course import CONE_RADIUS, Course
 from bikesim.world.path import DS
 
@@ -40,6 +41,15 @@ TYRE_HALF = 0.02             # m
 GATE_PENALTY = 5.0           # s per missed gate
 CONE_PENALTY = 2.0           # s per cone hit
 SEARCH = 3.0                 # m either side of the last progress searched
+
+
+def _distinct(road) -> int:
+    """How many of the road's points are distinct: a closed road's last
+    point (s = length) is its first again, so the seam is searched once.
+    Left in, the start found that last point (the first in the search
+    order) and scored the start as a lap done: the finish, one lap round,
+    was behind the rider from the first sample."""
+    return len(road.s) - 1 if road.closed else len(road.s)
 
 
 class Scorer(Listener):
@@ -64,7 +74,7 @@ class Scorer(Listener):
 
     def __init__(self, course: Course, model):
         self.course = course
-        self.par = model.par
+        self.model = model
         # as arrays: every cone is measured at every sample (at most
         # course.MAX_CONES of them)
         cones = np.array(course.all_cones(), dtype=float).reshape(-1, 2)
@@ -104,7 +114,7 @@ class Scorer(Listener):
             pick = np.append(pick, len(batch.times) - 1)
         states = np.ascontiguousarray(batch.states[pick])
         fronts = np.zeros((len(pick), 2))
-        core.front_contacts(states, self.par, fronts)
+        front_contacts_of(self.model, states, fronts)     # on the course's ground
         for k, t in enumerate(batch.times[pick]):
             self._sample(float(t), states[k, core.X], states[k, core.Y], fronts[k])
             if self.ended:
@@ -126,7 +136,7 @@ class Scorer(Listener):
         """(road index, metres along past it, signed offset) of the road
         point nearest (x, y), searched near the last progress."""
         road = self.course.road
-        n = len(road.s)
+        n = _distinct(road)
         w = int(SEARCH / DS)
         idx = np.arange(self.index - w, self.index + w + 1)
         idx = idx % n if road.closed else idx[(idx >= 0) & (idx < n)]
@@ -140,11 +150,13 @@ class Scorer(Listener):
         """(progress with laps, signed offset) of the rear contact; moves the
         progress on (and counts laps round a closed road)."""
         road = self.course.road
-        n = len(road.s)
+        n = _distinct(road)
         i, along, side = self._nearest(x, y)
+        # round the seam forwards a lap more, backwards a lap less: a start
+        # a little behind the seam is a little below 0, not a lap gone
         if road.closed and self.index > 0.75 * n and i < 0.25 * n:
             self.laps += 1
-        elif road.closed and self.index < 0.25 * n and i > 0.75 * n and self.laps > 0:
+        elif road.closed and self.index < 0.25 * n and i > 0.75 * n:
             self.laps -= 1
         self.index = i
         return self.laps * road.length + road.s[i] + along, side
