@@ -69,7 +69,7 @@ def test_axes_arrive_scaled_deadzoned_curved_filtered_and_pedals_rest_at_zero(jo
         v.axis(0, 0.05)                       # inside the dead zone
         pygame.event.pump()
         src.poll(0.01)
-        assert src.values["drive_torque"] == 0.0 and src.values["brake_rear"] == 0.0
+        assert src.values["drive_power"] == 0.0 and src.values["brake_rear"] == 0.0
         assert src.values["steer_torque"] == 0.0
         v.axis(0, 0.5)
         v.axis(5, 1.0)                        # trigger fully pressed
@@ -80,7 +80,7 @@ def test_axes_arrive_scaled_deadzoned_curved_filtered_and_pedals_rest_at_zero(jo
         x = (js.get_axis(0) - 0.08) / 0.92
         expected = 4.0 * ((1 - 0.4) * x + 0.4 * x ** 3)
         assert src.values["steer_torque"] == pytest.approx(expected, rel=1e-6)
-        assert src.values["drive_torque"] == pytest.approx(30.0, rel=1e-4)
+        assert src.values["drive_power"] == pytest.approx(400.0, rel=1e-4)   # W
         # the filter: one poll after a step moves only part of the way
         v.axis(0, -0.5)
         pygame.event.pump()
@@ -398,7 +398,7 @@ def test_calibrate_walks_through_and_writes_a_profile(joy, tmp_path, monkeypatch
         assert main(["calibrate", "--device", "Unknown Racing", "--out", str(out)]) == 0
         p = load_profile(out)
         assert p.axes["steer_angle"].axis == 1 and p.axes["steer_angle"].invert
-        assert p.axes["drive_torque"].axis == 2 and p.axes["drive_torque"].rest == 1.0
+        assert p.axes["drive_power"].axis == 2 and p.axes["drive_power"].rest == 1.0
         assert p.axes["brake_rear"].axis == 3
         assert p.matches("Unknown Racing Wheel 3000")
         # the calibrated profile maps the device right: full right = +0.6 rad
@@ -409,7 +409,7 @@ def test_calibrate_walks_through_and_writes_a_profile(joy, tmp_path, monkeypatch
         src = DeviceSource(js, p)
         src.poll(0.01)
         assert src.values["steer_angle"] == pytest.approx(0.6, rel=0.03)
-        assert src.values["drive_torque"] == 0.0
+        assert src.values["drive_power"] == 0.0
     finally:
         v.unplug()
 
@@ -570,7 +570,7 @@ def test_calibration_inside_the_ride(joy, tmp_path, monkeypatch):
         ride.run(max_frames=30, each_frame=each)
         p = ride.device.profile
         steer = p.axes.get("steer_angle") or p.axes["steer_torque"]   # keeps its strategy
-        assert steer.axis == 1 and steer.invert and p.axes["drive_torque"].axis == 2
+        assert steer.axis == 1 and steer.invert and p.axes["drive_power"].axis == 2
         assert ride.device_message.startswith("calibrated: ") and not ride.pacer.paused
         assert paused[7] and not paused[4]              # paused while it calibrated
         assert list((tmp_path / "bikesim" / "devices").glob("*.toml"))

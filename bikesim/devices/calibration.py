@@ -11,6 +11,10 @@ import numpy as np
 from bikesim.devices.imu import TiltEstimator
 from bikesim.devices.profiles import AxisMap, Profile
 
+# W: a calibrated pedal or trigger fully pressed pedals this much (a fit
+# rider's hard effort; the keyboard's Up key gives 250 W)
+PEDAL_POWER = 400.0
+
 
 class Calibration:
     """The calibration walk-through as steps, so that the terminal command
@@ -86,20 +90,20 @@ class Calibration:
         axes = {target: AxisMap(axis=steer_axis, range=rng, invert=invert,
                                 centre=float(np.clip(centre[steer_axis], -0.5, 0.5)),
                                 deadzone=0.02)}
-        for key, target in (("throttle", "drive_torque"), ("brake", "brake_rear")):
+        for key, target in (("throttle", "drive_power"), ("brake", "brake_rear")):
             moved = np.abs(s[key] - centre)
             moved[steer_axis] = 0.0
-            if key == "brake" and "drive_torque" in axes:
-                moved[axes["drive_torque"].axis] = 0.0
+            if key == "brake" and "drive_power" in axes:
+                moved[axes["drive_power"].axis] = 0.0
             a = int(np.argmax(moved))
             if moved[a] > 0.5:
                 rest = 1.0 if centre[a] > 0.5 else -1.0 if centre[a] < -0.5 else None
                 if rest is None:
                     # a centred axis pressed one way: treat it as half a pedal
-                    axes[target] = AxisMap(axis=a, range=30.0 if key == "throttle" else 60.0,
+                    axes[target] = AxisMap(axis=a, range=PEDAL_POWER if key == "throttle" else 60.0,
                                            invert=bool(s[key][a] < centre[a]), deadzone=0.05)
                 else:
-                    axes[target] = AxisMap(axis=a, range=30.0 if key == "throttle" else 60.0,
+                    axes[target] = AxisMap(axis=a, range=PEDAL_POWER if key == "throttle" else 60.0,
                                            rest=rest, deadzone=0.02)
         return Profile(self.name, pathlib.Path(""), (self.js.get_name(),), axes, {},
                        (self.js.get_guid(),),
