@@ -101,9 +101,9 @@ P_RR = 0                # par index of rR (generated PARAMETER_NAMES[0])
 # steer stop's angle (rad), stiffness (N m/rad) and damping (N m s/rad)
 P_STEER_STOP = len(_GENERATED_PARAMETERS)
 # then (parameters.EXTRA_PARAMETER_NAMES, resistance.py): the rolling
-# couples' magnitudes Crr r N at each wheel's static load (N m, rear then
-# front), the drivetrain's efficiency (-) and the largest rear-wheel torque
-# pedalling power gives (N m)
+# arms Crr r (m, rear then front: the couple per newton of the wheel's
+# dynamic normal force, physics/rolling.py), the drivetrain's efficiency (-)
+# and the largest rear-wheel torque pedalling power gives (N m)
 P_ROLLING_REAR = P_STEER_STOP + 3
 P_ROLLING_FRONT = P_STEER_STOP + 4
 P_DRIVETRAIN_EFFICIENCY = P_STEER_STOP + 5

@@ -11,7 +11,6 @@ from bikesim.physics.layout import (HOT, IN_BRAKE_FRONT, IN_BRAKE_REAR, IN_DRIVE
                                     LOAD_FRONT_ROLLING, LOAD_REAR_ROLLING,
                                     LOAD_WIND_FORWARD, LOAD_WIND_RIGHT,
                                     P_DRIVETRAIN_EFFICIENCY, P_MAX_DRIVE_TORQUE,
-                                    P_ROLLING_FRONT, P_ROLLING_REAR,
                                     IN_LATERAL_FORCE, IN_ROLL_TORQUE,
                                     IN_SPEED_MODE, IN_STEER_MODE,
                                     IN_STEER_TORQUE, LEAN, LOAD_FRONT_BRAKE,
@@ -100,8 +99,11 @@ def assemble_loads(y, u, par, loads, sin_yaw, cos_yaw):
         wy = wind * np.sin(u[IN_WIND_DIRECTION])
         loads[LOAD_WIND_FORWARD] = cos_yaw * wx + sin_yaw * wy
         loads[LOAD_WIND_RIGHT] = cos_yaw * wy - sin_yaw * wx
-    loads[LOAD_REAR_ROLLING] = par[P_ROLLING_REAR]
-    loads[LOAD_FRONT_ROLLING] = par[P_ROLLING_FRONT]
+    # the rolling couples are not loads of the generated equations any
+    # more: each kernel couples them to the dynamic normal forces
+    # (physics/rolling.py, arms par[P_ROLLING_REAR], par[P_ROLLING_FRONT])
+    loads[LOAD_REAR_ROLLING] = 0.0
+    loads[LOAD_FRONT_ROLLING] = 0.0
 
 
 @njit(**HOT)

@@ -27,7 +27,7 @@ from bikesim.physics.resistance import AIR_DENSITY, NO_RESISTANCE, Resistance
 # after the generated ones in ModelParameters.as_array() (core.P_STEER_STOP)
 EXTRA_PARAMETER_NAMES = ("steer_stop_angle", "steer_stop_stiffness", "steer_stop_damping",
                          # resistance.py (layout.P_ROLLING_REAR ...)
-                         "rear_rolling_torque", "front_rolling_torque",
+                         "rear_rolling_arm", "front_rolling_arm",
                          "drivetrain_efficiency", "max_drive_torque")
 
 

@@ -116,14 +116,14 @@ def static_normal_forces(bicycle) -> tuple[float, float]:
 def parameter_values(bicycle, resistance: Resistance, air_density: float) -> dict:
     """The model's parameter slots of the resistances: the generated ones
     (x_cp, z_cp, drag_forward, drag_side: 0.5 rho CdA in kg/m) and the
-    core's (rolling couples Crr r N at the static loads, N m; drivetrain)."""
-    rear, front = static_normal_forces(bicycle)
+    core's (rolling arms Crr r, m: physics/rolling.py puts the couples at
+    the dynamic normal forces; drivetrain)."""
     r = resistance
     return dict(
         x_cp=r.cp_x, z_cp=r.cp_z,
         drag_forward=0.5 * air_density * r.CdA, drag_side=0.5 * air_density * r.CdA_side,
-        rear_rolling_torque=r.Crr_rear * bicycle.rR * rear,
-        front_rolling_torque=r.Crr_front * bicycle.rF * front,
+        rear_rolling_arm=r.Crr_rear * bicycle.rR,
+        front_rolling_arm=r.Crr_front * bicycle.rF,
         drivetrain_efficiency=r.drivetrain_efficiency,
         max_drive_torque=r.max_drive_torque)
 
