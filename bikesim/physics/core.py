@@ -26,18 +26,20 @@ from bikesim.physics.full_equations import _accelerations, full_rhs  # noqa: F40
 from bikesim.physics.layout import *  # noqa: F401,F403  (the array layouts, re-exported)
 from bikesim.physics.layout import (HOT, H_AB4_DT, H_AB4_ENTRIES, H_CONTINUES,
                                     H_NEWTON_UPDATES, H_TRIG_AGE, H_TRIG_UPPER_LEAN,
-                                    H_TRIG_YAW, P_RR, Work, make_work)  # noqa: F401
+                                    H_TRIG_YAW, P_ROLLING_FRONT, P_ROLLING_REAR, P_RR,
+                                    Work, make_work)  # noqa: F401
 from bikesim.physics.linalg import (lu_factor, lu_solve, lu_solve_transposed,  # noqa: F401
                                     solve_small)
 from bikesim.physics.trig import (SMALL_SHIFT, TRIG_ANGLES, TRIG_REFRESH,  # noqa: F401
                                   _rotate, fill_trig, shift_trig)
 from bikesim.physics.loads import (assemble_loads, configuration, saturate,  # noqa: F401
                                    steer_stop_torque)
+from bikesim.physics.rolling_flat import couple_rows, rolling_gain
 from bikesim._data.generated_eom.whipple import contact, contact_of_trig, points, reduced
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "fe82dfd237c2c820"
+GENERATED_FINGERPRINT = "9c824290e4363332"
 
 
 @njit(inline="always", **HOT)
@@ -129,7 +131,7 @@ def settle(y, par, trig, c, drift_check):
 def rhs(y, u, par, dy, trig, wi, loads, red):
     """Time derivative dy of the state y under inputs u: the hot path, on
     the generated reduced equations. Scratch arrays: trig (12), wi (4),
-    loads (N_LOADS), red (24). Returns a status code. For the outputs (contact
+    loads (N_LOADS), red (N_RED). Returns a status code. For the outputs (contact
     forces, torques, energy) see full_rhs."""
     fill_trig(y, trig)
     return rhs_of_trig(y, u, par, dy, trig, wi, loads, red)
@@ -139,8 +141,10 @@ def rhs(y, u, par, dy, trig, wi, loads, red):
 def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     """rhs() with trig already filled (fill_trig or shift_trig): one
     straight-line function for the reduced equations, the small solve for
-    the free accelerations in scalars (the resistances are in the reduced
-    equations: their forces follow the speeds). (Arrays, not the Work tuple, and no
+    the free accelerations in scalars (the air's force is in the reduced
+    equations, from the speeds; the rolling couples, where an arm is
+    nonzero, at the dynamic normal forces: rolling_flat, so the matrix is
+    then not symmetric). (Arrays, not the Work tuple, and no
     reference counting: at this size the bookkeeping would cost more than
     the arithmetic.)"""
     steer_imposed = u[IN_STEER_MODE] > 0.5
@@ -150,42 +154,59 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     wi[2] = y[REAR_WHEEL_RATE]
     wi[3] = y[UPPER_LEAN_RATE]
     assemble_loads(y, u, par, loads, trig[10], trig[11])
-    reduced(trig, wi, loads, par, red)
+    arm_rear = par[P_ROLLING_REAR]
+    arm_front = par[P_ROLLING_FRONT]
+    rolling = arm_rear != 0.0 or arm_front != 0.0
+    reduced(trig, wi, loads, par, red, rolling)
     # M4 (upper triangle, row by row) and F4: M4 a = F4 + imposed torques
     m00, m01, m02, m03 = red[0], red[1], red[2], red[3]
     m11, m12, m13 = red[4], red[5], red[6]
     m22, m23 = red[7], red[8]
     f0, f1, f2 = red[10], red[11], red[12]
+    m10, m20, m21 = m01, m02, m12
+    if rolling:
+        (d00, d01, d02, d03, d10, d11, d12, d13, d20, d21, d22, d23,
+         e0, e1, e2) = couple_rows(red, rolling_gain(arm_rear, wi[2]),
+                                   rolling_gain(arm_front, red[21]))
+        m00, m01, m02, m03 = m00 - d00, m01 - d01, m02 - d02, m03 - d03
+        m10, m11, m12, m13 = m10 - d10, m11 - d11, m12 - d12, m13 - d13
+        m20, m21, m22, m23 = m20 - d20, m21 - d21, m22 - d22, m23 - d23
+        f0, f1, f2 = f0 + e0, f1 + e1, f2 + e2
     a3 = u[IN_UPPER_LEAN_ACCEL]
     a1 = u[IN_STEER_ACCEL] if steer_imposed else 0.0
     a2 = u[IN_SPEED_RATE] / par[P_RR] if speed_imposed else 0.0
     r0 = f0 - m03 * a3 - m01 * a1 - m02 * a2
     r1 = f1 - m13 * a3 - m12 * a2
-    r2 = f2 - m23 * a3 - m12 * a1
+    r2 = f2 - m23 * a3 - m21 * a1
     # the free ones (lean always, steer and rear wheel unless imposed; the
-    # upper lean is always imposed), by Cramer's rule on the symmetric block
+    # upper lean is always imposed), by Cramer's rule: a = adj(M) r / det,
+    # the adjugate written so that a symmetric block (no rolling) takes
+    # exactly the operations of the symmetric formulas
     if not steer_imposed and not speed_imposed:
-        c00 = m11 * m22 - m12 * m12
-        c01 = m02 * m12 - m01 * m22
+        c00 = m11 * m22 - m12 * m21
+        c01 = m02 * m21 - m01 * m22
         c02 = m01 * m12 - m02 * m11
-        det = m00 * c00 + m01 * c01 + m02 * c02
-        c11 = m00 * m22 - m02 * m02
-        c12 = m01 * m02 - m00 * m12
-        c22 = m00 * m11 - m01 * m01
+        c10 = m12 * m20 - m10 * m22
+        c11 = m00 * m22 - m02 * m20
+        c12 = m02 * m10 - m00 * m12
+        c20 = m10 * m21 - m11 * m20
+        c21 = m01 * m20 - m00 * m21
+        c22 = m00 * m11 - m01 * m10
+        det = m00 * c00 + m01 * c10 + m02 * c20
         inv = 1.0 / det
         a0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv
-        a1 = (c01 * r0 + c11 * r1 + c12 * r2) * inv
-        a2 = (c02 * r0 + c12 * r1 + c22 * r2) * inv
+        a1 = (c10 * r0 + c11 * r1 + c12 * r2) * inv
+        a2 = (c20 * r0 + c21 * r1 + c22 * r2) * inv
     elif steer_imposed and not speed_imposed:
-        det = m00 * m22 - m02 * m02
+        det = m00 * m22 - m02 * m20
         inv = 1.0 / det
         a0 = (m22 * r0 - m02 * r2) * inv
-        a2 = (m00 * r2 - m02 * r0) * inv
+        a2 = (m00 * r2 - m20 * r0) * inv
     elif speed_imposed and not steer_imposed:
-        det = m00 * m11 - m01 * m01
+        det = m00 * m11 - m01 * m10
         inv = 1.0 / det
         a0 = (m11 * r0 - m01 * r1) * inv
-        a1 = (m00 * r1 - m01 * r0) * inv
+        a1 = (m00 * r1 - m10 * r0) * inv
     else:
         det = m00
         a0 = r0 / m00

@@ -76,6 +76,8 @@ import sys
 
 import sympy as sp
 
+from bikesim.physics import derive_rolling
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUTPUT = ROOT / "generated_eom" / "whipple.py"
 CORE = ROOT / "bikesim" / "physics" / "core.py"
@@ -516,6 +518,14 @@ def generate(d: Derivation) -> list:
         + [(f"row[{n}]", force(u3i))]))
 
     funcs.append(_cse_function(
+        "rolling_jacobian",
+        "The generalised forces of a unit rolling couple on each wheel on the "
+        "10 speeds (out[0:10] rear, out[10:20] front; the couple's virtual "
+        "power is the couple times the wheel's spin): configuration only.",
+        ["trig", "par", "out"], trig_unpack + par_unpack,
+        [(f"out[{10 * c + k}]", sp.diff(Qload[k], couple)) for c, couple in
+         enumerate(d.resistances[2:4]) for k in range(n)], sub=trig))
+    funcs.append(_cse_function(
         "constraint_jacobian",
         "Velocity constraint matrix D (6x10): D w = 0.",
         ["trig", "par", "D"], trig_unpack + par_unpack,
@@ -785,10 +795,15 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     one = sp.Float(1.0)
     stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
         -one, W["front_wheel_rate"] / sp.Float(BRAKE_SLIP_RATE)))))
-    # so do the resistances' forces (the air's at the centre of pressure,
-    # the rolling couples)
+    # so does the air's force at the centre of pressure. The rolling
+    # couples are not in F4: they follow the dynamic normal forces, which
+    # the kernel couples in (physics/rolling.py, derive_rolling.py)
+    couples = d.resistances[2:4]
+    Qc = [[sp.diff(e, c_) for c_ in couples] for e in Qload]
+    Qload = [e.xreplace(dict.fromkeys(couples, 0)) for e in Qload]
+    assert Qload[n] == 0 and Qc[n] == [0, 0]    # nothing works in the lift u3
     stage_resist = [(sym, trig(expr).xreplace({W["u2"]: 0}))
-                    for sym, expr in d.resistance_values]
+                    for sym, expr in d.resistance_values if sym not in couples]
 
     # stage 4 (speeds): constraint biases, the bodies' bias accelerations
     # and angular velocities
@@ -824,6 +839,8 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     npsi, nfw = solve2(dsym(2, ipsi), dsym(2, ifw), dsym(3, ipsi), dsym(3, ifw), r2, r3)
     stage_ca += [(ca[ipsi], npsi * inv2), (ca[ifw], nfw * inv2)]
     g = d.P["g"]
+    stage_bias = []
+    rolling_bodies = []
     M4 = [[sp.Integer(0)] * 4 for _ in range(4)]
     F4 = [sp.Integer(0)] * 4
     for j in range(4):
@@ -854,9 +871,17 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         for j in range(4):
             for l in range(j, 4):
                 M4[j][l] += m * vt[j].dot(vt[l]) + wt[j].dot(Iw[l])
-        gvec = vec(0, 0, g)
+        # the bias terms, named: the rolling terms use them too
+        fa, ha = a0 - vec(0, 0, g), I * al0 + oa.cross(I * om)
+        for vname, v_ in (("fa", fa), ("ha", ha)):
+            for i in range(3):
+                if v_[i] != 0:
+                    sym = S(f"{vname}_{b_}_{i}")
+                    stage_bias.append((sym, v_[i]))
+                    v_[i] = sym
         for j in range(4):
-            F4[j] -= m * vt[j].dot(a0 - gvec) + wt[j].dot(I * al0 + oa.cross(I * om))
+            F4[j] -= m * vt[j].dot(fa) + wt[j].dot(ha)
+        rolling_bodies.append((m, I, Jv, Jw, vt, wt, fa, ha))
     # The upper lean is always imposed: its own row (M4[3, 3], F4[3]: the
     # hip torque) matters only to the outputs, which take the full path
     outputs = ([(f"out[{k}]", M4[j][l]) for k, (j, l) in enumerate(
@@ -875,10 +900,18 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     # are; the large ones of independent values get a CSE each
     assigns = (cse(stage1, "p") + stage2 + stage3 + cse(stage_resist, "r")
                + cse(stage4, "k") + stage_ca
-               + cse(stage5, "c"))
+               + cse(stage5, "c") + cse(stage_bias, "h"))
     temps, red = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("o"),
                         order="canonical")
     wi_unpack = [f"{name} = wi[{k}]" for k, name in enumerate(INDEPENDENT_NAMES)]
+    # the rolling terms (derive_rolling.py), only where asked for
+    lift, b3 = derive_rolling.lift_response(dsym, inv1, inv2, rR,
+                                            (ith, ixi, iu1, ipsi, ifw, n))
+    q_terms = [(k, q_sym[k]) for k in range(n) if Qload[k] != 0]
+    extra, rolling_outputs = derive_rolling.rolling_terms(
+        B, b3, rolling_bodies, q_terms, [[trig(e) for e in row] for row in Qc[:n]])
+    rolling_block = derive_rolling.block(
+        "rolling", [(None, lift), ("ra", extra), ("rb", rolling_outputs)], _code)
     return _emit(
         "reduced",
         "The equations in the independent speeds wi = (lean', steer', rear "
@@ -889,10 +922,14 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         "and only the outputs need its torque. loads[5] is "
         "the front brake's magnitude (its torque follows the front wheel's "
         "rate, computed here); the resistances' forces (RESISTANCE_NAMES) "
-        "are computed here from the speeds. A singular configuration (det_contact or "
+        "are computed here from the speeds but the rolling couples, which "
+        "follow the normal forces: with rolling, out[24:46] their terms "
+        "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), Nrow "
+        "(2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 + Ng C "
+        "(rear, front). A singular configuration (det_contact or "
         "det_front zero) gives infinities, which the caller checks.",
-        ["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
-        assigns + temps, list(zip([t for t, _ in outputs], red)))
+        ["trig", "wi", "loads", "par", "out", "rolling=False"], unpack + wi_unpack,
+        assigns + temps, list(zip([t for t, _ in outputs], red))) + rolling_block
 
 
 def render(funcs, fingerprint: str) -> str:
@@ -926,8 +963,10 @@ def render(funcs, fingerprint: str) -> str:
 
 
 def fingerprint() -> str:
-    """Hash of the derivation inputs: this script and the sympy version."""
+    """Hash of the derivation inputs: this script, derive_rolling.py and
+    the sympy version."""
     h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
+    h.update(pathlib.Path(derive_rolling.__file__).read_bytes())
     h.update(sp.__version__.encode())
     return h.hexdigest()[:16]
 

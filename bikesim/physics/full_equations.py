@@ -3,17 +3,22 @@ a numerical partitioning, then the multipliers: what the outputs (contact
 forces, the torques of imposed coordinates, energy) need. The stepping
 loop's hot path is the generated reduced equations (``core.rhs``); this
 path is evaluated only where outputs are asked for, and a test holds the
-two to round-off of each other."""
+two to round-off of each other. The rolling couples at the dynamic normal
+forces are solved here on their own (``_couple_rolling``: the multipliers'
+normal forces and superposition), not with the reduced path's terms."""
 
 import numpy as np
 from numba import njit
 
 from bikesim.physics.layout import *  # noqa: F401,F403  (the array layouts)
 from bikesim.physics.layout import (CA_ROWS, DEPENDENT, FRONT_DEPENDENT, HOT,
-                                    INDEPENDENT, B_ROWS, P_RR)
+                                    INDEPENDENT, B_ROWS, P_ROLLING_FRONT,
+                                    P_ROLLING_REAR, P_RR)
 from bikesim.physics.linalg import lu_factor, lu_solve, lu_solve_transposed, solve_small
 from bikesim.physics.loads import assemble_loads, configuration, eom_loads
-from bikesim._data.generated_eom.whipple import constraint_jacobian, eom, potential_energy, vertical_row
+from bikesim.physics.rolling_flat import rolling_gain
+from bikesim._data.generated_eom.whipple import (constraint_jacobian, eom, potential_energy,
+                                                rolling_jacobian, vertical_row)
 
 
 @njit(**HOT)
@@ -171,8 +176,14 @@ def full_rhs(y, u, par, dy, out, want_out, work):
     torques = work.eom_loads
     eom_loads(loads, w[W_FW], torques)
     eom(trig, w, torques, par, work.M, work.F, work.gamma)
+    rolling = par[P_ROLLING_REAR] != 0.0 or par[P_ROLLING_FRONT] != 0.0
+    if want_out or rolling:
+        vertical_row(trig, w, torques, par, work.vrow)
     _reduce(par, work)
-    status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
+    if rolling:
+        status = _couple_rolling(u, par, work)
+    else:
+        status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
     if status != STATUS_OK:
         return status
 
@@ -193,16 +204,71 @@ def full_rhs(y, u, par, dy, out, want_out, work):
     dy[UPPER_LEAN_RATE] = acc[3]
 
     if want_out:
-        vertical_row(trig, w, torques, par, work.vrow)
         _outputs(u, par, work, out)
     return STATUS_OK
 
 
 @njit(**HOT)
-def _contact_forces(par, work, out):
-    """The multipliers, from work.wd (the full accelerations), as the
-    contact forces of out (N)."""
-    lam, wd, vrow, c, M, F = work.lam, work.wd, work.vrow, work.c, work.M, work.F
+def _full_accelerations(work):
+    """work.wd: the full accelerations w' = B acc + ca."""
+    B, acc, ca, wd = work.B, work.acc, work.ca, work.wd
+    for i in range(10):
+        wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
+                 + B[i, 3] * acc[3] + ca[i])
+
+
+@njit(**HOT)
+def _solved_normal_forces(u, par, work, extra_rear, extra_front):
+    """The normal forces (N: rear, front) with the generalised forces of
+    rolling couples extra_rear, extra_front (N m; work.rolling[0:20] their
+    unit forces) added to work.F, which keeps them: the reduced system
+    again, its accelerations (work.acc) and the multipliers (work.lam).
+    Returns (status, rear, front)."""
+    F, jac = work.F, work.rolling
+    for i in range(10):
+        F[i] += jac[i] * extra_rear + jac[10 + i] * extra_front
+    _reduce(par, work)
+    status = _accelerations(u, par, work.M4, work.F4, work.acc, work.fidx, work.sol, work.A)
+    if status != STATUS_OK:
+        return status, 0.0, 0.0
+    _full_accelerations(work)
+    return status, _multipliers(par, work), work.lam[4]
+
+
+@njit(**HOT)
+def _couple_rolling(u, par, work):
+    """The rolling couples C = k N at the normal forces N they change
+    (physics/rolling.py), on the full equations: N is affine in C, so
+    three solves at C = 0, (1, 0), (0, 1) (each leaves its couples in F;
+    the next takes them back out) give N = N(0) + T C, then (I - K T) C =
+    K N(0) and a last solve with those couples in F (work.F keeps them:
+    the outputs' multipliers are at them)."""
+    rolling_jacobian(work.trig, par, work.rolling)
+    k_rear = rolling_gain(par[P_ROLLING_REAR], work.w[W_RW])
+    k_front = rolling_gain(par[P_ROLLING_FRONT], work.w[W_FW])
+    status, n_rear, n_front = _solved_normal_forces(u, par, work, 0.0, 0.0)
+    if status != STATUS_OK:
+        return status
+    status, t00, t10 = _solved_normal_forces(u, par, work, 1.0, 0.0)
+    status, t01, t11 = _solved_normal_forces(u, par, work, -1.0, 1.0)
+    if status != STATUS_OK:
+        return status
+    t00, t10, t01, t11 = t00 - n_rear, t10 - n_front, t01 - n_rear, t11 - n_front
+    a00, a01 = 1.0 - k_rear * t00, -k_rear * t01
+    a10, a11 = -k_front * t10, 1.0 - k_front * t11
+    det = a00 * a11 - a01 * a10
+    c_rear = (a11 * k_rear * n_rear - a01 * k_front * n_front) / det
+    c_front = (a00 * k_front * n_front - a10 * k_rear * n_rear) / det
+    work.rolling[20] = c_rear
+    work.rolling[21] = c_front
+    return _solved_normal_forces(u, par, work, c_rear, c_front - 1.0)[0]
+
+
+@njit(**HOT)
+def _multipliers(par, work):
+    """The multipliers (work.lam), from work.wd (the full accelerations)
+    and work.F; returns the rear normal force (N)."""
+    lam, wd, vrow, M, F = work.lam, work.wd, work.vrow, work.M, work.F
     # multipliers: D_d^T lambda = (F - M w')_d. With the explicit rear rows
     # this is the transposed front block for the front rows, then the rear
     # ones: lambda_1 = r_u1 - sum D[i, u1] lambda_i, lambda_2 likewise.
@@ -233,9 +299,17 @@ def _contact_forces(par, work, out):
     s = vrow[10]
     for j in range(10):
         s -= vrow[j] * wd[j]
+    return s - lam[4]
+
+
+@njit(**HOT)
+def _contact_forces(par, work, out):
+    """The multipliers, from work.wd (the full accelerations), as the
+    contact forces of out (N)."""
+    lam, c = work.lam, work.c
+    out[OUT_REAR_NORMAL] = _multipliers(par, work)
     out[OUT_REAR_LONGITUDINAL] = -lam[0]
     out[OUT_REAR_LATERAL] = -lam[1]
-    out[OUT_REAR_NORMAL] = s - lam[4]
     # front: heading-frame components -> the front wheel's ground frame
     # (c: contact() at this configuration, left by project())
     fx, fy = c[7], -c[6]
@@ -252,14 +326,11 @@ def _contact_forces(par, work, out):
 def _outputs(u, par, work, out):
     """Multipliers -> contact forces; torques of imposed coordinates;
     energy. Called once per step, from the first RK4 stage."""
-    w, B, ca, acc = work.w, work.B, work.ca, work.acc
-    M4, F4, wd, c = work.M4, work.F4, work.wd, work.c
+    w, acc = work.w, work.acc
+    M4, F4, c = work.M4, work.F4, work.c
     steer_imposed = u[IN_STEER_MODE] > 0.5
     speed_imposed = u[IN_SPEED_MODE] > 0.5
-    # full accelerations w' = B a + c
-    for i in range(10):
-        wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
-                 + B[i, 3] * acc[3] + ca[i])
+    _full_accelerations(work)
     # tau = M4 a - F4: the torque an imposed coordinate needs
     tau = work.sol
     for a in range(1, 4):

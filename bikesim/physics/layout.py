@@ -124,13 +124,18 @@ P_MAX_DRIVE_TORQUE = P_STEER_STOP + 6
 # dy_outputs (rhs scratch), and the history a step leaves for the next:
 # history (H_* slots), ab4_rates (the last three derivatives, newest
 # first), ab4_inputs (the inputs they were taken under) and trig_start
-# (the trig of the state the last step left).
+# (the trig of the state the last step left); rolling: the outputs' path's
+# scratch for the rolling couples (full_equations._couple_rolling).
+# reduced()'s out: M4, F4 and the speeds (24), then the rolling terms
+# (derive_rolling.py: G, Nrow, N0, Ng)
+N_RED = 46
+ROLLING_SCRATCH = 22
 Work = namedtuple("Work", [
     "q", "w", "M", "F", "D", "gamma", "B", "ca", "M4", "F4",
     "acc", "vrow", "r", "lam", "wd", "loads", "eom_loads", "sol", "A", "fidx", "c",
     "Df", "pf", "MB", "trig",
     "scratch", "stages", "y_stage", "y_start", "wi", "red", "dy_outputs",
-    "history", "ab4_rates", "ab4_inputs", "trig_start"])
+    "history", "ab4_rates", "ab4_inputs", "trig_start", "rolling"])
 
 
 @njit(cache=True)
@@ -149,6 +154,7 @@ def make_work():
         np.zeros((4, 4)), np.zeros(4, np.int64), np.zeros((10, 4)),    # Df pf MB
         np.zeros(12),                                                  # trig
         np.zeros(6), np.zeros((N_STATE, 4)), np.zeros(N_STATE),        # scratch stages y_stage
-        np.zeros(N_STATE), np.zeros(4), np.zeros(24), np.zeros(N_STATE),  # y_start wi red dy_outputs
+        np.zeros(N_STATE), np.zeros(4), np.zeros(N_RED), np.zeros(N_STATE),  # y_start wi red dy_outputs
         np.zeros(N_HISTORY), np.zeros((N_STATE, 3)),                   # history ab4_rates
-        np.full(N_INPUT, np.nan), np.zeros(12))                        # ab4_inputs trig_start
+        np.full(N_INPUT, np.nan), np.zeros(12),                        # ab4_inputs trig_start
+        np.zeros(ROLLING_SCRATCH))                                     # rolling
