@@ -35,11 +35,12 @@ from bikesim.physics.trig import (SMALL_SHIFT, TRIG_ANGLES, TRIG_REFRESH,  # noq
 from bikesim.physics.loads import (assemble_loads, configuration, saturate,  # noqa: F401
                                    steer_stop_torque)
 from bikesim.physics.rolling_flat import couple_rows, rolling_gain
-from bikesim._data.generated_eom.whipple import contact, contact_of_trig, points, reduced
+from bikesim._data.generated_eom.whipple import (contact, contact_of_trig, points, reduced,
+                                                reduced_rolling)
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "9c824290e4363332"
+GENERATED_FINGERPRINT = "880da529fb1c5b39"
 
 
 @njit(inline="always", **HOT)
@@ -157,7 +158,10 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     arm_rear = par[P_ROLLING_REAR]
     arm_front = par[P_ROLLING_FRONT]
     rolling = arm_rear != 0.0 or arm_front != 0.0
-    reduced(trig, wi, loads, par, red, rolling)
+    if rolling:
+        reduced_rolling(trig, wi, loads, par, red)
+    else:
+        reduced(trig, wi, loads, par, red)
     # M4 (upper triangle, row by row) and F4: M4 a = F4 + imposed torques
     m00, m01, m02, m03 = red[0], red[1], red[2], red[3]
     m11, m12, m13 = red[4], red[5], red[6]

@@ -344,6 +344,29 @@ def _code(expr):
     return _PRINTER.doprint(expr)
 
 
+class _TreePrinter(_Printer):
+    """Sums as balanced trees of additions: a flat chain of n terms is n
+    dependent additions (the compiler keeps the order of floating-point
+    operations), a tree about log2(n), so a long sum is not a chain of
+    latencies."""
+
+    def _print_Add(self, expr, order=None):
+        terms = self._as_ordered_terms(expr, order=order)
+        if len(terms) <= 3:
+            return super()._print_Add(expr, order)
+        half = len(terms) // 2
+        left = self._print(sp.Add(*terms[:half], evaluate=False))
+        right = self._print(sp.Add(*terms[half:], evaluate=False))
+        return f"({left}) + ({right})"
+
+
+_TREE_PRINTER = _TreePrinter({"standard": "python3", "fully_qualified_modules": False})
+
+
+def _tree_code(expr):
+    return _TREE_PRINTER.doprint(expr)
+
+
 class _Trig:
     """Replaces sin/cos of the configuration (and of the steer tilt) by
     symbols: the hot-path functions get them precomputed."""
@@ -505,7 +528,7 @@ def generate(d: Derivation) -> list:
 
     reduced_loads = [f"{'front_brake' if n_ == 'front_wheel_torque' else n_} = loads[{i}]"
                      for i, n_ in enumerate(LOAD_NAMES)]
-    funcs.append(_reduced(d, trig, body_terms, kin, Qload, Dm, gamma_exprs(d, rows),
+    funcs.extend(_reduced(d, trig, body_terms, kin, Qload, Dm, gamma_exprs(d, rows),
                           trig_unpack + reduced_loads + par_unpack))
 
     u3i = len(speeds_all) - 1
@@ -904,16 +927,19 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     temps, red = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("o"),
                         order="canonical")
     wi_unpack = [f"{name} = wi[{k}]" for k, name in enumerate(INDEPENDENT_NAMES)]
-    # the rolling terms (derive_rolling.py), only where asked for
+    # the rolling terms (derive_rolling.py): a second function, the same
+    # equations and then the terms (a branch inside one function would keep
+    # the terms' inputs alive through it and slow the resistance-free path)
     lift, b3 = derive_rolling.lift_response(dsym, inv1, inv2, rR,
                                             (ith, ixi, iu1, ipsi, ifw, n))
     q_terms = [(k, q_sym[k]) for k in range(n) if Qload[k] != 0]
-    extra, rolling_outputs = derive_rolling.rolling_terms(
-        B, b3, rolling_bodies, q_terms, [[trig(e) for e in row] for row in Qc[:n]])
-    rolling_block = derive_rolling.block(
-        "rolling", [(None, lift), ("ra", extra), ("rb", rolling_outputs)], _code)
-    return _emit(
-        "reduced",
+    spins = derive_rolling.spin_coefficients(
+        dict(chain_q), (iphi, ith, irw, idel, ifw), [[trig(e) for e in row] for row in Qc[:n]],
+        d.q, TRIG_NAMES, d.P)
+    extra, rolling_outputs = derive_rolling.rolling_terms(B, b3, rolling_bodies, q_terms, spins)
+    rolling_lines = derive_rolling.block(
+        [(None, lift), ("ra", extra), ("rb", rolling_outputs)], _tree_code)
+    doc = (
         "The equations in the independent speeds wi = (lean', steer', rear "
         "wheel', upper lean'): out[0:10] the reduced mass matrix M4 (upper "
         "triangle, row by row), out[10:14] the forces F4 (M4 wi' = F4 + the "
@@ -923,13 +949,16 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         "the front brake's magnitude (its torque follows the front wheel's "
         "rate, computed here); the resistances' forces (RESISTANCE_NAMES) "
         "are computed here from the speeds but the rolling couples, which "
-        "follow the normal forces: with rolling, out[24:46] their terms "
-        "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), Nrow "
-        "(2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 + Ng C "
-        "(rear, front). A singular configuration (det_contact or "
-        "det_front zero) gives infinities, which the caller checks.",
-        ["trig", "wi", "loads", "par", "out", "rolling=False"], unpack + wi_unpack,
-        assigns + temps, list(zip([t for t, _ in outputs], red))) + rolling_block
+        "follow the normal forces (reduced_rolling). A singular configuration "
+        "(det_contact or det_front zero) gives infinities, which the caller checks.")
+    body = (["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
+            assigns + temps, list(zip([t for t, _ in outputs], red)))
+    return [_emit("reduced", doc, *body),
+            _emit("reduced_rolling",
+                  "reduced(), then in out[24:46] the rolling couples' terms "
+                  "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), "
+                  "Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 "
+                  "+ Ng C (rear, front; N).", *body) + rolling_lines]
 
 
 def render(funcs, fingerprint: str) -> str:

@@ -26,8 +26,9 @@ Two virtual motions give them without the multipliers:
   only the rear wheel's normal force works in it, so ``N_rear = b3^T (F + Q
   - M w')``, a fifth row of Kane's projection.
 
-The terms are computed only when the caller asks (``rolling``), so the
-resistance-free equations cost what they did.
+The terms are computed in a function of their own (``reduced_rolling``:
+``reduced`` and then the terms), so the resistance-free equations cost what
+they did.
 """
 
 from __future__ import annotations
@@ -57,7 +58,52 @@ def lift_response(dsym, inv_contact, inv_front, rR, idx):
     return assigns, {ith: th, ixi: xi_, iu1: u1, ipsi: ps, ifw: fw, iu3: sp.Integer(1)}
 
 
-def rolling_terms(B, b3, bodies, q_terms, Qc):
+def spin_coefficients(named, idx, Qc, q, trig_names, P, seed=22):
+    """The wheels' spins (Derivation._resistance_power: the couples'
+    virtual power per unit couple) as linear forms in the speeds, in the
+    axes the reduced equations name (named: {symbol: expression}; ax_b2
+    the rear axle, ax_steer the steer axis, ax_e2 the front axle, heading
+    frame comps): rear (pitch' - rear_wheel') b2_y; front h . (lean' a1 +
+    pitch' b2 + steer' s) - |e2_h| front_wheel' with h the front axle's
+    horizontal direction (the yaw rate's a3 is normal to h). Returns Qc's
+    columns {speed index: coefficient}, checked against Qc (the
+    differentiated virtual power) at random configurations."""
+    S = lambda n: sp.Symbol(n, real=True)          # noqa: E731
+    iphi, ith, irw, idel, ifw = idx
+
+    def axis(label):
+        return [S(f"{label}_{i}") if S(f"{label}_{i}") in named else sp.Integer(0)
+                for i in range(3)]
+    b2, s_, e2 = axis("ax_b2"), axis("ax_steer"), axis("ax_e2")
+    norm = S("spin_front_norm")
+    inv = S("spin_front_inv")
+    h = [e2[0] * inv, e2[1] * inv, 0]
+    rear = {ith: b2[1], irw: -b2[1]}
+    front = {iphi: h[0], ith: sum(h[i] * b2[i] for i in range(2)),
+             idel: sum(h[i] * s_[i] for i in range(2)), ifw: -norm}
+    setup = [(norm, sp.sqrt(e2[0] ** 2 + e2[1] ** 2)), (inv, 1 / norm)]
+    # the check: both forms at random angles and parameters
+    import random
+    rnd = random.Random(seed)
+    for _ in range(3):
+        angles = [rnd.uniform(-0.6, 0.6) for _ in q]
+        values = {S(n): v for n, v in zip(trig_names, [sp.sin(a) for a in angles]
+                                          + [sp.cos(a) for a in angles])}
+        tilt = rnd.uniform(0.1, 0.4)
+        values[S("sin_tilt")], values[S("cos_tilt")] = sp.sin(tilt), sp.cos(tilt)
+        values.update({v: rnd.uniform(0.2, 1.5) for v in P.values() if v not in values})
+        at = {sym: sp.sympify(e).xreplace(values) for sym, e in named.items()}
+        at[norm] = setup[0][1].xreplace(at)
+        at[inv] = 1 / at[norm]
+        for c, form in enumerate((rear, front)):
+            for k in range(len(Qc)):
+                ours = sp.sympify(form.get(k, 0)).xreplace(at)
+                theirs = Qc[k][c].xreplace(values)
+                assert abs(sp.N(ours - theirs)) < 1e-12, (c, k, ours, theirs)
+    return setup, (rear, front)
+
+
+def rolling_terms(B, b3, bodies, q_terms, spins):
     """The named values and the outputs of the rolling block.
 
     B: {(speed, column): value} (the independent speeds' columns); b3:
@@ -65,12 +111,13 @@ def rolling_terms(B, b3, bodies, q_terms, Qc):
     fa, ha) with vt, wt the projected partial velocities (4 lists of 3),
     fa = a0 - g e3 and ha = I al0 + w_axes x I w (3 each: the bias terms of
     F4 = ... - m vt . fa - wt . ha); q_terms: [(speed, generalised force of
-    the loads)], the couples left out; Qc[k][c]: the generalised force on
-    speed k of a unit couple on wheel c. Returns (assignments, [(target,
-    expression)])."""
+    the loads)], the couples left out; spins (spin_coefficients): the
+    generalised forces of a unit couple on each wheel, {speed: value}.
+    Returns (assignments, [(target, expression)])."""
     S = lambda n: sp.Symbol(n, real=True)          # noqa: E731
     n_all = max(max(k for k, _ in B) + 1, max(b3) + 1)
-    assigns = []
+    setup, (rear, front) = spins
+    assigns = list(setup)
     nrow_r = [sp.Integer(0)] * 4
     nrow_sum = [sp.Integer(0)] * 4
     n0_r = sum(b3.get(k, 0) * q for k, q in q_terms)
@@ -93,8 +140,8 @@ def rolling_terms(B, b3, bodies, q_terms, Qc):
             nrow_sum[j] -= m * vt[j][2]
         n0_r -= m * vt3.dot(sp.Matrix(fa)) + wt3.dot(sp.Matrix(ha))
         n0_sum -= m * fa[2]
-    ng_r = [sum(b3.get(k, 0) * Qc[k][c] for k in range(len(Qc))) for c in range(2)]
-    G = [[sum(B.get((k, j), 0) * Qc[k][c] for k in range(len(Qc))) for c in range(2)]
+    ng_r = [sum(b3.get(k, 0) * v for k, v in form.items()) for form in (rear, front)]
+    G = [[sum(B.get((k, j), 0) * v for k, v in form.items()) for form in (rear, front)]
          for j in range(4)]
     outputs = [(f"out[{G_AT + 2 * j + c}]", G[j][c]) for j in range(4) for c in range(2)]
     outputs += [(f"out[{NROW_AT + j}]", nrow_r[j]) for j in range(4)]
@@ -105,18 +152,17 @@ def rolling_terms(B, b3, bodies, q_terms, Qc):
     return assigns, outputs
 
 
-def block(condition, stages, code, indent="    "):
-    """`if condition:` and the block's straight-line code: each stage
-    (prefix, [(target, expression)]) CSE'd on its own, in order (a later
-    stage uses the earlier ones' named values; prefix None: as it is)."""
-    inner = indent * 2
-    lines = [f"{indent}if {condition}:"]
+def block(stages, code, indent="    "):
+    """Straight-line code of the terms: each stage (prefix, [(target,
+    expression)]) CSE'd on its own, in order (a later stage uses the
+    earlier ones' named values; prefix None: as it is)."""
+    lines = []
     for prefix, pairs in stages:
         if prefix is None:
-            lines += [f"{inner}{s} = {code(e)}" for s, e in pairs]
+            lines += [f"{indent}{s} = {code(e)}" for s, e in pairs]
             continue
         temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
                             order="canonical")
-        lines += [f"{inner}{s} = {code(e)}" for s, e in temps]
-        lines += [f"{inner}{s} = {code(e)}" for (s, _), e in zip(pairs, red)]
+        lines += [f"{indent}{s} = {code(e)}" for s, e in temps]
+        lines += [f"{indent}{s} = {code(e)}" for (s, _), e in zip(pairs, red)]
     return lines

@@ -1,8 +1,8 @@
 """Rolling resistance at the dynamic normal forces on flat ground: the
 hot path's coupling in scalars (numba).
 
-``core.rhs_of_trig`` takes the generated ``reduced`` with ``rolling`` (its
-out[24:46]: G, Nrow, N0, Ng, derive_rolling.py) and rewrites the reduced
+``core.rhs_of_trig`` takes the generated ``reduced_rolling`` where an arm
+is nonzero (its out[24:46]: G, Nrow, N0, Ng, derive_rolling.py) and rewrites the reduced
 equations as ``rolling.couple_rolling`` does (the couples ``k N``, ``k =
 Crr r fade(rate)``, at the normal forces they themselves change), here on
 the rows of the free accelerations only and in scalars, so that the small
