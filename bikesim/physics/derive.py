@@ -313,15 +313,17 @@ class Derivation:
         return sum(sp.diff(expr, qk) * dqk for qk, dqk in zip(self.q, self.dq))
 
 
-def _emit(name, doc, args, unpack, assignments, outputs, indent="    "):
-    """Straight-line function: CSE'd temporaries then output stores."""
+def _emit(name, doc, args, unpack, assignments, outputs, indent="    ", code=None):
+    """Straight-line function: CSE'd temporaries then output stores (code:
+    the printer, _code unless given)."""
+    code = code or _code
     lines = ["", "", "@njit(cache=True, _nrt=False, error_model=\"numpy\")", f"def {name}({', '.join(args)}):",
              f'{indent}"""{doc}"""']
     lines += [indent + u for u in unpack]
     for sym, expr in assignments:
-        lines.append(f"{indent}{sym} = {_code(expr)}")
+        lines.append(f"{indent}{sym} = {code(expr)}")
     for target, expr in outputs:
-        lines.append(f"{indent}{target} = {_code(expr)}")
+        lines.append(f"{indent}{target} = {code(expr)}")
     return lines
 
 
@@ -953,12 +955,12 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         "(det_contact or det_front zero) gives infinities, which the caller checks.")
     body = (["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
             assigns + temps, list(zip([t for t, _ in outputs], red)))
-    return [_emit("reduced", doc, *body),
+    return [_emit("reduced", doc, *body, code=_tree_code),
             _emit("reduced_rolling",
                   "reduced(), then in out[24:46] the rolling couples' terms "
                   "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), "
                   "Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 "
-                  "+ Ng C (rear, front; N).", *body) + rolling_lines]
+                  "+ Ng C (rear, front; N).", *body, code=_tree_code) + rolling_lines]
 
 
 def render(funcs, fingerprint: str) -> str:
