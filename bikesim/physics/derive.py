@@ -61,11 +61,15 @@ virtual u3 row for the rear wheel).
 Resistances (RESISTANCE_NAMES, ``Derivation._resistance_power``): the air's
 force at the centre of pressure (x_cp, z_cp in the rear frame) from that
 point's horizontal velocity less the wind (loads wind_forward, wind_right,
-heading-frame comps) and the rolling couples (magnitudes Crr r N as the loads
-<wheel>_rolling_torque) enter the virtual power as forces of their own;
-``reduced``, ``eom`` and ``vertical_row`` compute them from the speeds. All
-of them zero give the resistance-free equations (to round-off: the sums
-hold zero terms).
+heading-frame comps) and the rolling couples enter the virtual power as
+forces of their own; ``reduced``, ``eom`` and ``vertical_row`` compute the
+air's from the speeds. The rolling couples follow the dynamic normal forces
+(physics/rolling.py): ``reduced`` leaves them out, ``reduced_rolling`` adds
+their terms (derive_rolling.py), ``rolling_jacobian`` gives their
+generalised forces for the full equations, and ``eom`` takes their
+magnitudes as the loads <wheel>_rolling_torque (zero from assemble_loads:
+the outputs' path adds the couples itself). All of them zero give the
+resistance-free equations (to round-off: the sums hold zero terms).
 """
 
 from __future__ import annotations

@@ -75,7 +75,8 @@ def assemble_loads(y, u, par, loads, sin_yaw, cos_yaw):
     its brake (a brake opposes the wheel's rate relative to its frame,
     regularised below BRAKE_SLIP_RATE), the front brake's magnitude, the
     wind in heading-frame comps (sin_yaw, cos_yaw: of the state's yaw) and
-    the rolling couples' magnitudes. Imposed coordinates take the torque
+    zero rolling couples (the kernels couple those to the dynamic normal
+    forces: physics/rolling.py). Imposed coordinates take the torque
     they need instead of the rider's (0 here)."""
     steer_imposed = u[IN_STEER_MODE] > 0.5
     speed_imposed = u[IN_SPEED_MODE] > 0.5

@@ -9,13 +9,18 @@ wind's, in heading-frame comps; each wheel's normal force acts ``Crr r``
 ahead of its contact (a couple against its rolling, faded in below
 ROLLING_SLIP_RATE so that a stopped bicycle stays stopped).
 
-Normal forces: the rolling couples take each wheel's STATIC load, the
-bicycle's weight shared as at rest in the nominal configuration (``static
-normal forces``), not the instantaneous normal forces (which the reduced
-equations do not have): their sum is the weight, so on flat ground with
-one Crr for both tyres the total rolling resistance is exactly ``Crr m g``;
-load transfer under braking, pedalling and drag, and the vertical
-accelerations of uneven ground, are left out.
+Normal forces: each rolling couple is ``k N`` with ``k = Crr r fade`` (the
+parameter slots hold the arms ``Crr r``) and ``N`` the wheel's
+instantaneous normal force, which itself depends on the accelerations, so
+the two are solved together, exactly (physics/rolling.py). On flat ground
+the hot path takes the generated ``reduced_rolling`` terms (derive_rolling.py)
+and couples them in scalars (rolling_flat.py); the outputs' path solves the
+coupling on its own from the multipliers (full_equations._couple_rolling).
+Load transfer under braking, pedalling and drag is therefore in; upright on
+level ground the two normal forces sum to the weight, so with one Crr for
+both tyres the total is ``Crr m g``. ``static_normal_forces`` (each wheel's
+share at rest) remains as a reference. The tilted-gravity reference
+(physics/tilted.py) has no rolling resistance.
 
 Sources of the defaults (also in config/bicycles/*.toml): air density
 1.225 kg/m^3 (ISA, sea level, 15 C); Crr 0.004 for a road tyre on smooth

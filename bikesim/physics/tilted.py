@@ -12,7 +12,10 @@ measured in S's plane from the uphill direction (positive: turned right).
 ``slope_angle`` (rad) is the rise of S's x axis; 0 gives the flat model.
 
 A reference, not the riding path: no hot-path reduced equations, no trig
-rotation; each state derivative takes the full 10x10 equations.
+rotation; each state derivative takes the full 10x10 equations. It has no
+rolling resistance (the flat model couples the rolling couples to the
+dynamic normal forces, full_equations._couple_rolling; this reference does
+not): compare it with the flat model at zero Crr.
 """
 
 import numpy as np
