@@ -43,7 +43,7 @@ def test_reduced_equations_agree_with_the_full_ones_at_random_states(model):
     """The hot path (generated straight-line reduced equations) against the
     full path (mass matrix, constraint Jacobian, numeric partitioning)."""
     work = core.make_work()
-    trig, wi, loads, red = np.zeros(12), np.zeros(4), np.zeros(core.N_LOADS), np.zeros(24)
+    trig, wi, loads, red = np.zeros(12), np.zeros(4), np.zeros(core.N_LOADS), np.zeros(core.N_RED)
     worst = 0.0
     for state, u in random_states(model, 200):
         y = state.vector

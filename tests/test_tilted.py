@@ -54,7 +54,7 @@ def test_slope_zero_is_the_flat_model(bike):
     for y, u in random_states(bike, rng, 40):
         flat, tilt = np.zeros(core.N_STATE), np.zeros(core.N_STATE)
         core.rhs(y, u, bike.par, flat, np.zeros(12), np.zeros(4), np.zeros(core.N_LOADS),
-                 np.zeros(24))
+                 np.zeros(core.N_RED))
         assert tilted.tilted_rhs(y, u, bike.par, 0.0, tilt, work) == core.STATUS_OK
         worst = max(worst, float(np.max(np.abs(tilt - flat) / np.maximum(np.abs(flat), 1.0))))
         out_flat, out_tilt = bike.outputs_at(y, u), np.zeros(core.N_OUT)
