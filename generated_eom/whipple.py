@@ -7,7 +7,7 @@ from math import sin, cos, sqrt
 
 from numba import njit
 
-FINGERPRINT = "020109921900d230"
+FINGERPRINT = "d8957064f1b43ea0"
 SYMPY_VERSION = "1.14.0"
 PARAMETER_NAMES = ('rR', 'rF', 'wheelbase', 'trail', 'steer_tilt', 'g', 'm_rw', 'Ixx_rw', 'Iyy_rw', 'm_rf', 'x_rf', 'z_rf', 'Ixx_rf', 'Iyy_rf', 'Izz_rf', 'Ixz_rf', 'm_ub', 'x_ub', 'z_ub', 'Ixx_ub', 'Iyy_ub', 'Izz_ub', 'Ixz_ub', 'x_hip', 'z_hip', 'm_ff', 'x_ff', 'z_ff', 'Ixx_ff', 'Iyy_ff', 'Izz_ff', 'Ixz_ff', 'm_fw', 'Ixx_fw', 'Iyy_fw', 'x_push', 'z_push', 'x_cp', 'z_cp', 'drag_forward', 'drag_side', 'sin_tilt', 'cos_tilt')
 LOAD_NAMES = ('steer_torque', 'handlebar_torque', 'roll_torque', 'lateral_force', 'rear_wheel_torque', 'front_wheel_torque', 'wind_forward', 'wind_right', 'rear_rolling_torque', 'front_rolling_torque')
@@ -1561,9 +1561,9 @@ def reduced(trig, wi, loads, par, out):
     out[23] = upper_lean_rate
 
 
-@njit(cache=True, _nrt=False, error_model="numpy")
+@njit(cache=True, _nrt=False, error_model="numpy", fastmath={"contract"})
 def reduced_rolling(trig, wi, loads, par, out):
-    """reduced(), then in out[24:46] the rolling couples' terms (derive_rolling.py; physics/rolling.py): G (4x2, row by row), Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 + Ng C (rear, front; N)."""
+    """reduced(), then in out[24:46] the rolling couples' terms (derive_rolling.py; physics/rolling.py): G (4x2, row by row), Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 + Ng C (rear, front; N). Products and sums contract to fused multiply-adds (a quarter faster; round-off only)."""
     sin_lean = trig[0]
     sin_pitch = trig[1]
     sin_steer = trig[2]

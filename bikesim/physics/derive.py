@@ -317,11 +317,13 @@ class Derivation:
         return sum(sp.diff(expr, qk) * dqk for qk, dqk in zip(self.q, self.dq))
 
 
-def _emit(name, doc, args, unpack, assignments, outputs, indent="    ", code=None):
+def _emit(name, doc, args, unpack, assignments, outputs, indent="    ", code=None,
+          options=""):
     """Straight-line function: CSE'd temporaries then output stores (code:
-    the printer, _code unless given)."""
+    the printer, _code unless given; options: more njit arguments)."""
     code = code or _code
-    lines = ["", "", "@njit(cache=True, _nrt=False, error_model=\"numpy\")", f"def {name}({', '.join(args)}):",
+    lines = ["", "", f"@njit(cache=True, _nrt=False, error_model=\"numpy\"{options})",
+             f"def {name}({', '.join(args)}):",
              f'{indent}"""{doc}"""']
     lines += [indent + u for u in unpack]
     for sym, expr in assignments:
@@ -964,7 +966,9 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
                   "reduced(), then in out[24:46] the rolling couples' terms "
                   "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), "
                   "Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 "
-                  "+ Ng C (rear, front; N).", *body, code=_tree_code) + rolling_lines]
+                  "+ Ng C (rear, front; N). Products and sums contract to fused "
+                  "multiply-adds (a quarter faster; round-off only).", *body,
+                  code=_tree_code, options=", fastmath={\"contract\"}") + rolling_lines]
 
 
 def render(funcs, fingerprint: str) -> str:

@@ -52,7 +52,7 @@ from bikesim.physics.terrain_outputs import terrain_outputs
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "b79a7bbb64b614ca"
+GENERATED_FINGERPRINT = "fed03fda06f225d3"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
