@@ -61,11 +61,15 @@ virtual u3 row for the rear wheel).
 Resistances (RESISTANCE_NAMES, ``Derivation._resistance_power``): the air's
 force at the centre of pressure (x_cp, z_cp in the rear frame) from that
 point's horizontal velocity less the wind (loads wind_forward, wind_right,
-heading-frame comps) and the rolling couples (magnitudes Crr r N as the loads
-<wheel>_rolling_torque) enter the virtual power as forces of their own;
-``reduced``, ``eom`` and ``vertical_row`` compute them from the speeds. All
-of them zero give the resistance-free equations (to round-off: the sums
-hold zero terms).
+heading-frame comps) and the rolling couples enter the virtual power as
+forces of their own; ``reduced``, ``eom`` and ``vertical_row`` compute the
+air's from the speeds. The rolling couples follow the dynamic normal forces
+(physics/rolling.py): ``reduced`` leaves them out, ``reduced_rolling`` adds
+their terms (derive_rolling.py), ``rolling_jacobian`` gives their
+generalised forces for the full equations, and ``eom`` takes their
+magnitudes as the loads <wheel>_rolling_torque (zero from assemble_loads:
+the outputs' path adds the couples itself). All of them zero give the
+resistance-free equations (to round-off: the sums hold zero terms).
 """
 
 from __future__ import annotations
@@ -75,6 +79,8 @@ import pathlib
 import sys
 
 import sympy as sp
+
+from bikesim.physics import derive_rolling
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUTPUT = ROOT / "generated_eom" / "whipple.py"
@@ -311,15 +317,19 @@ class Derivation:
         return sum(sp.diff(expr, qk) * dqk for qk, dqk in zip(self.q, self.dq))
 
 
-def _emit(name, doc, args, unpack, assignments, outputs, indent="    "):
-    """Straight-line function: CSE'd temporaries then output stores."""
-    lines = ["", "", "@njit(cache=True, _nrt=False, error_model=\"numpy\")", f"def {name}({', '.join(args)}):",
+def _emit(name, doc, args, unpack, assignments, outputs, indent="    ", code=None,
+          options=""):
+    """Straight-line function: CSE'd temporaries then output stores (code:
+    the printer, _code unless given; options: more njit arguments)."""
+    code = code or _code
+    lines = ["", "", f"@njit(cache=True, _nrt=False, error_model=\"numpy\"{options})",
+             f"def {name}({', '.join(args)}):",
              f'{indent}"""{doc}"""']
     lines += [indent + u for u in unpack]
     for sym, expr in assignments:
-        lines.append(f"{indent}{sym} = {_code(expr)}")
+        lines.append(f"{indent}{sym} = {code(expr)}")
     for target, expr in outputs:
-        lines.append(f"{indent}{target} = {_code(expr)}")
+        lines.append(f"{indent}{target} = {code(expr)}")
     return lines
 
 
@@ -340,6 +350,29 @@ _PRINTER = _Printer({"standard": "python3", "fully_qualified_modules": False})
 
 def _code(expr):
     return _PRINTER.doprint(expr)
+
+
+class _TreePrinter(_Printer):
+    """Sums as balanced trees of additions: a flat chain of n terms is n
+    dependent additions (the compiler keeps the order of floating-point
+    operations), a tree about log2(n), so a long sum is not a chain of
+    latencies."""
+
+    def _print_Add(self, expr, order=None):
+        terms = self._as_ordered_terms(expr, order=order)
+        if len(terms) <= 3:
+            return super()._print_Add(expr, order)
+        half = len(terms) // 2
+        left = self._print(sp.Add(*terms[:half], evaluate=False))
+        right = self._print(sp.Add(*terms[half:], evaluate=False))
+        return f"({left}) + ({right})"
+
+
+_TREE_PRINTER = _TreePrinter({"standard": "python3", "fully_qualified_modules": False})
+
+
+def _tree_code(expr):
+    return _TREE_PRINTER.doprint(expr)
 
 
 class _Trig:
@@ -503,7 +536,7 @@ def generate(d: Derivation) -> list:
 
     reduced_loads = [f"{'front_brake' if n_ == 'front_wheel_torque' else n_} = loads[{i}]"
                      for i, n_ in enumerate(LOAD_NAMES)]
-    funcs.append(_reduced(d, trig, body_terms, kin, Qload, Dm, gamma_exprs(d, rows),
+    funcs.extend(_reduced(d, trig, body_terms, kin, Qload, Dm, gamma_exprs(d, rows),
                           trig_unpack + reduced_loads + par_unpack))
 
     u3i = len(speeds_all) - 1
@@ -515,6 +548,14 @@ def generate(d: Derivation) -> list:
         [(f"row[{k}]", mass(u3i, k)) for k in range(n)]
         + [(f"row[{n}]", force(u3i))]))
 
+    funcs.append(_cse_function(
+        "rolling_jacobian",
+        "The generalised forces of a unit rolling couple on each wheel on the "
+        "10 speeds (out[0:10] rear, out[10:20] front; the couple's virtual "
+        "power is the couple times the wheel's spin): configuration only.",
+        ["trig", "par", "out"], trig_unpack + par_unpack,
+        [(f"out[{10 * c + k}]", sp.diff(Qload[k], couple)) for c, couple in
+         enumerate(d.resistances[2:4]) for k in range(n)], sub=trig))
     funcs.append(_cse_function(
         "constraint_jacobian",
         "Velocity constraint matrix D (6x10): D w = 0.",
@@ -785,10 +826,15 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     one = sp.Float(1.0)
     stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
         -one, W["front_wheel_rate"] / sp.Float(BRAKE_SLIP_RATE)))))
-    # so do the resistances' forces (the air's at the centre of pressure,
-    # the rolling couples)
+    # so does the air's force at the centre of pressure. The rolling
+    # couples are not in F4: they follow the dynamic normal forces, which
+    # the kernel couples in (physics/rolling.py, derive_rolling.py)
+    couples = d.resistances[2:4]
+    Qc = [[sp.diff(e, c_) for c_ in couples] for e in Qload]
+    Qload = [e.xreplace(dict.fromkeys(couples, 0)) for e in Qload]
+    assert Qload[n] == 0 and Qc[n] == [0, 0]    # nothing works in the lift u3
     stage_resist = [(sym, trig(expr).xreplace({W["u2"]: 0}))
-                    for sym, expr in d.resistance_values]
+                    for sym, expr in d.resistance_values if sym not in couples]
 
     # stage 4 (speeds): constraint biases, the bodies' bias accelerations
     # and angular velocities
@@ -824,6 +870,8 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     npsi, nfw = solve2(dsym(2, ipsi), dsym(2, ifw), dsym(3, ipsi), dsym(3, ifw), r2, r3)
     stage_ca += [(ca[ipsi], npsi * inv2), (ca[ifw], nfw * inv2)]
     g = d.P["g"]
+    stage_bias = []
+    rolling_bodies = []
     M4 = [[sp.Integer(0)] * 4 for _ in range(4)]
     F4 = [sp.Integer(0)] * 4
     for j in range(4):
@@ -854,9 +902,17 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         for j in range(4):
             for l in range(j, 4):
                 M4[j][l] += m * vt[j].dot(vt[l]) + wt[j].dot(Iw[l])
-        gvec = vec(0, 0, g)
+        # the bias terms, named: the rolling terms use them too
+        fa, ha = a0 - vec(0, 0, g), I * al0 + oa.cross(I * om)
+        for vname, v_ in (("fa", fa), ("ha", ha)):
+            for i in range(3):
+                if v_[i] != 0:
+                    sym = S(f"{vname}_{b_}_{i}")
+                    stage_bias.append((sym, v_[i]))
+                    v_[i] = sym
         for j in range(4):
-            F4[j] -= m * vt[j].dot(a0 - gvec) + wt[j].dot(I * al0 + oa.cross(I * om))
+            F4[j] -= m * vt[j].dot(fa) + wt[j].dot(ha)
+        rolling_bodies.append((m, I, Jv, Jw, vt, wt, fa, ha))
     # The upper lean is always imposed: its own row (M4[3, 3], F4[3]: the
     # hip torque) matters only to the outputs, which take the full path
     outputs = ([(f"out[{k}]", M4[j][l]) for k, (j, l) in enumerate(
@@ -875,12 +931,23 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
     # are; the large ones of independent values get a CSE each
     assigns = (cse(stage1, "p") + stage2 + stage3 + cse(stage_resist, "r")
                + cse(stage4, "k") + stage_ca
-               + cse(stage5, "c"))
+               + cse(stage5, "c") + cse(stage_bias, "h"))
     temps, red = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("o"),
                         order="canonical")
     wi_unpack = [f"{name} = wi[{k}]" for k, name in enumerate(INDEPENDENT_NAMES)]
-    return _emit(
-        "reduced",
+    # the rolling terms (derive_rolling.py): a second function, the same
+    # equations and then the terms (a branch inside one function would keep
+    # the terms' inputs alive through it and slow the resistance-free path)
+    lift, b3 = derive_rolling.lift_response(dsym, inv1, inv2, rR,
+                                            (ith, ixi, iu1, ipsi, ifw, n))
+    q_terms = [(k, q_sym[k]) for k in range(n) if Qload[k] != 0]
+    spins = derive_rolling.spin_coefficients(
+        dict(chain_q), (iphi, ith, irw, idel, ifw), [[trig(e) for e in row] for row in Qc[:n]],
+        d.q, TRIG_NAMES, d.P)
+    extra, rolling_outputs = derive_rolling.rolling_terms(B, b3, rolling_bodies, q_terms, spins)
+    rolling_lines = derive_rolling.block(
+        [(None, lift), ("ra", extra), ("rb", rolling_outputs)], _tree_code)
+    doc = (
         "The equations in the independent speeds wi = (lean', steer', rear "
         "wheel', upper lean'): out[0:10] the reduced mass matrix M4 (upper "
         "triangle, row by row), out[10:14] the forces F4 (M4 wi' = F4 + the "
@@ -889,10 +956,19 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         "and only the outputs need its torque. loads[5] is "
         "the front brake's magnitude (its torque follows the front wheel's "
         "rate, computed here); the resistances' forces (RESISTANCE_NAMES) "
-        "are computed here from the speeds. A singular configuration (det_contact or "
-        "det_front zero) gives infinities, which the caller checks.",
-        ["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
-        assigns + temps, list(zip([t for t, _ in outputs], red)))
+        "are computed here from the speeds but the rolling couples, which "
+        "follow the normal forces (reduced_rolling). A singular configuration "
+        "(det_contact or det_front zero) gives infinities, which the caller checks.")
+    body = (["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
+            assigns + temps, list(zip([t for t, _ in outputs], red)))
+    return [_emit("reduced", doc, *body, code=_tree_code),
+            _emit("reduced_rolling",
+                  "reduced(), then in out[24:46] the rolling couples' terms "
+                  "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), "
+                  "Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 "
+                  "+ Ng C (rear, front; N). Products and sums contract to fused "
+                  "multiply-adds (a quarter faster; round-off only).", *body,
+                  code=_tree_code, options=", fastmath={\"contract\"}") + rolling_lines]
 
 
 def render(funcs, fingerprint: str) -> str:
@@ -926,8 +1002,10 @@ def render(funcs, fingerprint: str) -> str:
 
 
 def fingerprint() -> str:
-    """Hash of the derivation inputs: this script and the sympy version."""
+    """Hash of the derivation inputs: this script, derive_rolling.py and
+    the sympy version."""
     h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
+    h.update(pathlib.Path(derive_rolling.__file__).read_bytes())
     h.update(sp.__version__.encode())
     return h.hexdigest()[:16]
 
