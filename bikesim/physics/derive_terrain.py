@@ -73,11 +73,13 @@ import sympy as sp
 from bikesim.physics.derive import (BRAKE_SLIP_RATE, LOAD_NAMES, PARAMETER_NAMES,
                                     RESISTANCE_NAMES, Derivation, Rx, Ry, Rz, _emit,
                                     _unpack, vec)
+from bikesim.physics.derive_terrain_reduced import reduced_function
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUTPUT = ROOT / "generated_eom" / "terrain.py"
 NUMERIC = ROOT / "bikesim" / "physics" / "terrain.py"
 DERIVE = pathlib.Path(__file__).resolve().parent / "derive.py"
+REDUCED = pathlib.Path(__file__).resolve().parent / "derive_terrain_reduced.py"
 
 CONFIG_NAMES = ("lean", "pitch", "steer", "xi", "upper_lean", "xi_rear")
 TRIG_NAMES = (tuple(f"sin_{n}" for n in CONFIG_NAMES)
@@ -394,6 +396,10 @@ def _dynamics(d, trig, unpack):
         unpack["trig"] + unpack["jets"] + unpack["par"], kin,
         [(f"D[{i}, {k}]", D[i, k]) for i in range(D.rows) for k in range(n)
          if D[i, k] != 0]))
+    reduced_loads = [f"{'front_brake' if n_ == 'front_wheel_torque' else n_} = loads[{i}]"
+                     for i, n_ in enumerate(LOAD_NAMES)]
+    funcs.append(reduced_function(d, trig, kin, body_terms, D, gamma, Q, reduced_loads,
+                                  unpack, _emit, (SPEED_NAMES, LOAD_NAMES, BRAKE_SLIP_RATE)))
     return funcs
 
 
@@ -479,9 +485,10 @@ def render(funcs, fingerprint: str) -> str:
 
 
 def fingerprint() -> str:
-    """Hash of the derivation inputs: this script, derive.py (whose names
-    and printer it uses) and the sympy version."""
+    """Hash of the derivation inputs: this script, derive_terrain_reduced,
+    derive.py (whose names and printer it uses) and the sympy version."""
     h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
+    h.update(REDUCED.read_bytes())
     h.update(DERIVE.read_bytes())
     h.update(sp.__version__.encode())
     return h.hexdigest()[:16]

@@ -39,20 +39,20 @@ from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
                                     STATUS_SINGULAR, LEAN, LEAN_RATE, PITCH, REAR_WHEEL,
                                     REAR_WHEEL_RATE, STEER, STEER_RATE, FRONT_WHEEL, UPPER_LEAN,
                                     UPPER_LEAN_RATE, N_STATE, X, XI, Y, YAW)
-from bikesim.physics.linalg import lu_factor, lu_solve, solve_small
-from bikesim.physics.loads import assemble_loads, eom_loads
+from bikesim.physics.linalg import solve_small
+from bikesim.physics.loads import assemble_loads
 from bikesim.physics.surface import FLAT, height_jet
-from bikesim._data.generated_eom.terrain import constraint_jacobian, contact, eom, front_contact
-from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_ANGLES, T_DEPENDENT, T_FW,
-                                T_INDEPENDENT, T_LEAN, T_PITCH, T_RW, T_STEER,
+from bikesim._data.generated_eom.terrain import contact, front_contact, reduced
+from bikesim.physics.terrain_full import terrain_full_equations
+from bikesim.physics.terrain_layout import (T_ANGLES, T_FW, T_LEAN, T_PITCH, T_RW, T_STEER,
                                 T_U1, T_U2, T_UL, T_XI, T_XI_REAR, T_YAW,
                                 TH_AB4_DT, TH_AB4_ENTRIES, TH_CONTINUES,
                                 TH_NEWTON_UPDATES, XI_REAR)
-from bikesim.physics.terrain_outputs import terrain_outputs
+from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_outputs  # noqa: F401
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "6eec19e6dd2ac402"
+GENERATED_FINGERPRINT = "cca41d29e5a24953"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
@@ -151,84 +151,10 @@ def terrain_newton(y, par, surface, work, max_iter, drift_check):
 
 
 @njit(**HOT)
-def _partition(y, par, work):
-    """D at the configuration (trig and jets filled), the LU of its
-    dependent columns (work.Dd), B (w = B w_i) and w. False if singular."""
-    D, Dd, piv, B, w, b = work.D, work.Dd, work.piv, work.B, work.w, work.scratch
-    constraint_jacobian(work.trig, work.jc, work.jp, par, D)
-    for i in range(N_ROWS):
-        for j in range(N_ROWS):
-            Dd[i, j] = D[i, T_DEPENDENT[j]]
-    if not lu_factor(Dd, piv, N_ROWS):
-        return False
-    for j in range(4):
-        col = T_INDEPENDENT[j]
-        for i in range(N_ROWS):
-            b[i] = -D[i, col]
-        lu_solve(Dd, piv, b, N_ROWS)
-        for i in range(N_SPEEDS):
-            B[i, j] = 0.0
-        B[col, j] = 1.0
-        for i in range(N_ROWS):
-            B[T_DEPENDENT[i], j] = b[i]
-    wi0, wi1, wi2, wi3 = y[LEAN_RATE], y[STEER_RATE], y[REAR_WHEEL_RATE], y[UPPER_LEAN_RATE]
-    for i in range(N_SPEEDS):
-        w[i] = B[i, 0] * wi0 + B[i, 1] * wi1 + B[i, 2] * wi2 + B[i, 3] * wi3
-    return True
-
-
-@njit(**HOT)
-def _reduce(work):
-    """ca (w' = B w_i' + ca), M4 = B^T M B and F4 = B^T (F - M ca), using
-    B's unit rows (the independent speeds), ca's zeros there and M's
-    symmetry (B^T M ca = (M B)^T ca)."""
-    M, F, B, ca, b, MB = work.M, work.F, work.B, work.ca, work.scratch, work.MB
-    for i in range(N_ROWS):
-        b[i] = -work.gamma[i]
-    lu_solve(work.Dd, work.piv, b, N_ROWS)
-    for i in range(N_SPEEDS):
-        ca[i] = 0.0
-    for i in range(N_ROWS):
-        ca[T_DEPENDENT[i]] = b[i]
-    for i in range(N_SPEEDS):
-        for c in range(4):
-            t = M[i, T_INDEPENDENT[c]]
-            for k in range(N_ROWS):
-                t += M[i, T_DEPENDENT[k]] * B[T_DEPENDENT[k], c]
-            MB[i, c] = t
-    for a in range(4):
-        s = F[T_INDEPENDENT[a]]
-        for k in range(N_ROWS):
-            d = T_DEPENDENT[k]
-            s += B[d, a] * F[d] - MB[d, a] * ca[d]
-        work.F4[a] = s
-        for c in range(a, 4):
-            s = MB[T_INDEPENDENT[a], c]
-            for k in range(N_ROWS):
-                s += B[T_DEPENDENT[k], a] * MB[T_DEPENDENT[k], c]
-            work.M4[a, c] = s
-            work.M4[c, a] = s
-
-
-@njit(**HOT)
-def terrain_rhs(y, u, par, surface, dy, work):
-    """Time derivative dy (N_TERRAIN_STATE) of the terrain state y under
-    inputs u (N_INPUT) on surface. Leaves the equations of y in work (for
-    terrain_outputs). Returns a status code."""
-    fill_terrain_trig(y, work.trig)
-    fill_jets(y, par, surface, work)
-    if not _partition(y, par, work):
-        return STATUS_SINGULAR
-    w = work.w
+def _write_derivative(y, w, acc, dy):
+    """dy from the speeds w and the independent accelerations acc; a
+    status code (STATUS_NOT_FINITE where any is not finite)."""
     cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
-    assemble_loads(y, u, par, work.loads, sy, cy)
-    eom_loads(work.loads, w[T_FW], work.eom_loads)
-    eom(work.trig, work.jc, work.jp, w, work.eom_loads, par, work.M, work.F, work.gamma)
-    _reduce(work)
-    acc = work.acc
-    status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
-    if status != STATUS_OK:
-        return status
     dy[X] = cy * w[T_U1] - sy * w[T_U2]
     dy[Y] = sy * w[T_U1] + cy * w[T_U2]
     dy[YAW] = w[T_YAW]
@@ -248,6 +174,56 @@ def terrain_rhs(y, u, par, surface, dy, work):
         if not np.isfinite(dy[i]):
             return STATUS_NOT_FINITE
     return STATUS_OK
+
+
+@njit(**HOT)
+def terrain_rhs(y, u, par, surface, dy, work):
+    """Time derivative dy (N_TERRAIN_STATE) of the terrain state y under
+    inputs u (N_INPUT) on surface, from the generated reduced equations
+    (``reduced``: D's sparsity followed explicitly, Kane's projection).
+    Leaves trig, jets, loads, w, B, ca, M4, F4 and acc of y in work (for
+    terrain_outputs). Returns a status code."""
+    return _rhs(y, u, par, surface, dy, work, work.no_lam)
+
+
+@njit(**HOT)
+def _rhs(y, u, par, surface, dy, work, lam):
+    """terrain_rhs; with lam = work.lamrows (6x5) also the multipliers'
+    rows the outputs need (none with work.no_lam)."""
+    fill_terrain_trig(y, work.trig)
+    fill_jets(y, par, surface, work)
+    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
+    assemble_loads(y, u, par, work.loads, sy, cy)
+    wi = work.wi
+    wi[0] = y[LEAN_RATE]
+    wi[1] = y[STEER_RATE]
+    wi[2] = y[REAR_WHEEL_RATE]
+    wi[3] = y[UPPER_LEAN_RATE]
+    reduced(work.trig, work.jc, work.jp, wi, work.loads, par, work.M4, work.F4, work.w,
+            work.ca, work.B, lam)
+    for i in range(4):
+        for j in range(4):
+            if not np.isfinite(work.M4[i, j]):
+                return STATUS_SINGULAR
+    acc = work.acc
+    status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
+    if status != STATUS_OK:
+        return status
+    return _write_derivative(y, work.w, acc, dy)
+
+
+@njit(**HOT)
+def terrain_rhs_full(y, u, par, surface, dy, work):
+    """terrain_rhs by the numeric path (terrain_full_equations): the
+    reference the tests hold the generated reduced equations to."""
+    fill_terrain_trig(y, work.trig)
+    fill_jets(y, par, surface, work)
+    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
+    assemble_loads(y, u, par, work.loads, sy, cy)
+    status = terrain_full_equations(y, u, par, work)
+    if status != STATUS_OK:
+        return status
+    return _write_derivative(y, work.w, work.acc, dy)
 
 
 @njit(**HOT)
@@ -332,9 +308,10 @@ def _begin(y, u, par, surface, out, work, want_out):
             history[TH_NEWTON_UPDATES] = it
     for i in range(y.shape[0]):
         work.y_start[i] = y[i]
-    status = terrain_rhs(y, u, par, surface, work.stages[:, 0], work)
+    lam = work.lamrows if want_out else work.no_lam
+    status = _rhs(y, u, par, surface, work.stages[:, 0], work, lam)
     if status == STATUS_OK and want_out:
-        terrain_outputs(y, u, par, out, work)
+        outputs_of_equations(y, u, par, out, work)
     return status
 
 

@@ -34,13 +34,16 @@ N_TERRAIN_HISTORY = 4
 # M F gamma ca MB M4 F4 acc fidx sol A r (the equations), wd lam vrow (the
 # multipliers), loads eom_loads scratch, stages y_stage y_start (RK4),
 # history (TH_*), ab4_rates (the last three derivatives, newest first),
-# ab4_inputs (the inputs they were taken under) and flat (the flat core's
-# Work: a FLAT surface is stepped by core.step).
+# ab4_inputs (the inputs they were taken under), flat (the flat core's
+# Work: a FLAT surface is stepped by core.step) and wi (the independent
+# speeds the generated reduced() takes), lamrows no_lam (the multipliers'
+# rows reduced() gives for the outputs, and the empty array that asks for
+# none).
 TerrainWork = namedtuple("TerrainWork", [
     "trig", "jn", "jc", "jp", "pc", "con", "Jn", "res",
     "D", "Dd", "piv", "B", "w", "M", "F", "gamma", "ca", "MB", "M4", "F4", "acc",
     "fidx", "sol", "A", "r", "wd", "lam", "vrow", "loads", "eom_loads", "scratch",
-    "stages", "y_stage", "y_start", "history", "ab4_rates", "ab4_inputs", "flat"])
+    "stages", "y_stage", "y_start", "history", "ab4_rates", "ab4_inputs", "flat", "wi", "lamrows", "no_lam"])
 
 
 @njit(cache=True)
@@ -60,6 +63,7 @@ def make_terrain_work():
         np.zeros(n),
         np.zeros((N_TERRAIN_STATE, 4)), np.zeros(N_TERRAIN_STATE),
         np.zeros(N_TERRAIN_STATE), np.zeros(N_TERRAIN_HISTORY),
-        np.zeros((N_TERRAIN_STATE, 3)), np.full(N_INPUT, np.nan), make_work())
+        np.zeros((N_TERRAIN_STATE, 3)), np.full(N_INPUT, np.nan), make_work(),
+        np.zeros(4), np.zeros((6, 5)), np.zeros((0, 5)))
 
 

@@ -1,7 +1,9 @@
 """The terrain model's outputs (numba): contact forces from the
-multipliers, the torques of imposed coordinates, energy at the terrain's
-height and the contact residuals, from the equations ``terrain_rhs`` left
-in the work."""
+multipliers (the generated reduced()'s rows of them, affine in the
+accelerations), the torques of imposed coordinates, energy at the
+terrain's height and the contact residuals, from the equations
+``terrain_rhs`` left in the work. ``terrain_full.terrain_outputs_full`` is
+the numeric path's (the tests' reference)."""
 
 import numpy as np
 from numba import njit
@@ -16,10 +18,9 @@ from bikesim.physics.layout import (HOT, IN_SPEED_MODE, IN_STEER_MODE, IN_STEER_
                                     OUT_REAR_WHEEL_ACCEL, OUT_RESIDUAL_HEIGHT,
                                     OUT_RESIDUAL_LOWEST, OUT_SPEED, OUT_STEER_ACCEL,
                                     OUT_STEER_TORQUE, OUT_XI_RATE, OUT_YAW_RATE)
-from bikesim.physics.linalg import lu_solve_transposed
-from bikesim._data.generated_eom.terrain import contact, potential_energy, vertical_row
-from bikesim.physics.terrain_layout import (N_ROWS, N_SPEEDS, T_DEPENDENT, T_FW, T_PITCH, T_U1, T_U2,
-                                T_XI, T_YAW, TH_NEWTON_UPDATES)
+from bikesim._data.generated_eom.terrain import contact, potential_energy, reduced
+from bikesim.physics.terrain_layout import (T_FW, T_PITCH, T_U1, T_U2, T_XI, T_YAW,
+                                            TH_NEWTON_UPDATES)
 
 # slots of the multipliers (generated CONSTRAINT_NAMES)
 L_REAR_X, L_REAR_Y, L_FRONT_X, L_FRONT_Y, L_REAR_TANGENT, L_FRONT_HEIGHT, \
@@ -45,43 +46,33 @@ def resolve_force(fx, fy, fz, hx, hy, dx, dy):
 
 
 @njit(**HOT)
-def _contact_forces(par, work, out):
-    """The multipliers from the full accelerations work.wd (D_d^T lambda =
-    (F - M w')_d, the u3 row for the rear's vertical), as contact forces."""
-    M, F, wd, lam, r = work.M, work.F, work.wd, work.lam, work.r
-    for i in range(N_SPEEDS):
-        s = F[i]
-        for j in range(N_SPEEDS):
-            s -= M[i, j] * wd[j]
-        r[i] = s
-    for i in range(N_ROWS):
-        lam[i] = r[T_DEPENDENT[i]]
-    lu_solve_transposed(work.Dd, work.piv, lam, N_ROWS)
-    vrow = work.vrow
-    vertical_row(work.trig, work.jc, work.jp, work.w, work.eom_loads, par, vrow)
-    s = vrow[N_SPEEDS]
-    for j in range(N_SPEEDS):
-        s -= vrow[j] * wd[j]
+def _contact_forces(work, out):
+    """The contact forces from the multipliers' rows work.lamrows (affine
+    in the accelerations work.acc: reduced()'s virtual columns; row 5 the
+    rear vertical's residual, -f_Rz)."""
+    L, acc, lam = work.lamrows, work.acc, work.lam
+    for i in range(6):
+        lam[i] = (L[i, 0] * acc[0] + L[i, 1] * acc[1] + L[i, 2] * acc[2]
+                  + L[i, 3] * acc[3] + L[i, 4])
     jc, jp, pc = work.jc, work.jp, work.pc
-    fz = -(s - lam[L_FRONT_HEIGHT])
+    fz = -lam[5]
     lo, la, no = resolve_force(-lam[L_REAR_X] + jc[1] * fz, -lam[L_REAR_Y] + jc[2] * fz, fz,
                                jc[1], jc[2], 1.0, 0.0)
     out[OUT_REAR_LONGITUDINAL], out[OUT_REAR_LATERAL], out[OUT_REAR_NORMAL] = lo, la, no
-    fz = -lam[L_FRONT_HEIGHT]
+    fz = -lam[4]
     lo, la, no = resolve_force(-lam[L_FRONT_X] + jp[1] * fz, -lam[L_FRONT_Y] + jp[2] * fz,
                                fz, jp[1], jp[2], pc[4], -pc[3])
     out[OUT_FRONT_LONGITUDINAL], out[OUT_FRONT_LATERAL], out[OUT_FRONT_NORMAL] = lo, la, no
 
 
 @njit(**HOT)
-def terrain_outputs(y, u, par, out, work):
-    """out (N_OUT) of the state y, right after terrain_rhs(y, ...) left its
-    equations in work: torques of the imposed coordinates, contact forces,
-    energy (kinetic + potential at the terrain's height), residuals."""
-    w, B, ca, acc, M4, F4, wd = work.w, work.B, work.ca, work.acc, work.M4, work.F4, work.wd
-    for i in range(N_SPEEDS):
-        wd[i] = (B[i, 0] * acc[0] + B[i, 1] * acc[1] + B[i, 2] * acc[2]
-                 + B[i, 3] * acc[3] + ca[i])
+def outputs_of_equations(y, u, par, out, work):
+    """out (N_OUT) of the state y from the reduced equations and the
+    multipliers' rows reduced() left in work (with lamrows), the
+    accelerations in work.acc: torques of the imposed coordinates, contact
+    forces, energy (kinetic 0.5 wi' M4 wi + potential at the terrain's
+    height), residuals."""
+    w, acc, M4, F4 = work.w, work.acc, work.M4, work.F4
     tau = work.sol
     for a in range(1, 4):
         s = -F4[a]
@@ -91,13 +82,21 @@ def terrain_outputs(y, u, par, out, work):
     out[OUT_STEER_TORQUE] = tau[0] if u[IN_STEER_MODE] > 0.5 else u[IN_STEER_TORQUE]
     out[OUT_DRIVE_TORQUE] = tau[1] if u[IN_SPEED_MODE] > 0.5 else work.loads[LOAD_REAR_WHEEL]
     out[OUT_HIP_TORQUE] = tau[2]
+    wi = work.wi
     kin = 0.0
-    for i in range(N_SPEEDS):
+    for i in range(4):
         s = 0.0
-        for j in range(N_SPEEDS):
-            s += work.M[i, j] * w[j]
-        kin += 0.5 * w[i] * s
-    _contact_forces(par, work, out)
+        for j in range(4):
+            s += M4[i, j] * wi[j]
+        kin += 0.5 * wi[i] * s
+    _contact_forces(work, out)
+    _state_outputs(par, out, work, kin)
+
+
+@njit(**HOT)
+def _state_outputs(par, out, work, kin):
+    """The residuals, energy, Newton count and speeds' outputs."""
+    w, acc = work.w, work.acc
     con = work.con
     contact(work.trig, work.jc, work.jp, par, con)
     out[OUT_RESIDUAL_HEIGHT] = con[1]
@@ -117,3 +116,14 @@ def terrain_outputs(y, u, par, out, work):
     out[OUT_LEAN_ACCEL] = acc[0]
     out[OUT_STEER_ACCEL] = acc[1]
     out[OUT_REAR_WHEEL_ACCEL] = acc[2]
+
+
+@njit(**HOT)
+def terrain_outputs(y, u, par, out, work):
+    """out (N_OUT) of the state y, right after terrain_rhs(y, ...) left its
+    trig, jets, loads, speeds and accelerations in work: the reduced
+    equations again with the multipliers' rows (terrain_step's own start
+    asks for them in its first stage instead), then outputs_of_equations."""
+    reduced(work.trig, work.jc, work.jp, work.wi, work.loads, par, work.M4, work.F4, work.w,
+            work.ca, work.B, work.lamrows)
+    outputs_of_equations(y, u, par, out, work)

@@ -1,0 +1,308 @@
+"""The terrain equations reduced to the independent speeds as ONE
+straight-line function (``reduced``), for the hot path: the partitioning
+follows D's sparsity explicitly, so no 7x7 factorisation, no 11x11 M and
+no array of partial velocities is formed.
+
+The partitioning (D w + gamma = 0; the speeds' order SPEED_NAMES):
+
+* rows rear_x, rear_y have u1, u2 with unit coefficients (simplified
+  symbolically: their yaw' and lean' entries cancel), so u1 and u2 are
+  eliminated from the other rows;
+* front_wheel' appears only in front_x and front_y, xi' only in
+  front_height and front_tangent: each pair gives one combination free of
+  it (c_b row_a - c_a row_b: a rotation of the pair, well conditioned) and
+  that speed back from the pair's least-squares form (exact: consistent);
+* rear_tangent and the two combinations are a 3x3 system in (yaw',
+  pitch', xi_rear'), solved by its adjugate; then u1, u2, front_wheel' and
+  xi' by back-substitution.
+
+The same elimination on gamma gives ca (w' = B w_i' + ca). Then Kane's
+projection per body, as ``derive._reduced``: vt = Jv B, wt = Jw B, M4 =
+sum m vt' vt + wt' I wt and F4 = B' Q - sum m vt' (Jv ca + a_bias - g) +
+wt' (I (Jw ca + alpha_bias) + w_axes x I w). Called by
+``derive_terrain.generate``; the full ``eom`` and ``constraint_jacobian``
+stay (outputs, and the tests' reference path).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+IU1, IU2, IYAW, ILEAN, IPITCH, IRW, ISTEER, IFW, IXI, IXR, IUL = range(11)
+INDEPENDENT = (ILEAN, ISTEER, IRW, IUL)
+DEPENDENT = (IU1, IU2, IYAW, IPITCH, IFW, IXI, IXR)
+CONST = "g"                       # the key of a row's bias term (gamma)
+# rows whose multipliers the outputs need (rear_x, rear_y, front_x, front_y,
+# front_height): key v<i> is -1 in row i, so its solution is D_d^-1 e_i
+VIRTUAL_ROWS = (0, 1, 2, 3, 5)
+IU3 = 11                          # the virtual vertical speed of C
+
+
+def S(name):
+    return sp.Symbol(name, real=True)
+
+
+class _Namer:
+    """Names the elimination's intermediate values: the configuration's
+    (B's) in one list, those that carry gamma (ca's) in another."""
+
+    def __init__(self):
+        self.config, self.bias = [], []
+
+    def __call__(self, label, expr, key):
+        expr = sp.sympify(expr)
+        if expr == 0 or expr.is_Symbol or expr.is_Number:
+            return expr
+        sym = S(label)
+        (self.bias if key == CONST else self.config).append((sym, expr))
+        return sym
+
+
+def _eliminate(rows, name):
+    """rows: 7 dicts (speed index or CONST -> coefficient) of D w + gamma.
+    Returns {dependent speed: {independent index or CONST: coefficient}}
+    (dependent = sum coef * w_ind + coef_CONST)."""
+    R0, R1 = rows[0], rows[1]
+    assert R0[IU1] == 1 and R1[IU2] == 1 and IU2 not in R0 and IU1 not in R1
+    red = {}
+    for i in range(2, 7):
+        Ri = rows[i]
+        keys = (set(Ri) | set(R0) | set(R1)) - {IU1, IU2}
+        red[i] = {k: name(f"e_{i}_{k}", Ri.get(k, 0) - Ri.get(IU1, 0) * R0.get(k, 0)
+                          - Ri.get(IU2, 0) * R1.get(k, 0), k) for k in sorted(keys, key=str)}
+
+    def pair(a, b, speed, label):
+        ca_, cb = red[a][speed], red[b][speed]
+        keys = (set(red[a]) | set(red[b])) - {speed}
+        comb = {k: name(f"{label}_{k}", cb * red[a].get(k, 0) - ca_ * red[b].get(k, 0), k)
+                for k in sorted(keys, key=str)}
+        inv = name(f"inv_{label}", 1 / (ca_ * ca_ + cb * cb), None)
+        return comb, (ca_, cb, inv)
+    E23, fw_pair = pair(2, 3, IFW, "front_roll")
+    E56, xi_pair = pair(5, 6, IXI, "front_touch")
+    sysrows = [red[4], E23, E56]
+    unknown = (IYAW, IPITCH, IXR)
+    A = sp.Matrix(3, 3, lambda r, c: sysrows[r].get(unknown[c], 0))
+    det = name("det_rear3", A.det(method="berkowitz"), None)
+    inv_det = name("inv_det_rear3", 1 / det, None)
+    adj = A.adjugate()
+    inv = sp.Matrix(3, 3, lambda r, c: name(f"ainv_{r}_{c}", adj[r, c] * inv_det, None))
+    rhs_keys = [ILEAN, ISTEER, IRW, CONST, "u3"] + [f"v{i}" for i in VIRTUAL_ROWS]
+    sol = {}
+    for j, u in enumerate(unknown):
+        sol[u] = {k: name(f"x_{u}_{k}", -sum(inv[j, r] * sysrows[r].get(k, 0) for r in range(3)),
+                          k) for k in rhs_keys}
+
+    def back(row, label):
+        return {k: name(f"{label}_{k}", -(row.get(k, 0) + sum(row.get(u, 0) * sol[u][k]
+                                                           for u in unknown)), k)
+                for k in rhs_keys}
+    sol[IU1] = back(R0, "x_u1")
+    sol[IU2] = back(R1, "x_u2")
+    for speed, (a, b), (ca_, cb, inv_n), label in ((IFW, (2, 3), fw_pair, "x_fw"),
+                                                  (IXI, (5, 6), xi_pair, "x_xi")):
+        rest = []
+        for i in (a, b):
+            rest.append({k: red[i].get(k, 0) + sum(red[i].get(u, 0) * sol[u][k]
+                                                   for u in unknown) for k in rhs_keys})
+        sol[speed] = {k: name(f"{label}_{k}", -(ca_ * rest[0][k] + cb * rest[1][k]) * inv_n, k)
+                      for k in rhs_keys}
+    return sol
+
+
+def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack, emit,
+                     names):
+    """The emitted lines of ``reduced``. d: the TerrainDerivation; trig:
+    its substitution; kin, body_terms, D, gamma: derive_terrain's
+    kinematics (named temporaries); Q: the loads' generalised forces
+    (trig'd); loads_unpack: the loads with the front brake's magnitude;
+    unpack: the other unpack lines; emit: derive's _emit; names:
+    (SPEED_NAMES, LOAD_NAMES, BRAKE_SLIP_RATE)."""
+    speed_names, load_names, brake_slip = names
+    W = dict(zip(speed_names, d.w))
+    kin_of = dict(kin)
+    n = len(d.w)
+    # the rear rows are small: simplified, their cancelling entries vanish
+    rows_exact = [r.xreplace({d.u3: 0}) for r in d.rows]
+    stage1_d = []
+    rows = []
+    for i in range(7):
+        row = {}
+        for k in range(n):
+            if D[i, k] == 0:
+                continue
+            if i in (0, 1, 4):
+                e = trig(sp.simplify(sp.diff(rows_exact[i], d.w[k])))
+                if e == 0:
+                    continue
+                if e.is_Number:
+                    row[k] = e
+                    continue
+                stage1_d.append((D[i, k], e))
+                row[k] = D[i, k]
+            else:
+                stage1_d.append((D[i, k], kin_of[D[i, k]]))
+                row[k] = D[i, k]
+        row[CONST] = gamma[i]
+        if i in VIRTUAL_ROWS:
+            row[f"v{i}"] = sp.Integer(-1)
+        if i == 5:
+            row["u3"] = sp.Integer(1)       # lifting C lifts P (D's u3 column)
+        rows.append(row)
+    name = _Namer()
+    sol = _eliminate(rows, name)
+    ind3 = (ILEAN, ISTEER, IRW)
+    B = {}
+    for dep in DEPENDENT:
+        for j, col in enumerate(ind3):
+            B[(dep, j)] = sol[dep][col]
+    for j, col in enumerate(INDEPENDENT):
+        B[(col, j)] = sp.Integer(1)
+    ca = {dep: sol[dep][CONST] for dep in DEPENDENT}
+
+    # stage 1: configuration only (D entries, the bodies' Jacobians, Q's
+    # configuration factors are in Q's expressions)
+    jac_syms = sorted({x for m, I, Jv, Jw, *_ in body_terms
+                       for e in list(Jv) + list(Jw)
+                       for x in sp.sympify(e).free_symbols if x in kin_of}, key=str)
+    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in jac_syms]
+    # stage 3: the dependent speeds
+    wi = [W[speed_names[k]] for k in INDEPENDENT]
+    stage3 = [(W[speed_names[dep]], sum(B[(dep, j)] * wi[j] for j in range(3)))
+              for dep in DEPENDENT]
+    T_fw = d.loads[load_names.index("front_wheel_torque")]
+    one = sp.Float(1.0)
+    stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
+        -one, W["front_wheel_rate"] / sp.Float(brake_slip)))))
+    stage_resist = [(sym, trig(expr.xreplace({d.u3: 0}))) for sym, expr in d.resistance_values]
+    # stage 4 (speeds): the loads' generalised forces, the biases, gamma
+    q_sym = [S(f"q_{k}") for k in range(n + 1)]          # u3's last
+    stage4 = [(q_sym[k], Q[k]) for k in range(n + 1) if Q[k] != 0]
+    bias_syms = list(dict.fromkeys(
+        x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
+        for x in list(bv) + list(bw) + list(om) + list(oa) if x != 0))
+    bias_syms += [g for g in gamma if g != 0]
+    stage4 += [(s_, kin_of[s_]) for s_ in bias_syms]
+
+    g = d.P["g"]
+    M4 = [[sp.Integer(0)] * 4 for _ in range(4)]
+    F4 = [sum(B.get((k, j), 0) * (q_sym[k] if Q[k] != 0 else 0) for k in range(n))
+          for j in range(4)]
+    stage5 = []
+    body_data = []
+    for b_, (m, I, Jv, Jw, bv, bw, om, oa) in enumerate(body_terms):
+        vt, wt = [], []
+        for j in range(4):
+            vt.append(sp.Matrix(3, 1, lambda i, _: sum(Jv[i, k] * B.get((k, j), 0)
+                                                      for k in range(n))))
+            wt.append(sp.Matrix(3, 1, lambda i, _: sum(Jw[i, k] * B.get((k, j), 0)
+                                                      for k in range(n))))
+        a0 = sp.Matrix(3, 1, lambda i, _: bv[i] + sum(Jv[i, k] * ca.get(k, 0)
+                                                      for k in range(n)))
+        al0 = sp.Matrix(3, 1, lambda i, _: bw[i] + sum(Jw[i, k] * ca.get(k, 0)
+                                                       for k in range(n)))
+        for j in range(4):
+            for i in range(3):
+                if vt[j][i] != 0:
+                    sym = S(f"vt_{b_}_{j}_{i}")
+                    stage5.append((sym, vt[j][i]))
+                    vt[j][i] = sym
+                if wt[j][i] != 0:
+                    sym = S(f"wt_{b_}_{j}_{i}")
+                    stage5.append((sym, wt[j][i]))
+                    wt[j][i] = sym
+        Iw = [I * wt[j] for j in range(4)]
+        body_data.append((m, I, Jv, Jw, vt, Iw, a0, al0, oa, om))
+        for j in range(4):
+            for l in range(j, 4):
+                M4[j][l] += m * vt[j].dot(vt[l]) + wt[j].dot(Iw[l])
+        gvec = sp.Matrix([0, 0, g])
+        for j in range(4):
+            F4[j] -= m * vt[j].dot(a0 - gvec) + wt[j].dot(I * al0 + oa.cross(I * om))
+    outputs = [(f"M4[{j}, {l}]", M4[j][l]) for j in range(4) for l in range(j, 4)]
+    outputs += [(f"F4[{j}]", F4[j]) for j in range(4)]
+    outputs += [(f"w[{k}]", d.w[k]) for k in range(n)]
+    outputs += [(f"ca[{k}]", ca.get(k, sp.Integer(0))) for k in range(n)]
+    outputs += [(f"B[{k}, {j}]", B.get((k, j), sp.Integer(0))) for k in range(n)
+                for j in range(4)]
+    lower = [f"    M4[{l}, {j}] = M4[{j}, {l}]" for j in range(4) for l in range(j + 1, 4)]
+
+    branch = _multiplier_rows(d, sol, body_data, Q, q_sym, n)
+
+    def cse(pairs, prefix):
+        names_ = [s_ for s_, _ in pairs]
+        temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
+                            order="canonical")
+        return temps + list(zip(names_, red))
+    assigns = (cse(stage1, "p") + name.config + stage3 + cse(stage_resist, "r")
+               + cse(stage4, "k") + name.bias + cse(stage5, "c"))
+    temps, red = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("o"),
+                        order="canonical")
+    wi_unpack = [f"{speed_names[k]} = wi[{j}]" for j, k in enumerate(INDEPENDENT)]
+    return emit(
+        "reduced",
+        "The equations in the independent speeds wi (lean', steer', rear "
+        "wheel', upper lean'): M4 (4x4) and F4 (4) of M4 wi' = F4 (+ the "
+        "torques of imposed speeds), all 11 speeds w, ca (11, zero at the "
+        "independent speeds: w' = B wi' + ca) and B (11x4: w = B wi), with D's "
+        "sparsity followed explicitly (derive_terrain_reduced). loads[5] is "
+        "the front brake's magnitude (its torque follows the front wheel's "
+        "rate, computed here). A singular configuration gives infinities, "
+        "which the caller checks.",
+        ["trig", "jc", "jp", "wi", "loads", "par", "M4", "F4", "w", "ca", "B", "lam"],
+        unpack["trig"] + unpack["jets"] + loads_unpack + unpack["par"] + wi_unpack,
+        assigns + temps, list(zip([t for t, _ in outputs], red))) + lower + branch
+
+
+def _virtual_columns(sol, n):
+    """The columns b (12 speeds, u3 last) whose generalised residuals
+    b' (F - M w') are the outputs' multipliers: D b = e_i for rear_x,
+    rear_y, front_x, front_y, front_height (lam's rows 0-4), and the rear
+    vertical: u3 = 1 with D b = 0 (row 5: its residual is -f_Rz)."""
+    cols = []
+    for i in VIRTUAL_ROWS:
+        cols.append({dep: sol[dep][f"v{i}"] for dep in DEPENDENT})
+    up = {dep: sol[dep]["u3"] for dep in DEPENDENT}
+    up[IU3] = sp.Integer(1)
+    cols.append(up)
+    return cols
+
+
+def _multiplier_rows(d, sol, body_data, Q, q_sym, n):
+    """The lines of reduced's branch (lam not empty): lam[i, 0:4] and
+    lam[i, 4], the multiplier i = lam[i, 0:4] . wi' + lam[i, 4], from the
+    virtual columns' generalised residuals: b'Q - sum m vb . (a0 + vt wi'
+    - g) + wb . (I (al0 + wt wi') + oa x I om)."""
+    g = d.P["g"]
+    gvec = sp.Matrix([0, 0, g])
+    outs = []
+    pre = []
+    for c, col in enumerate(_virtual_columns(sol, n)):
+        row = [sp.Integer(0)] * 5
+        row[4] = sum(col.get(k, 0) * q_sym[k] for k in range(n + 1) if Q[k] != 0)
+        for b_, (m, I, Jv, Jw, vt, Iw, a0, al0, oa, om) in enumerate(body_data):
+            vb = sp.Matrix(3, 1, lambda i, _: sum(Jv[i, k] * col.get(k, 0)
+                                                  for k in range(Jv.shape[1])))
+            wb = sp.Matrix(3, 1, lambda i, _: sum(Jw[i, k] * col.get(k, 0)
+                                                  for k in range(Jw.shape[1])))
+            for i in range(3):
+                if vb[i] != 0:
+                    sym = S(f"vb_{c}_{b_}_{i}")
+                    pre.append((sym, vb[i]))
+                    vb[i] = sym
+                if wb[i] != 0:
+                    sym = S(f"wb_{c}_{b_}_{i}")
+                    pre.append((sym, wb[i]))
+                    wb[i] = sym
+            row[4] -= m * vb.dot(a0 - gvec) + wb.dot(I * al0 + oa.cross(I * om))
+            for j in range(4):
+                row[j] -= m * vb.dot(vt[j]) + wb.dot(Iw[j])
+        outs += [(f"lam[{c}, {j}]", row[j]) for j in range(5)]
+    from bikesim.physics.derive import _code
+    lines = ["    if lam.shape[0] > 0:"]
+    for pairs, prefix in ((pre, "m"), (outs, "n")):
+        temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
+                            order="canonical")
+        lines += [f"        {s_} = {_code(e)}" for s_, e in temps]
+        lines += [f"        {nm} = {_code(e)}" for (nm, _), e in zip(pairs, red)]
+    return lines
