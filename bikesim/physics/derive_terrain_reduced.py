@@ -44,17 +44,23 @@ def S(name):
 
 class _Namer:
     """Names the elimination's intermediate values: the configuration's
-    (B's) in one list, those that carry gamma (ca's) in another."""
+    (B's) in one list, those that carry gamma (ca's) in another, the
+    virtual columns' (the outputs' multipliers only) in a third."""
 
     def __init__(self):
-        self.config, self.bias = [], []
+        self.config, self.bias, self.virtual = [], [], []
 
     def __call__(self, label, expr, key):
         expr = sp.sympify(expr)
         if expr == 0 or expr.is_Symbol or expr.is_Number:
             return expr
         sym = S(label)
-        (self.bias if key == CONST else self.config).append((sym, expr))
+        if key == CONST:
+            self.bias.append((sym, expr))
+        elif isinstance(key, str):          # the virtual columns: outputs only
+            self.virtual.append((sym, expr))
+        else:
+            self.config.append((sym, expr))
         return sym
 
 
@@ -162,10 +168,13 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
 
     # stage 1: configuration only (D entries, the bodies' Jacobians, Q's
     # configuration factors are in Q's expressions)
-    jac_syms = sorted({x for m, I, Jv, Jw, *_ in body_terms
-                       for e in list(Jv) + list(Jw)
+    def jac_syms(cols):
+        return sorted({x for m, I, Jv, Jw, *_ in body_terms
+                       for e in list(Jv[:, cols]) + list(Jw[:, cols])
                        for x in sp.sympify(e).free_symbols if x in kin_of}, key=str)
-    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in jac_syms]
+    main_jac = jac_syms(slice(0, n))
+    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in main_jac]
+    u3_jac = [(s_, kin_of[s_]) for s_ in jac_syms(slice(n, n + 1)) if s_ not in main_jac]
     # stage 3: the dependent speeds
     wi = [W[speed_names[k]] for k in INDEPENDENT]
     stage3 = [(W[speed_names[dep]], sum(B[(dep, j)] * wi[j] for j in range(3)))
@@ -227,7 +236,7 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
                 for j in range(4)]
     lower = [f"    M4[{l}, {j}] = M4[{j}, {l}]" for j in range(4) for l in range(j + 1, 4)]
 
-    branch = _multiplier_rows(d, sol, body_data, Q, q_sym, n)
+    branch = _multiplier_rows(d, sol, body_data, Q, q_sym, n, u3_jac + name.virtual)
 
     def cse(pairs, prefix):
         names_ = [s_ for s_, _ in pairs]
@@ -268,11 +277,13 @@ def _virtual_columns(sol, n):
     return cols
 
 
-def _multiplier_rows(d, sol, body_data, Q, q_sym, n):
+def _multiplier_rows(d, sol, body_data, Q, q_sym, n, head):
     """The lines of reduced's branch (lam not empty): lam[i, 0:4] and
     lam[i, 4], the multiplier i = lam[i, 0:4] . wi' + lam[i, 4], from the
     virtual columns' generalised residuals: b'Q - sum m vb . (a0 + vt wi'
-    - g) + wb . (I (al0 + wt wi') + oa x I om)."""
+    - g) + wb . (I (al0 + wt wi') + oa x I om). head: the values only
+    they need (the u3 column's Jacobians, the virtual keys' elimination),
+    emitted first."""
     g = d.P["g"]
     gvec = sp.Matrix([0, 0, g])
     outs = []
@@ -300,6 +311,7 @@ def _multiplier_rows(d, sol, body_data, Q, q_sym, n):
         outs += [(f"lam[{c}, {j}]", row[j]) for j in range(5)]
     from bikesim.physics.derive import _code
     lines = ["    if lam.shape[0] > 0:"]
+    lines += [f"        {s_} = {_code(e)}" for s_, e in head]
     for pairs, prefix in ((pre, "m"), (outs, "n")):
         temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
                             order="canonical")

@@ -52,7 +52,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "cca41d29e5a24953"
+GENERATED_FINGERPRINT = "68b5b0c4bdd3c437"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
