@@ -2,7 +2,9 @@
 followed explicitly, Kane's projection) against the numeric path (D's
 7x7 LU, the 11x11 eom, B^T M B): the same derivatives to round-off at
 random states on every kind of surface, in every input mode, with drive,
-brakes, wind and the resistances."""
+brakes, wind and the resistances; the rolling couples at the dynamic
+normal forces against the numeric path given those couples as loads (its
+multipliers' normal forces are then the same)."""
 import numpy as np
 import pytest
 
@@ -48,6 +50,14 @@ def _random_state(tm, rng, u):
     return y
 
 
+def _rolling_loads(tm, y, u):
+    """The rolling couples' full magnitudes (arm times normal force) the
+    fast path found: the numeric path's loads (it fades them itself)."""
+    out = tm.outputs(y, u)
+    return np.array([tm.par[L.P_ROLLING_REAR] * out[L.OUT_REAR_NORMAL],
+                     tm.par[L.P_ROLLING_FRONT] * out[L.OUT_FRONT_NORMAL]])
+
+
 @pytest.fixture(scope="module")
 def resisted():
     return ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=0.8, Crr_front=0.004,
@@ -67,7 +77,8 @@ def test_the_reduced_equations_are_the_numeric_paths_to_round_off(name, steer_mo
         y = _random_state(tm, rng, u)
         fast, full = np.zeros(N_TERRAIN_STATE), np.zeros(N_TERRAIN_STATE)
         assert terrain.terrain_rhs(y, u, tm.par, tm.surface, fast, work) == L.STATUS_OK
-        assert terrain.terrain_rhs_full(y, u, tm.par, tm.surface, full, work) == L.STATUS_OK
+        assert terrain.terrain_rhs_full(y, u, tm.par, tm.surface, full, work,
+                                        _rolling_loads(tm, y, u)) == L.STATUS_OK
         worst = max(worst, np.max(np.abs(fast - full)) / np.max(np.abs(full)))
     assert worst < 1e-12, worst
 
@@ -89,6 +100,7 @@ def test_the_outputs_from_the_multipliers_rows_are_the_numeric_paths(name, resis
         new, ref = np.zeros(L.N_OUT), np.zeros(L.N_OUT)
         assert terrain.terrain_rhs(y, u, tm.par, tm.surface, dy, work) == L.STATUS_OK
         terrain.terrain_outputs(y, u, tm.par, new, work)
+        terrain.terrain_rhs_full(y, u, tm.par, tm.surface, dy, work, _rolling_loads(tm, y, u))
         terrain_full.terrain_outputs_full(y, u, tm.par, ref, work)
         scale = np.max(np.abs(ref[forces]))
         worst_force = max(worst_force, np.max(np.abs(new[forces] - ref[forces])) / scale)

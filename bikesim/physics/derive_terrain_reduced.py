@@ -236,7 +236,9 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
                 for j in range(4)]
     lower = [f"    M4[{l}, {j}] = M4[{j}, {l}]" for j in range(4) for l in range(j + 1, 4)]
 
-    branch = _multiplier_rows(d, sol, body_data, Q, q_sym, n, u3_jac + name.virtual)
+    head = u3_jac + name.virtual
+    branch = (_normal_rows(d, sol, body_data, Q, q_sym, n, head, B)
+              + _multiplier_rows(d, sol, body_data, Q, q_sym, n, head))
 
     def cse(pairs, prefix):
         names_ = [s_ for s_, _ in pairs]
@@ -256,9 +258,11 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
         "independent speeds: w' = B wi' + ca) and B (11x4: w = B wi), with D's "
         "sparsity followed explicitly (derive_terrain_reduced). loads[5] is "
         "the front brake's magnitude (its torque follows the front wheel's "
-        "rate, computed here). A singular configuration gives infinities, "
-        "which the caller checks.",
-        ["trig", "jc", "jp", "wi", "loads", "par", "M4", "F4", "w", "ca", "B", "lam"],
+        "rate, computed here). With nrm (2x11) not empty: the normal forces' "
+        "rows and G for the rolling couples (_normal_rows); with lam (6x7) not "
+        "empty: the outputs' multipliers' rows (_multiplier_rows). A singular "
+        "configuration gives infinities, which the caller checks.",
+        ["trig", "jc", "jp", "wi", "loads", "par", "M4", "F4", "w", "ca", "B", "nrm", "lam"],
         unpack["trig"] + unpack["jets"] + loads_unpack + unpack["par"] + wi_unpack,
         assigns + temps, list(zip([t for t, _ in outputs], red))) + lower + branch
 
@@ -277,20 +281,20 @@ def _virtual_columns(sol, n):
     return cols
 
 
-def _multiplier_rows(d, sol, body_data, Q, q_sym, n, head):
-    """The lines of reduced's branch (lam not empty): lam[i, 0:4] and
-    lam[i, 4], the multiplier i = lam[i, 0:4] . wi' + lam[i, 4], from the
-    virtual columns' generalised residuals: b'Q - sum m vb . (a0 + vt wi'
-    - g) + wb . (I (al0 + wt wi') + oa x I om). head: the values only
-    they need (the u3 column's Jacobians, the virtual keys' elimination),
-    emitted first."""
+def _residual_rows(d, columns, body_data, Q, q_sym, Gq, n, label):
+    """Each column b's generalised residual b' (F - M w') as an affine
+    function of wi' and the rolling couples: (pre, rows), rows[c] = [4
+    coefficients of wi', the constant, 2 of the couples (rear, front)]:
+    b'Q - sum m vb . (a0 + vt wi' - g) + wb . (I (al0 + wt wi') + oa x I om)
+    + b' Gq C."""
     g = d.P["g"]
     gvec = sp.Matrix([0, 0, g])
-    outs = []
-    pre = []
-    for c, col in enumerate(_virtual_columns(sol, n)):
-        row = [sp.Integer(0)] * 5
+    pre, rows = [], []
+    for c, col in enumerate(columns):
+        row = [sp.Integer(0)] * 7
         row[4] = sum(col.get(k, 0) * q_sym[k] for k in range(n + 1) if Q[k] != 0)
+        for r in range(2):
+            row[5 + r] = sum(col.get(k, 0) * Gq[r][k] for k in range(n + 1))
         for b_, (m, I, Jv, Jw, vt, Iw, a0, al0, oa, om) in enumerate(body_data):
             vb = sp.Matrix(3, 1, lambda i, _: sum(Jv[i, k] * col.get(k, 0)
                                                   for k in range(Jv.shape[1])))
@@ -298,23 +302,75 @@ def _multiplier_rows(d, sol, body_data, Q, q_sym, n, head):
                                                   for k in range(Jw.shape[1])))
             for i in range(3):
                 if vb[i] != 0:
-                    sym = S(f"vb_{c}_{b_}_{i}")
+                    sym = S(f"v{label}_{c}_{b_}_{i}")
                     pre.append((sym, vb[i]))
                     vb[i] = sym
                 if wb[i] != 0:
-                    sym = S(f"wb_{c}_{b_}_{i}")
+                    sym = S(f"w{label}_{c}_{b_}_{i}")
                     pre.append((sym, wb[i]))
                     wb[i] = sym
             row[4] -= m * vb.dot(a0 - gvec) + wb.dot(I * al0 + oa.cross(I * om))
             for j in range(4):
                 row[j] -= m * vb.dot(vt[j]) + wb.dot(Iw[j])
-        outs += [(f"lam[{c}, {j}]", row[j]) for j in range(5)]
+        rows.append(row)
+    return pre, rows
+
+
+def _branch(condition, head, pairs_list):
+    """An if-block of reduced: head's values, then each (pairs, prefix)
+    CSE'd in turn."""
     from bikesim.physics.derive import _code
-    lines = ["    if lam.shape[0] > 0:"]
+    lines = [f"    if {condition}:"]
     lines += [f"        {s_} = {_code(e)}" for s_, e in head]
-    for pairs, prefix in ((pre, "m"), (outs, "n")):
+    for pairs, prefix in pairs_list:
         temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
                             order="canonical")
         lines += [f"        {s_} = {_code(e)}" for s_, e in temps]
         lines += [f"        {nm} = {_code(e)}" for (nm, _), e in zip(pairs, red)]
     return lines
+
+
+def _rolling_gains(d, Q, n):
+    """Gq[c][k]: the generalised force on speed k (12, u3 last) of a unit
+    rolling couple on wheel c (0 rear, 1 front), as derive's
+    _resistance_power defines the couple (Q is linear in it)."""
+    C_r, C_f = d.resistances[2], d.resistances[3]
+    return [[sp.diff(Q[k], C) for k in range(n + 1)] for C in (C_r, C_f)]
+
+
+def _multiplier_rows(d, sol, body_data, Q, q_sym, n, head):
+    """The lines of reduced's branch for the outputs (lam not empty):
+    multiplier i = lam[i, 0:4] . wi' + lam[i, 4] + lam[i, 5:7] . C (C the
+    rolling couples), from the virtual columns' generalised residuals
+    (_residual_rows). head: the values only the branches need (the u3
+    column's Jacobians, the virtual keys' elimination), emitted first."""
+    Gq = _rolling_gains(d, Q, n)
+    pre, rows = _residual_rows(d, _virtual_columns(sol, n), body_data, Q, q_sym, Gq, n, "b")
+    outs = [(f"lam[{c}, {j}]", row[j]) for c, row in enumerate(rows) for j in range(7)]
+    return _branch("lam.shape[0] > 0", head, [(pre, "m"), (outs, "n")])
+
+
+def _normal_rows(d, sol, body_data, Q, q_sym, n, head, B):
+    """The lines of reduced's branch for the rolling couples (nrm not
+    empty): the normal forces along the surface normals (rear, front; N,
+    pressing the wheel on the ground) N[c] = nrm[c, 0:4] . wi' + nrm[c, 4]
+    + nrm[c, 5:7] . C, and G (nrm[c, 7:11] = G[0:4, c]: the generalised
+    forces of a unit couple on wheel c on the independent speeds). N is
+    -f . n_hat of the contact force f resolve_force resolves: b_N = (h_x b_x
+    + h_y b_y + |n|^2 b_z) / |n| of the multipliers' columns."""
+    b0, b1, b2, b3, b5, bu3 = _virtual_columns(sol, n)
+    jc, jp = d.jc, d.jp
+    columns = []
+    for (hx, hy), bx, by, bz in (((jc[(1, 0)], jc[(0, 1)]), b0, b1, bu3),
+                                 ((jp[(1, 0)], jp[(0, 1)]), b2, b3, b5)):
+        nn2 = 1 + hx * hx + hy * hy
+        inv = 1 / sp.sqrt(nn2)
+        keys = set(bx) | set(by) | set(bz)
+        columns.append({k: (hx * bx.get(k, 0) + hy * by.get(k, 0) + nn2 * bz.get(k, 0)) * inv
+                        for k in keys})
+    Gq = _rolling_gains(d, Q, n)
+    pre, rows = _residual_rows(d, columns, body_data, Q, q_sym, Gq, n, "n")
+    outs = [(f"nrm[{c}, {j}]", row[j]) for c, row in enumerate(rows) for j in range(7)]
+    outs += [(f"nrm[{c}, {7 + j}]", sum(B.get((k, j), 0) * Gq[c][k] for k in range(n)))
+             for c in range(2) for j in range(4)]
+    return _branch("nrm.shape[0] > 0", head, [(pre, "a"), (outs, "b")])

@@ -34,6 +34,7 @@ from numba import njit
 from bikesim.physics.core import AB4, apply_rheonomic, reset_history, step as core_step
 from bikesim.physics.full_equations import _accelerations
 from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
+                                    LOAD_FRONT_ROLLING, LOAD_REAR_ROLLING,
                                     NEWTON_MAX_ITER, NEWTON_TOL, SETTLED_STEP,
                                     STATUS_NEWTON_FAILED, STATUS_NOT_FINITE, STATUS_OK,
                                     STATUS_SINGULAR, LEAN, LEAN_RATE, PITCH, REAR_WHEEL,
@@ -44,6 +45,7 @@ from bikesim.physics.loads import assemble_loads
 from bikesim.physics.surface import FLAT, height_jet
 from bikesim._data.generated_eom.terrain import contact, front_contact, reduced
 from bikesim.physics.terrain_full import terrain_full_equations
+from bikesim.physics.terrain_rolling import couple_terrain_rolling, has_rolling
 from bikesim.physics.terrain_layout import (T_ANGLES, T_FW, T_LEAN, T_PITCH, T_RW, T_STEER,
                                 T_U1, T_U2, T_UL, T_XI, T_XI_REAR, T_YAW,
                                 TH_AB4_DT, TH_AB4_ENTRIES, TH_CONTINUES,
@@ -52,7 +54,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "68b5b0c4bdd3c437"
+GENERATED_FINGERPRINT = "710bdac4d6d4410b"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
@@ -181,15 +183,17 @@ def terrain_rhs(y, u, par, surface, dy, work):
     """Time derivative dy (N_TERRAIN_STATE) of the terrain state y under
     inputs u (N_INPUT) on surface, from the generated reduced equations
     (``reduced``: D's sparsity followed explicitly, Kane's projection).
-    Leaves trig, jets, loads, w, B, ca, M4, F4 and acc of y in work (for
+    Leaves trig, jets, loads, w, B, ca, M4, F4 (without the rolling
+    couples), M4c, F4c (with them) and acc of y in work (for
     terrain_outputs). Returns a status code."""
     return _rhs(y, u, par, surface, dy, work, work.no_lam)
 
 
 @njit(**HOT)
 def _rhs(y, u, par, surface, dy, work, lam):
-    """terrain_rhs; with lam = work.lamrows (6x5) also the multipliers'
-    rows the outputs need (none with work.no_lam)."""
+    """terrain_rhs; with lam = work.lamrows (6x7) also the multipliers'
+    rows the outputs need (none with work.no_lam). The rolling couples at
+    the dynamic normal forces (terrain_rolling) where a tyre has an arm."""
     fill_terrain_trig(y, work.trig)
     fill_jets(y, par, surface, work)
     cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
@@ -199,27 +203,34 @@ def _rhs(y, u, par, surface, dy, work, lam):
     wi[1] = y[STEER_RATE]
     wi[2] = y[REAR_WHEEL_RATE]
     wi[3] = y[UPPER_LEAN_RATE]
+    nrm = work.nrm if has_rolling(par) else work.no_nrm
     reduced(work.trig, work.jc, work.jp, wi, work.loads, par, work.M4, work.F4, work.w,
-            work.ca, work.B, lam)
+            work.ca, work.B, nrm, lam)
     for i in range(4):
         for j in range(4):
             if not np.isfinite(work.M4[i, j]):
                 return STATUS_SINGULAR
+    couple_terrain_rolling(par, work)
     acc = work.acc
-    status = _accelerations(u, par, work.M4, work.F4, acc, work.fidx, work.sol, work.A)
+    status = _accelerations(u, par, work.M4c, work.F4c, acc, work.fidx, work.sol, work.A)
     if status != STATUS_OK:
         return status
     return _write_derivative(y, work.w, acc, dy)
 
 
 @njit(**HOT)
-def terrain_rhs_full(y, u, par, surface, dy, work):
+def terrain_rhs_full(y, u, par, surface, dy, work, rolling_loads):
     """terrain_rhs by the numeric path (terrain_full_equations): the
-    reference the tests hold the generated reduced equations to."""
+    reference the tests hold the generated reduced equations to. The
+    rolling couples' full magnitudes (rear, front; N m: arm times normal
+    force) are given as rolling_loads, as the derivation's loads (faded by
+    the wheels' rates there)."""
     fill_terrain_trig(y, work.trig)
     fill_jets(y, par, surface, work)
     cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
     assemble_loads(y, u, par, work.loads, sy, cy)
+    work.loads[LOAD_REAR_ROLLING] = rolling_loads[0]
+    work.loads[LOAD_FRONT_ROLLING] = rolling_loads[1]
     status = terrain_full_equations(y, u, par, work)
     if status != STATUS_OK:
         return status

@@ -19,6 +19,7 @@ from bikesim.physics.layout import (HOT, IN_SPEED_MODE, IN_STEER_MODE, IN_STEER_
                                     OUT_RESIDUAL_LOWEST, OUT_SPEED, OUT_STEER_ACCEL,
                                     OUT_STEER_TORQUE, OUT_XI_RATE, OUT_YAW_RATE)
 from bikesim._data.generated_eom.terrain import contact, potential_energy, reduced
+from bikesim.physics.terrain_rolling import has_rolling, rolling_couples
 from bikesim.physics.terrain_layout import (T_FW, T_PITCH, T_U1, T_U2, T_XI, T_YAW,
                                             TH_NEWTON_UPDATES)
 
@@ -48,12 +49,13 @@ def resolve_force(fx, fy, fz, hx, hy, dx, dy):
 @njit(**HOT)
 def _contact_forces(work, out):
     """The contact forces from the multipliers' rows work.lamrows (affine
-    in the accelerations work.acc: reduced()'s virtual columns; row 5 the
-    rear vertical's residual, -f_Rz)."""
-    L, acc, lam = work.lamrows, work.acc, work.lam
+    in the accelerations work.acc and the rolling couples: reduced()'s
+    virtual columns; row 5 the rear vertical's residual, -f_Rz)."""
+    L, acc, lam, C = work.lamrows, work.acc, work.lam, work.couples
+    rolling_couples(work, acc, C)
     for i in range(6):
         lam[i] = (L[i, 0] * acc[0] + L[i, 1] * acc[1] + L[i, 2] * acc[2]
-                  + L[i, 3] * acc[3] + L[i, 4])
+                  + L[i, 3] * acc[3] + L[i, 4] + L[i, 5] * C[0] + L[i, 6] * C[1])
     jc, jp, pc = work.jc, work.jp, work.pc
     fz = -lam[5]
     lo, la, no = resolve_force(-lam[L_REAR_X] + jc[1] * fz, -lam[L_REAR_Y] + jc[2] * fz, fz,
@@ -72,12 +74,12 @@ def outputs_of_equations(y, u, par, out, work):
     accelerations in work.acc: torques of the imposed coordinates, contact
     forces, energy (kinetic 0.5 wi' M4 wi + potential at the terrain's
     height), residuals."""
-    w, acc, M4, F4 = work.w, work.acc, work.M4, work.F4
+    w, acc, M4, M4c, F4c = work.w, work.acc, work.M4, work.M4c, work.F4c
     tau = work.sol
     for a in range(1, 4):
-        s = -F4[a]
+        s = -F4c[a]
         for b in range(4):
-            s += M4[a, b] * acc[b]
+            s += M4c[a, b] * acc[b]
         tau[a - 1] = s
     out[OUT_STEER_TORQUE] = tau[0] if u[IN_STEER_MODE] > 0.5 else u[IN_STEER_TORQUE]
     out[OUT_DRIVE_TORQUE] = tau[1] if u[IN_SPEED_MODE] > 0.5 else work.loads[LOAD_REAR_WHEEL]
@@ -122,8 +124,9 @@ def _state_outputs(par, out, work, kin):
 def terrain_outputs(y, u, par, out, work):
     """out (N_OUT) of the state y, right after terrain_rhs(y, ...) left its
     trig, jets, loads, speeds and accelerations in work: the reduced
-    equations again with the multipliers' rows (terrain_step's own start
+    equations again with the multipliers' rows (and the rolling rows) (terrain_step's own start
     asks for them in its first stage instead), then outputs_of_equations."""
+    nrm = work.nrm if has_rolling(par) else work.no_nrm
     reduced(work.trig, work.jc, work.jp, work.wi, work.loads, par, work.M4, work.F4, work.w,
-            work.ca, work.B, work.lamrows)
+            work.ca, work.B, nrm, work.lamrows)
     outputs_of_equations(y, u, par, out, work)
