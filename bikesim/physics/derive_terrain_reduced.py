@@ -32,9 +32,10 @@ IU1, IU2, IYAW, ILEAN, IPITCH, IRW, ISTEER, IFW, IXI, IXR, IUL = range(11)
 INDEPENDENT = (ILEAN, ISTEER, IRW, IUL)
 DEPENDENT = (IU1, IU2, IYAW, IPITCH, IFW, IXI, IXR)
 CONST = "g"                       # the key of a row's bias term (gamma)
-# rows whose multipliers the outputs need (rear_x, rear_y, front_x, front_y,
-# front_height): key v<i> is -1 in row i, so its solution is D_d^-1 e_i
-VIRTUAL_ROWS = (0, 1, 2, 3, 5)
+# rows whose multipliers the outputs give (all seven: the tangency rows'
+# vanish, which the tests check): key v<i> is -1 in row i, so its solution
+# is D_d^-1 e_i
+VIRTUAL_ROWS = (0, 1, 2, 3, 4, 5, 6)
 IU3 = 11                          # the virtual vertical speed of C
 
 
@@ -269,9 +270,9 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
 
 def _virtual_columns(sol, n):
     """The columns b (12 speeds, u3 last) whose generalised residuals
-    b' (F - M w') are the outputs' multipliers: D b = e_i for rear_x,
-    rear_y, front_x, front_y, front_height (lam's rows 0-4), and the rear
-    vertical: u3 = 1 with D b = 0 (row 5: its residual is -f_Rz)."""
+    b' (F - M w') are the outputs' multipliers: D b = e_i for the seven
+    rows (CONSTRAINT_NAMES: lam's rows 0-6), and the rear vertical: u3 = 1
+    with D b = 0 (row 7: its residual is -f_Rz)."""
     cols = []
     for i in VIRTUAL_ROWS:
         cols.append({dep: sol[dep][f"v{i}"] for dep in DEPENDENT})
@@ -358,7 +359,7 @@ def _normal_rows(d, sol, body_data, Q, q_sym, n, head, B):
     forces of a unit couple on wheel c on the independent speeds). N is
     -f . n_hat of the contact force f resolve_force resolves: b_N = (h_x b_x
     + h_y b_y + |n|^2 b_z) / |n| of the multipliers' columns."""
-    b0, b1, b2, b3, b5, bu3 = _virtual_columns(sol, n)
+    b0, b1, b2, b3, _, b5, _, bu3 = _virtual_columns(sol, n)
     jc, jp = d.jc, d.jp
     columns = []
     for (hx, hy), bx, by, bz in (((jc[(1, 0)], jc[(0, 1)]), b0, b1, bu3),

@@ -54,7 +54,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "710bdac4d6d4410b"
+GENERATED_FINGERPRINT = "13efc7dde37c0d60"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
@@ -191,7 +191,7 @@ def terrain_rhs(y, u, par, surface, dy, work):
 
 @njit(**HOT)
 def _rhs(y, u, par, surface, dy, work, lam):
-    """terrain_rhs; with lam = work.lamrows (6x7) also the multipliers'
+    """terrain_rhs; with lam = work.lamrows (8x7) also the multipliers'
     rows the outputs need (none with work.no_lam). The rolling couples at
     the dynamic normal forces (terrain_rolling) where a tyre has an arm."""
     fill_terrain_trig(y, work.trig)

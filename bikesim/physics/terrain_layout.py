@@ -66,7 +66,7 @@ def make_terrain_work():
         np.zeros((N_TERRAIN_STATE, 4)), np.zeros(N_TERRAIN_STATE),
         np.zeros(N_TERRAIN_STATE), np.zeros(N_TERRAIN_HISTORY),
         np.zeros((N_TERRAIN_STATE, 3)), np.full(N_INPUT, np.nan), make_work(),
-        np.zeros(4), np.zeros((6, 7)), np.zeros((0, 7)),
+        np.zeros(4), np.zeros((8, 7)), np.zeros((0, 7)),
         np.zeros((2, 11)), np.zeros((0, 11)), np.zeros((4, 4)), np.zeros(4), np.zeros((4, 2)),
         np.zeros((2, 4)), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2))
 

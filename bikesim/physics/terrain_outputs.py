@@ -50,18 +50,24 @@ def resolve_force(fx, fy, fz, hx, hy, dx, dy):
 def _contact_forces(work, out):
     """The contact forces from the multipliers' rows work.lamrows (affine
     in the accelerations work.acc and the rolling couples: reduced()'s
-    virtual columns; row 5 the rear vertical's residual, -f_Rz)."""
+    virtual columns: work.lam the seven multipliers in CONSTRAINT_NAMES'
+    order, row 7 the rear vertical's residual, -f_Rz)."""
     L, acc, lam, C = work.lamrows, work.acc, work.lam, work.couples
     rolling_couples(work, acc, C)
-    for i in range(6):
-        lam[i] = (L[i, 0] * acc[0] + L[i, 1] * acc[1] + L[i, 2] * acc[2]
-                  + L[i, 3] * acc[3] + L[i, 4] + L[i, 5] * C[0] + L[i, 6] * C[1])
+    rear_vertical = 0.0
+    for i in range(8):
+        s = (L[i, 0] * acc[0] + L[i, 1] * acc[1] + L[i, 2] * acc[2]
+             + L[i, 3] * acc[3] + L[i, 4] + L[i, 5] * C[0] + L[i, 6] * C[1])
+        if i < 7:
+            lam[i] = s
+        else:
+            rear_vertical = s
     jc, jp, pc = work.jc, work.jp, work.pc
-    fz = -lam[5]
+    fz = -rear_vertical
     lo, la, no = resolve_force(-lam[L_REAR_X] + jc[1] * fz, -lam[L_REAR_Y] + jc[2] * fz, fz,
                                jc[1], jc[2], 1.0, 0.0)
     out[OUT_REAR_LONGITUDINAL], out[OUT_REAR_LATERAL], out[OUT_REAR_NORMAL] = lo, la, no
-    fz = -lam[4]
+    fz = -lam[L_FRONT_HEIGHT]
     lo, la, no = resolve_force(-lam[L_FRONT_X] + jp[1] * fz, -lam[L_FRONT_Y] + jp[2] * fz,
                                fz, jp[1], jp[2], pc[4], -pc[3])
     out[OUT_FRONT_LONGITUDINAL], out[OUT_FRONT_LATERAL], out[OUT_FRONT_NORMAL] = lo, la, no
