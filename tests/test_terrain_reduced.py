@@ -119,3 +119,28 @@ def test_a_step_asks_for_the_outputs_in_its_first_stage_and_they_are_terrain_out
     out_step = tm.step(y.copy(), u, 1e-3)
     assert np.allclose(out_step[:L.OUT_STATUS], tm.outputs(y, u)[:L.OUT_STATUS],
                        rtol=1e-13, atol=1e-12)
+
+
+def test_over_a_bump_the_energy_lost_is_the_rolling_couples_work_at_the_dynamic_loads():
+    """Straight and upright over a bump with Crr 0.004 / 0.006: the
+    integrated trajectory's energy loss is the work of the couples k N (N
+    the outputs' normal forces, rising over the bump) against the wheels'
+    absolute spins (wheel rate less the pitch rate); with the static loads
+    the work would differ by far more than the tolerance."""
+    params = ModelParameters(resistance=Resistance(Crr_front=0.004, Crr_rear=0.006))
+    tm = TerrainModel(params, sf.bumps([[3.0, 0.0]], 0.04, 1.5))
+    dt, n = 5e-4, 3000
+    states, outs, done = tm.simulate(tm.state(speed=4.0), np.zeros((n, L.N_INPUT)), dt)
+    assert done == n
+    arm_r, arm_f = tm.par[L.P_ROLLING_REAR], tm.par[L.P_ROLLING_FRONT]
+    pitch_rate = outs[:, L.OUT_PITCH_RATE]
+    spin_r = states[:n, L.REAR_WHEEL_RATE] - pitch_rate
+    spin_f = outs[:, L.OUT_FRONT_WHEEL_RATE] - pitch_rate
+    n_r, n_f = outs[:, L.OUT_REAR_NORMAL], outs[:, L.OUT_FRONT_NORMAL]
+    assert n_r.max() > 1.1 * n_r[0] and n_f.max() > 1.1 * n_f[0]     # the bump loads them
+    power = arm_r * n_r * spin_r + arm_f * n_f * spin_f
+    work = np.trapezoid(power, dx=dt)
+    lost = outs[0, L.OUT_ENERGY] - outs[-1, L.OUT_ENERGY]
+    static = np.trapezoid(arm_r * n_r[0] * spin_r + arm_f * n_f[0] * spin_f, dx=dt)
+    assert lost == pytest.approx(work, rel=1e-6)
+    assert abs(static - work) > 100 * abs(lost - work)
