@@ -7,7 +7,7 @@ from math import sin, cos, sqrt
 
 from numba import njit
 
-FINGERPRINT = "13efc7dde37c0d60"
+FINGERPRINT = "584eb907e15b9535"
 SYMPY_VERSION = "1.14.0"
 PARAMETER_NAMES = ('rR', 'rF', 'wheelbase', 'trail', 'steer_tilt', 'g', 'm_rw', 'Ixx_rw', 'Iyy_rw', 'm_rf', 'x_rf', 'z_rf', 'Ixx_rf', 'Iyy_rf', 'Izz_rf', 'Ixz_rf', 'm_ub', 'x_ub', 'z_ub', 'Ixx_ub', 'Iyy_ub', 'Izz_ub', 'Ixz_ub', 'x_hip', 'z_hip', 'm_ff', 'x_ff', 'z_ff', 'Ixx_ff', 'Iyy_ff', 'Izz_ff', 'Ixz_ff', 'm_fw', 'Ixx_fw', 'Iyy_fw', 'x_push', 'z_push', 'x_cp', 'z_cp', 'drag_forward', 'drag_side', 'sin_tilt', 'cos_tilt')
 LOAD_NAMES = ('steer_torque', 'handlebar_torque', 'roll_torque', 'lateral_force', 'rear_wheel_torque', 'front_wheel_torque', 'wind_forward', 'wind_right', 'rear_rolling_torque', 'front_rolling_torque')
@@ -1500,7 +1500,7 @@ def constraint_jacobian(trig, jc, jp, par, D):
 
 @njit(cache=True, _nrt=False, error_model="numpy")
 def reduced(trig, jc, jp, wi, loads, par, M4, F4, w, ca, B, nrm, lam):
-    """The equations in the independent speeds wi (lean', steer', rear wheel', upper lean'): M4 (4x4) and F4 (4) of M4 wi' = F4 (+ the torques of imposed speeds), all 11 speeds w, ca (11, zero at the independent speeds: w' = B wi' + ca) and B (11x4: w = B wi), with D's sparsity followed explicitly (derive_terrain_reduced). loads[5] is the front brake's magnitude (its torque follows the front wheel's rate, computed here). With nrm (2x11) not empty: the normal forces' rows and G for the rolling couples (_normal_rows); with lam (6x7) not empty: the outputs' multipliers' rows (_multiplier_rows). A singular configuration gives infinities, which the caller checks."""
+    """The equations in the independent speeds wi (lean', steer', rear wheel', upper lean'): M4 (4x4) and F4 (4) of M4 wi' = F4 (+ the torques of imposed speeds), all 11 speeds w, ca (11, zero at the independent speeds: w' = B wi' + ca) and B (11x4: w = B wi), with D's sparsity followed explicitly (derive_terrain_reduced). loads[5] is the front brake's magnitude (its torque follows the front wheel's rate, computed here). With nrm (2x11) not empty: the normal forces' rows and G for the rolling couples (_normal_rows); with lam (8x7) not empty: the outputs' multipliers' rows (_multiplier_rows). A singular configuration gives infinities, which the caller checks."""
     sin_lean = trig[0]
     sin_pitch = trig[1]
     sin_steer = trig[2]

@@ -117,18 +117,9 @@ def _eliminate(rows, name):
     return sol
 
 
-def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack, emit,
-                     names):
-    """The emitted lines of ``reduced``. d: the TerrainDerivation; trig:
-    its substitution; kin, body_terms, D, gamma: derive_terrain's
-    kinematics (named temporaries); Q: the loads' generalised forces
-    (trig'd); loads_unpack: the loads with the front brake's magnitude;
-    unpack: the other unpack lines; emit: derive's _emit; names:
-    (SPEED_NAMES, LOAD_NAMES, BRAKE_SLIP_RATE)."""
-    speed_names, load_names, brake_slip = names
-    W = dict(zip(speed_names, d.w))
-    kin_of = dict(kin)
-    n = len(d.w)
+def _constraint_rows(d, trig, kin_of, D, gamma, n):
+    """D's rows as dicts (speed index, CONST, virtual keys -> coefficient
+    symbol) and the configuration-only values of their entries."""
     # the rear rows are small: simplified, their cancelling entries vanish
     rows_exact = [r.xreplace({d.u3: 0}) for r in d.rows]
     stage1_d = []
@@ -156,44 +147,12 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
         if i == 5:
             row["u3"] = sp.Integer(1)       # lifting C lifts P (D's u3 column)
         rows.append(row)
-    name = _Namer()
-    sol = _eliminate(rows, name)
-    ind3 = (ILEAN, ISTEER, IRW)
-    B = {}
-    for dep in DEPENDENT:
-        for j, col in enumerate(ind3):
-            B[(dep, j)] = sol[dep][col]
-    for j, col in enumerate(INDEPENDENT):
-        B[(col, j)] = sp.Integer(1)
-    ca = {dep: sol[dep][CONST] for dep in DEPENDENT}
+    return stage1_d, rows
 
-    # stage 1: configuration only (D entries, the bodies' Jacobians, Q's
-    # configuration factors are in Q's expressions)
-    def jac_syms(cols):
-        return sorted({x for m, I, Jv, Jw, *_ in body_terms
-                       for e in list(Jv[:, cols]) + list(Jw[:, cols])
-                       for x in sp.sympify(e).free_symbols if x in kin_of}, key=str)
-    main_jac = jac_syms(slice(0, n))
-    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in main_jac]
-    u3_jac = [(s_, kin_of[s_]) for s_ in jac_syms(slice(n, n + 1)) if s_ not in main_jac]
-    # stage 3: the dependent speeds
-    wi = [W[speed_names[k]] for k in INDEPENDENT]
-    stage3 = [(W[speed_names[dep]], sum(B[(dep, j)] * wi[j] for j in range(3)))
-              for dep in DEPENDENT]
-    T_fw = d.loads[load_names.index("front_wheel_torque")]
-    one = sp.Float(1.0)
-    stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
-        -one, W["front_wheel_rate"] / sp.Float(brake_slip)))))
-    stage_resist = [(sym, trig(expr.xreplace({d.u3: 0}))) for sym, expr in d.resistance_values]
-    # stage 4 (speeds): the loads' generalised forces, the biases, gamma
-    q_sym = [S(f"q_{k}") for k in range(n + 1)]          # u3's last
-    stage4 = [(q_sym[k], Q[k]) for k in range(n + 1) if Q[k] != 0]
-    bias_syms = list(dict.fromkeys(
-        x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
-        for x in list(bv) + list(bw) + list(om) + list(oa) if x != 0))
-    bias_syms += [g for g in gamma if g != 0]
-    stage4 += [(s_, kin_of[s_]) for s_ in bias_syms]
 
+def _projection(d, body_terms, B, ca, Q, q_sym, n):
+    """Kane's projection: M4 (upper triangle), F4, the named partial
+    velocities (stage5) and each body's data for the branches."""
     g = d.P["g"]
     M4 = [[sp.Integer(0)] * 4 for _ in range(4)]
     F4 = [sum(B.get((k, j), 0) * (q_sym[k] if Q[k] != 0 else 0) for k in range(n))
@@ -229,6 +188,72 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
         gvec = sp.Matrix([0, 0, g])
         for j in range(4):
             F4[j] -= m * vt[j].dot(a0 - gvec) + wt[j].dot(I * al0 + oa.cross(I * om))
+    return M4, F4, stage5, body_data
+
+
+def _speed_stages(d, trig, B, body_terms, gamma, Q, kin_of, names):
+    """The dependent speeds (and the front brake's torque, which follows
+    the front wheel's), the resistances' forces, and the values of the
+    speeds: the loads' generalised forces (q_k), the biases, gamma."""
+    speed_names, load_names, brake_slip = names
+    W = dict(zip(speed_names, d.w))
+    n = len(d.w)
+    # stage 3: the dependent speeds
+    wi = [W[speed_names[k]] for k in INDEPENDENT]
+    stage3 = [(W[speed_names[dep]], sum(B[(dep, j)] * wi[j] for j in range(3)))
+              for dep in DEPENDENT]
+    T_fw = d.loads[load_names.index("front_wheel_torque")]
+    one = sp.Float(1.0)
+    stage3.append((T_fw, -S("front_brake") * sp.Min(one, sp.Max(
+        -one, W["front_wheel_rate"] / sp.Float(brake_slip)))))
+    stage_resist = [(sym, trig(expr.xreplace({d.u3: 0}))) for sym, expr in d.resistance_values]
+    # stage 4 (speeds): the loads' generalised forces, the biases, gamma
+    q_sym = [S(f"q_{k}") for k in range(n + 1)]          # u3's last
+    stage4 = [(q_sym[k], Q[k]) for k in range(n + 1) if Q[k] != 0]
+    bias_syms = list(dict.fromkeys(
+        x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
+        for x in list(bv) + list(bw) + list(om) + list(oa) if x != 0))
+    bias_syms += [g for g in gamma if g != 0]
+    stage4 += [(s_, kin_of[s_]) for s_ in bias_syms]
+
+    return stage3, stage_resist, stage4, q_sym
+
+
+def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack, emit,
+                     names):
+    """The emitted lines of ``reduced``. d: the TerrainDerivation; trig:
+    its substitution; kin, body_terms, D, gamma: derive_terrain's
+    kinematics (named temporaries); Q: the loads' generalised forces
+    (trig'd); loads_unpack: the loads with the front brake's magnitude;
+    unpack: the other unpack lines; emit: derive's _emit; names:
+    (SPEED_NAMES, LOAD_NAMES, BRAKE_SLIP_RATE)."""
+    speed_names = names[0]
+    kin_of = dict(kin)
+    n = len(d.w)
+    stage1_d, rows = _constraint_rows(d, trig, kin_of, D, gamma, n)
+    name = _Namer()
+    sol = _eliminate(rows, name)
+    ind3 = (ILEAN, ISTEER, IRW)
+    B = {}
+    for dep in DEPENDENT:
+        for j, col in enumerate(ind3):
+            B[(dep, j)] = sol[dep][col]
+    for j, col in enumerate(INDEPENDENT):
+        B[(col, j)] = sp.Integer(1)
+    ca = {dep: sol[dep][CONST] for dep in DEPENDENT}
+
+    # stage 1: configuration only (D entries, the bodies' Jacobians, Q's
+    # configuration factors are in Q's expressions)
+    def jac_syms(cols):
+        return sorted({x for m, I, Jv, Jw, *_ in body_terms
+                       for e in list(Jv[:, cols]) + list(Jw[:, cols])
+                       for x in sp.sympify(e).free_symbols if x in kin_of}, key=str)
+    main_jac = jac_syms(slice(0, n))
+    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in main_jac]
+    u3_jac = [(s_, kin_of[s_]) for s_ in jac_syms(slice(n, n + 1)) if s_ not in main_jac]
+    stage3, stage_resist, stage4, q_sym = _speed_stages(d, trig, B, body_terms, gamma, Q,
+                                                       kin_of, names)
+    M4, F4, stage5, body_data = _projection(d, body_terms, B, ca, Q, q_sym, n)
     outputs = [(f"M4[{j}, {l}]", M4[j][l]) for j in range(4) for l in range(j, 4)]
     outputs += [(f"F4[{j}]", F4[j]) for j in range(4)]
     outputs += [(f"w[{k}]", d.w[k]) for k in range(n)]
@@ -260,7 +285,7 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
         "sparsity followed explicitly (derive_terrain_reduced). loads[5] is "
         "the front brake's magnitude (its torque follows the front wheel's "
         "rate, computed here). With nrm (2x11) not empty: the normal forces' "
-        "rows and G for the rolling couples (_normal_rows); with lam (6x7) not "
+        "rows and G for the rolling couples (_normal_rows); with lam (8x7) not "
         "empty: the outputs' multipliers' rows (_multiplier_rows). A singular "
         "configuration gives infinities, which the caller checks.",
         ["trig", "jc", "jp", "wi", "loads", "par", "M4", "F4", "w", "ca", "B", "nrm", "lam"],

@@ -54,7 +54,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "13efc7dde37c0d60"
+GENERATED_FINGERPRINT = "584eb907e15b9535"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):

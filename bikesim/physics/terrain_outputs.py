@@ -80,7 +80,7 @@ def outputs_of_equations(y, u, par, out, work):
     accelerations in work.acc: torques of the imposed coordinates, contact
     forces, energy (kinetic 0.5 wi' M4 wi + potential at the terrain's
     height), residuals."""
-    w, acc, M4, M4c, F4c = work.w, work.acc, work.M4, work.M4c, work.F4c
+    acc, M4, M4c, F4c = work.acc, work.M4, work.M4c, work.F4c
     tau = work.sol
     for a in range(1, 4):
         s = -F4c[a]
