@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import hashlib
 import pathlib
+import re
 import sys
 
 import sympy as sp
@@ -1001,28 +1002,41 @@ def render(funcs, fingerprint: str) -> str:
     return "\n".join(head + body) + "\n"
 
 
-def fingerprint() -> str:
-    """Hash of the derivation inputs: this script, derive_rolling.py and
-    the sympy version."""
-    h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
-    h.update(pathlib.Path(derive_rolling.__file__).read_bytes())
+def source_fingerprint(*sources) -> str:
+    """Hash of a derivation's inputs: its source files and the sympy
+    version (the generated modules' FINGERPRINT)."""
+    h = hashlib.sha256()
+    for path in sources:
+        h.update(pathlib.Path(path).read_bytes())
     h.update(sp.__version__.encode())
     return h.hexdigest()[:16]
 
 
+def write_generated(output, text: str, fp: str, numeric=None) -> None:
+    """Write a generated module's text and, numba's cache of a numeric
+    module keying on that module's own source only, stamp the fingerprint
+    into numeric (its GENERATED_FINGERPRINT) so that regenerating
+    invalidates that cache."""
+    output = pathlib.Path(output)
+    output.write_text(text)
+    if numeric is not None and pathlib.Path(numeric).exists():
+        src = pathlib.Path(numeric).read_text()
+        new = re.sub(r'GENERATED_FINGERPRINT = "[0-9a-f]*"',
+                     f'GENERATED_FINGERPRINT = "{fp}"', src)
+        if new != src:
+            pathlib.Path(numeric).write_text(new)
+    print(f"wrote {output} ({len(text.splitlines())} lines, fingerprint {fp})")
+
+
+def fingerprint() -> str:
+    """Hash of the derivation inputs: this script, derive_rolling.py and
+    the sympy version."""
+    return source_fingerprint(__file__, derive_rolling.__file__)
+
+
 def main(argv=None):
     fp = fingerprint()
-    text = render(generate(Derivation()), fp)
-    OUTPUT.write_text(text)
-    # The numba cache of core.py keys on its own source only: stamp the
-    # fingerprint into it so that regenerating invalidates that cache.
-    core = CORE.read_text()
-    import re
-    new = re.sub(r'GENERATED_FINGERPRINT = "[0-9a-f]*"',
-                 f'GENERATED_FINGERPRINT = "{fp}"', core)
-    if new != core:
-        CORE.write_text(new)
-    print(f"wrote {OUTPUT} ({len(text.splitlines())} lines, fingerprint {fp})")
+    write_generated(OUTPUT, render(generate(Derivation()), fp), fp, numeric=CORE)
     return 0
 
 

@@ -63,15 +63,14 @@ gamma = 0), the u3 row, the holonomic residuals with their Jacobian in
 
 from __future__ import annotations
 
-import hashlib
 import pathlib
-import re
 import sys
 
 import sympy as sp
 
 from bikesim.physics.derive import (BRAKE_SLIP_RATE, LOAD_NAMES, PARAMETER_NAMES,
                                     RESISTANCE_NAMES, Derivation, Rx, Ry, Rz, _emit,
+                                    source_fingerprint, write_generated,
                                     _unpack, vec)
 from bikesim.physics.derive_terrain_reduced import reduced_function
 
@@ -487,27 +486,16 @@ def render(funcs, fingerprint: str) -> str:
 def fingerprint() -> str:
     """Hash of the derivation inputs: this script, derive_terrain_reduced,
     derive.py (whose names and printer it uses) and the sympy version."""
-    h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
-    h.update(REDUCED.read_bytes())
-    h.update(DERIVE.read_bytes())
-    h.update(sp.__version__.encode())
-    return h.hexdigest()[:16]
+    return source_fingerprint(__file__, REDUCED, DERIVE)
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    output = pathlib.Path(argv[0]) if argv else OUTPUT
     fp = fingerprint()
     text = render(generate(TerrainDerivation()), fp)
-    output.write_text(text)
-    # numba's cache of the numeric module keys on its own source only
-    if not argv and NUMERIC.exists():
-        src = NUMERIC.read_text()
-        new = re.sub(r'GENERATED_FINGERPRINT = "[0-9a-f]*"',
-                     f'GENERATED_FINGERPRINT = "{fp}"', src)
-        if new != src:
-            NUMERIC.write_text(new)
-    print(f"wrote {output} ({len(text.splitlines())} lines, fingerprint {fp})")
+    # (an output path given: a copy elsewhere, the numeric module left alone)
+    write_generated(pathlib.Path(argv[0]) if argv else OUTPUT, text, fp,
+                    numeric=None if argv else NUMERIC)
     return 0
 
 

@@ -38,7 +38,6 @@ relative to the rear contact).
 
 from __future__ import annotations
 
-import hashlib
 import pathlib
 import sys
 
@@ -222,17 +221,12 @@ def render(funcs, fp: str) -> str:
 def fingerprint() -> str:
     """Hash of the derivation inputs: this script, derive.py (whose
     Derivation it builds on) and the sympy version."""
-    h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
-    h.update(pathlib.Path(derive.__file__).read_bytes())
-    h.update(sp.__version__.encode())
-    return h.hexdigest()[:16]
+    return derive.source_fingerprint(__file__, derive.__file__)
 
 
 def main(argv=None):
     fp = fingerprint()
-    text = render(generate(Derivation()), fp)
-    OUTPUT.write_text(text)
-    print(f"wrote {OUTPUT} ({len(text.splitlines())} lines, fingerprint {fp})")
+    derive.write_generated(OUTPUT, render(generate(Derivation()), fp), fp)
     return 0
 
 

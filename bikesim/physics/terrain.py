@@ -54,7 +54,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "6a93760fba859f7f"
+GENERATED_FINGERPRINT = "06549a0352984890"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
