@@ -80,6 +80,7 @@ OUTPUT = ROOT / "generated_eom" / "terrain.py"
 NUMERIC = ROOT / "bikesim" / "physics" / "terrain.py"
 DERIVE = pathlib.Path(__file__).resolve().parent / "derive.py"
 REDUCED = pathlib.Path(__file__).resolve().parent / "derive_terrain_reduced.py"
+CHAIN = pathlib.Path(__file__).resolve().parent / "derive_terrain_chain.py"
 
 CONFIG_NAMES = ("lean", "pitch", "steer", "xi", "upper_lean", "xi_rear")
 TRIG_NAMES = (tuple(f"sin_{n}" for n in CONFIG_NAMES)
@@ -489,6 +490,7 @@ def fingerprint() -> str:
     derive.py (whose names and printer it uses) and the sympy version."""
     h = hashlib.sha256(pathlib.Path(__file__).read_bytes())
     h.update(REDUCED.read_bytes())
+    h.update(CHAIN.read_bytes())
     h.update(DERIVE.read_bytes())
     h.update(sp.__version__.encode())
     return h.hexdigest()[:16]

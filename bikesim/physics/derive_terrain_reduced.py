@@ -28,6 +28,9 @@ from __future__ import annotations
 
 import sympy as sp
 
+from bikesim.physics.derive import _tree_code
+from bikesim.physics.derive_terrain_chain import terrain_chain_biases
+
 IU1, IU2, IYAW, ILEAN, IPITCH, IRW, ISTEER, IFW, IXI, IXR, IUL = range(11)
 INDEPENDENT = (ILEAN, ISTEER, IRW, IUL)
 DEPENDENT = (IU1, IU2, IYAW, IPITCH, IFW, IXI, IXR)
@@ -37,6 +40,12 @@ CONST = "g"                       # the key of a row's bias term (gamma)
 # is D_d^-1 e_i
 VIRTUAL_ROWS = (0, 1, 2, 3, 4, 5, 6)
 IU3 = 11                          # the virtual vertical speed of C
+# lam's rows: the virtual columns (_virtual_columns' order: the seven
+# constraint rows, then the rear vertical) in the order reduced() writes
+# them: the contact forces' six first (rear_x, rear_y, front_x, front_y,
+# front_height, the rear vertical), then the tangency rows' two, which
+# vanish (they move no mass) and are written only where lam has 8 rows
+LAM_ROWS = (0, 1, 2, 3, 5, 7, 4, 6)
 
 
 def S(name):
@@ -191,7 +200,7 @@ def _projection(d, body_terms, B, ca, Q, q_sym, n):
     return M4, F4, stage5, body_data
 
 
-def _speed_stages(d, trig, B, body_terms, gamma, Q, kin_of, names):
+def _speed_stages(d, trig, B, body_terms, gamma, Q, kin_of, names, chain_w):
     """The dependent speeds (and the front brake's torque, which follows
     the front wheel's), the resistances' forces, and the values of the
     speeds: the loads' generalised forces (q_k), the biases, gamma."""
@@ -214,7 +223,10 @@ def _speed_stages(d, trig, B, body_terms, gamma, Q, kin_of, names):
         x for m, I, Jv, Jw, bv, bw, om, oa in body_terms
         for x in list(bv) + list(bw) + list(om) + list(oa) if x != 0))
     bias_syms += [g for g in gamma if g != 0]
-    stage4 += [(s_, kin_of[s_]) for s_ in bias_syms]
+    # the translational and constraint biases by recursion, the angular
+    # ones (small) as differentiated
+    chain = dict(chain_w)
+    stage4 += [(s_, chain.get(s_, kin_of[s_])) for s_ in bias_syms]
 
     return stage3, stage_resist, stage4, q_sym
 
@@ -249,10 +261,11 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
                        for e in list(Jv[:, cols]) + list(Jw[:, cols])
                        for x in sp.sympify(e).free_symbols if x in kin_of}, key=str)
     main_jac = jac_syms(slice(0, n))
-    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in main_jac]
+    chain_q, chain_w = terrain_chain_biases(d, trig)
+    stage1 = stage1_d + [(s_, kin_of[s_]) for s_ in main_jac] + chain_q
     u3_jac = [(s_, kin_of[s_]) for s_ in jac_syms(slice(n, n + 1)) if s_ not in main_jac]
     stage3, stage_resist, stage4, q_sym = _speed_stages(d, trig, B, body_terms, gamma, Q,
-                                                       kin_of, names)
+                                                       kin_of, names, chain_w)
     M4, F4, stage5, body_data = _projection(d, body_terms, B, ca, Q, q_sym, n)
     outputs = [(f"M4[{j}, {l}]", M4[j][l]) for j in range(4) for l in range(j, 4)]
     outputs += [(f"F4[{j}]", F4[j]) for j in range(4)]
@@ -285,12 +298,14 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
         "sparsity followed explicitly (derive_terrain_reduced). loads[5] is "
         "the front brake's magnitude (its torque follows the front wheel's "
         "rate, computed here). With nrm (2x11) not empty: the normal forces' "
-        "rows and G for the rolling couples (_normal_rows); with lam (8x7) not "
-        "empty: the outputs' multipliers' rows (_multiplier_rows). A singular "
+        "rows and G for the rolling couples (_normal_rows); with lam (6x7 or 8x7) "
+        "not empty: the outputs' multipliers' rows (_multiplier_rows; rows "
+        "LAM_ROWS: the tangency rows' last, only where lam has 8). A singular "
         "configuration gives infinities, which the caller checks.",
         ["trig", "jc", "jp", "wi", "loads", "par", "M4", "F4", "w", "ca", "B", "nrm", "lam"],
         unpack["trig"] + unpack["jets"] + loads_unpack + unpack["par"] + wi_unpack,
-        assigns + temps, list(zip([t for t, _ in outputs], red))) + lower + branch
+        assigns + temps, list(zip([t for t, _ in outputs], red)), code=_tree_code,
+        options=", fastmath={\"contract\"}") + lower + branch
 
 
 def _virtual_columns(sol, n):
@@ -345,14 +360,13 @@ def _residual_rows(d, columns, body_data, Q, q_sym, Gq, n, label):
 def _branch(condition, head, pairs_list):
     """An if-block of reduced: head's values, then each (pairs, prefix)
     CSE'd in turn."""
-    from bikesim.physics.derive import _code
     lines = [f"    if {condition}:"]
-    lines += [f"        {s_} = {_code(e)}" for s_, e in head]
+    lines += [f"        {s_} = {_tree_code(e)}" for s_, e in head]
     for pairs, prefix in pairs_list:
         temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
                             order="canonical")
-        lines += [f"        {s_} = {_code(e)}" for s_, e in temps]
-        lines += [f"        {nm} = {_code(e)}" for (nm, _), e in zip(pairs, red)]
+        lines += [f"        {s_} = {_tree_code(e)}" for s_, e in temps]
+        lines += [f"        {nm} = {_tree_code(e)}" for (nm, _), e in zip(pairs, red)]
     return lines
 
 
@@ -365,15 +379,24 @@ def _rolling_gains(d, Q, n):
 
 
 def _multiplier_rows(d, sol, body_data, Q, q_sym, n, head):
-    """The lines of reduced's branch for the outputs (lam not empty):
-    multiplier i = lam[i, 0:4] . wi' + lam[i, 4] + lam[i, 5:7] . C (C the
-    rolling couples), from the virtual columns' generalised residuals
+    """The lines of reduced's branches for the outputs (lam not empty):
+    the residual of virtual column LAM_ROWS[r] = lam[r, 0:4] . wi' +
+    lam[r, 4] + lam[r, 5:7] . C (C the rolling couples; rows 6, 7, the
+    tangency rows', only where lam has 8), from the columns' generalised residuals
     (_residual_rows). head: the values only the branches need (the u3
     column's Jacobians, the virtual keys' elimination), emitted first."""
     Gq = _rolling_gains(d, Q, n)
-    pre, rows = _residual_rows(d, _virtual_columns(sol, n), body_data, Q, q_sym, Gq, n, "b")
-    outs = [(f"lam[{c}, {j}]", row[j]) for c, row in enumerate(rows) for j in range(7)]
-    return _branch("lam.shape[0] > 0", head, [(pre, "m"), (outs, "n")])
+    cols = _virtual_columns(sol, n)
+    branches = []
+    for first, group, label in ((0, LAM_ROWS[:6], "b"), (6, LAM_ROWS[6:], "t")):
+        pre, rows = _residual_rows(d, [cols[i] for i in group], body_data, Q, q_sym, Gq, n,
+                                   label)
+        outs = [(f"lam[{first + c}, {j}]", row[j]) for c, row in enumerate(rows)
+                for j in range(7)]
+        branches.append((pre, outs))
+    (pre6, outs6), (pre_t, outs_t) = branches
+    return (_branch("lam.shape[0] > 0", head, [(pre6, "m"), (outs6, "n")])
+            + _branch("lam.shape[0] > 6", [], [(pre_t, "mt"), (outs_t, "nt")]))
 
 
 def _normal_rows(d, sol, body_data, Q, q_sym, n, head, B):

@@ -54,7 +54,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "6a93760fba859f7f"
+GENERATED_FINGERPRINT = "65b2c158fd650ef3"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
@@ -191,8 +191,9 @@ def terrain_rhs(y, u, par, surface, dy, work):
 
 @njit(**HOT)
 def _rhs(y, u, par, surface, dy, work, lam):
-    """terrain_rhs; with lam = work.lamrows (8x7) also the multipliers'
-    rows the outputs need (none with work.no_lam). The rolling couples at
+    """terrain_rhs; with lam = work.lamrows (8x7) or work.lamstep (6x7:
+    no tangency rows) also the multipliers' rows the outputs need (none
+    with work.no_lam). The rolling couples at
     the dynamic normal forces (terrain_rolling) where a tyre has an arm."""
     fill_terrain_trig(y, work.trig)
     fill_jets(y, par, surface, work)
@@ -319,10 +320,10 @@ def _begin(y, u, par, surface, out, work, want_out):
             history[TH_NEWTON_UPDATES] = it
     for i in range(y.shape[0]):
         work.y_start[i] = y[i]
-    lam = work.lamrows if want_out else work.no_lam
+    lam = work.lamstep if want_out else work.no_lam
     status = _rhs(y, u, par, surface, work.stages[:, 0], work, lam)
     if status == STATUS_OK and want_out:
-        outputs_of_equations(y, u, par, out, work)
+        outputs_of_equations(y, u, par, out, work, work.lamstep)
     return status
 
 

@@ -39,13 +39,16 @@ N_TERRAIN_HISTORY = 4
 # speeds the generated reduced() takes), lamrows no_lam (the multipliers'
 # rows reduced() gives for the outputs, and the empty array that asks for
 # none), nrm no_nrm (likewise its rolling rows) and the rolling coupling's
-# M4c F4c (the equations with the couples) G Nrow N0 Ng gains (k) couples.
+# M4c F4c (the equations with the couples) G Nrow N0 Ng gains (k) couples,
+# and lamstep (the step's own multipliers' rows: the contact forces' six,
+# without the tangency rows', which vanish).
 TerrainWork = namedtuple("TerrainWork", [
     "trig", "jn", "jc", "jp", "pc", "con", "Jn", "res",
     "D", "Dd", "piv", "B", "w", "M", "F", "gamma", "ca", "MB", "M4", "F4", "acc",
     "fidx", "sol", "A", "r", "wd", "lam", "vrow", "loads", "eom_loads", "scratch",
     "stages", "y_stage", "y_start", "history", "ab4_rates", "ab4_inputs", "flat", "wi", "lamrows", "no_lam",
-    "nrm", "no_nrm", "M4c", "F4c", "G", "Nrow", "N0", "Ng", "gains", "couples"])
+    "nrm", "no_nrm", "M4c", "F4c", "G", "Nrow", "N0", "Ng", "gains", "couples",
+    "lamstep"])
 
 
 @njit(cache=True)
@@ -68,6 +71,7 @@ def make_terrain_work():
         np.zeros((N_TERRAIN_STATE, 3)), np.full(N_INPUT, np.nan), make_work(),
         np.zeros(4), np.zeros((8, 7)), np.zeros((0, 7)),
         np.zeros((2, 11)), np.zeros((0, 11)), np.zeros((4, 4)), np.zeros(4), np.zeros((4, 2)),
-        np.zeros((2, 4)), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2))
+        np.zeros((2, 4)), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2),
+        np.zeros((6, 7)))
 
 

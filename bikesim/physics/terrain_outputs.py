@@ -46,22 +46,35 @@ def resolve_force(fx, fy, fz, hx, hy, dx, dy):
             -(fx * nx + fy * ny + fz * nz))
 
 
+# reduced()'s rows of them (derive_terrain_reduced.LAM_ROWS): the contact
+# forces' six, then the tangency rows' two (only in an 8-row array)
+R_REAR_X, R_REAR_Y, R_FRONT_X, R_FRONT_Y, R_FRONT_HEIGHT, R_REAR_VERTICAL, \
+    R_REAR_TANGENT, R_FRONT_TANGENT = range(8)
+ROW_OF_MULTIPLIER = (R_REAR_X, R_REAR_Y, R_FRONT_X, R_FRONT_Y, R_REAR_TANGENT,
+                     R_FRONT_HEIGHT, R_FRONT_TANGENT)
+
+
+@njit(inline="always", **HOT)
+def _row_value(L, i, acc, C):
+    """Row i of L at the accelerations acc and couples C (0 beyond L)."""
+    if i >= L.shape[0]:
+        return 0.0
+    return (L[i, 0] * acc[0] + L[i, 1] * acc[1] + L[i, 2] * acc[2] + L[i, 3] * acc[3]
+            + L[i, 4] + L[i, 5] * C[0] + L[i, 6] * C[1])
+
+
 @njit(**HOT)
-def _contact_forces(work, out):
-    """The contact forces from the multipliers' rows work.lamrows (affine
-    in the accelerations work.acc and the rolling couples: reduced()'s
-    virtual columns: work.lam the seven multipliers in CONSTRAINT_NAMES'
-    order, row 7 the rear vertical's residual, -f_Rz)."""
-    L, acc, lam, C = work.lamrows, work.acc, work.lam, work.couples
+def _contact_forces(work, out, L):
+    """The contact forces from the multipliers' rows L (work.lamrows or
+    work.lamstep: affine in the accelerations work.acc and the rolling
+    couples; reduced()'s virtual columns): work.lam the seven multipliers
+    in CONSTRAINT_NAMES' order (the tangency rows' zero where L has only
+    the six rows of the contact forces: they vanish, moving no mass)."""
+    acc, lam, C = work.acc, work.lam, work.couples
     rolling_couples(work, acc, C)
-    rear_vertical = 0.0
-    for i in range(8):
-        s = (L[i, 0] * acc[0] + L[i, 1] * acc[1] + L[i, 2] * acc[2]
-             + L[i, 3] * acc[3] + L[i, 4] + L[i, 5] * C[0] + L[i, 6] * C[1])
-        if i < 7:
-            lam[i] = s
-        else:
-            rear_vertical = s
+    for i in range(7):
+        lam[i] = _row_value(L, ROW_OF_MULTIPLIER[i], acc, C)
+    rear_vertical = _row_value(L, R_REAR_VERTICAL, acc, C)
     jc, jp, pc = work.jc, work.jp, work.pc
     fz = -rear_vertical
     lo, la, no = resolve_force(-lam[L_REAR_X] + jc[1] * fz, -lam[L_REAR_Y] + jc[2] * fz, fz,
@@ -74,9 +87,9 @@ def _contact_forces(work, out):
 
 
 @njit(**HOT)
-def outputs_of_equations(y, u, par, out, work):
+def outputs_of_equations(y, u, par, out, work, L):
     """out (N_OUT) of the state y from the reduced equations and the
-    multipliers' rows reduced() left in work (with lamrows), the
+    multipliers' rows L reduced() left in work (lamrows or lamstep), the
     accelerations in work.acc: torques of the imposed coordinates, contact
     forces, energy (kinetic 0.5 wi' M4 wi + potential at the terrain's
     height), residuals."""
@@ -97,7 +110,7 @@ def outputs_of_equations(y, u, par, out, work):
         for j in range(4):
             s += M4[i, j] * wi[j]
         kin += 0.5 * wi[i] * s
-    _contact_forces(work, out)
+    _contact_forces(work, out, L)
     _state_outputs(par, out, work, kin)
 
 
@@ -135,4 +148,4 @@ def terrain_outputs(y, u, par, out, work):
     nrm = work.nrm if has_rolling(par) else work.no_nrm
     reduced(work.trig, work.jc, work.jp, work.wi, work.loads, par, work.M4, work.F4, work.w,
             work.ca, work.B, nrm, work.lamrows)
-    outputs_of_equations(y, u, par, out, work)
+    outputs_of_equations(y, u, par, out, work, work.lamrows)
