@@ -13,10 +13,12 @@ Kinds (the array layout after the kind code):
 * FLAT = 0: h = 0; no data.
 * INCLINE = 1: [angle, direction]: h = tan(angle) (cos(b) x + sin(b) y),
   a plane rising at ``angle`` (rad) towards the heading ``b`` (rad).
-* BUMPS = 2: [n, power, (x, y, height, radius) * n]: a sum of compact
-  bumps height (1 - r^2 / radius^2)^power for r < radius (r the distance
-  to the bump's centre), zero beyond: C^(power - 1) across the rim, so
-  power >= 4 for the C3 the equations need.
+* BUMPS = 2: [n, power, reach, (x, y, height, radius) * n]: a sum of
+  compact bumps height (1 - r^2 / radius^2)^power for r < radius (r the
+  distance to the bump's centre), zero beyond: C^(power - 1) across the
+  rim, so power >= 4 for the C3 the equations need. The bumps are sorted
+  by x and reach is the largest radius, so an evaluation visits only those
+  within reach of its x (a bisection), not every bump.
 
 PROFILE = 3 (a road profile with cross-fall and speed bumps) and GRID = 4
 (a height grid) are ``surface_splines``'s (their layouts are documented
@@ -31,6 +33,7 @@ from bikesim.physics.surface_splines import grid_jet, profile_jet
 FLAT, INCLINE, BUMPS, PROFILE, GRID = 0, 1, 2, 3, 4
 N_JET = 10
 BUMP_FIELDS = 4          # x, y, height, radius per bump
+BUMPS_DATA = 4           # where the bumps' fields start (after kind, n, power, reach)
 MIN_BUMP_POWER = 4       # C3: the equations use third derivatives
 
 
@@ -54,8 +57,18 @@ def _bumps_jet(surface, x, y, jet):
         jet[k] = 0.0
     n = int(surface[1])
     p = surface[2]
-    for i in range(n):
-        base = 3 + BUMP_FIELDS * i
+    reach = surface[3]
+    lo, hi = 0, n                    # the first bump with centre x >= x - reach
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if surface[BUMPS_DATA + BUMP_FIELDS * mid] < x - reach:
+            lo = mid + 1
+        else:
+            hi = mid
+    for i in range(lo, n):
+        base = BUMPS_DATA + BUMP_FIELDS * i
+        if surface[base] > x + reach:
+            break
         dx = x - surface[base]
         dy = y - surface[base + 1]
         height = surface[base + 2]
@@ -141,5 +154,7 @@ def bumps(centres, heights, radii, power: int = MIN_BUMP_POWER) -> np.ndarray:
     if not (np.all(np.isfinite(centres)) and np.all(np.isfinite(heights))
             and np.all(np.isfinite(radii)) and np.all(radii > 0)):
         raise ValueError("bumps: centres and heights must be finite and radii > 0")
-    data = np.column_stack([centres, heights, radii]).ravel()
-    return np.concatenate([[float(BUMPS), float(len(centres)), float(power)], data])
+    order = np.argsort(centres[:, 0], kind="stable")   # the evaluation bisects in x
+    data = np.column_stack([centres, heights, radii])[order].ravel()
+    reach = float(np.max(radii)) if len(radii) else 0.0
+    return np.concatenate([[float(BUMPS), float(len(centres)), float(power), reach], data])
