@@ -79,6 +79,7 @@ OUTPUT = ROOT / "generated_eom" / "terrain.py"
 NUMERIC = ROOT / "bikesim" / "physics" / "terrain.py"
 DERIVE = pathlib.Path(__file__).resolve().parent / "derive.py"
 REDUCED = pathlib.Path(__file__).resolve().parent / "derive_terrain_reduced.py"
+CHAIN = pathlib.Path(__file__).resolve().parent / "derive_terrain_chain.py"
 
 CONFIG_NAMES = ("lean", "pitch", "steer", "xi", "upper_lean", "xi_rear")
 TRIG_NAMES = (tuple(f"sin_{n}" for n in CONFIG_NAMES)
@@ -485,8 +486,8 @@ def render(funcs, fingerprint: str) -> str:
 
 def fingerprint() -> str:
     """Hash of the derivation inputs: this script, derive_terrain_reduced,
-    derive.py (whose names and printer it uses) and the sympy version."""
-    return source_fingerprint(__file__, REDUCED, DERIVE)
+    derive_terrain_chain, derive.py (whose names and printer it uses) and the sympy version."""
+    return source_fingerprint(__file__, REDUCED, CHAIN, DERIVE)
 
 
 def main(argv=None):
