@@ -46,6 +46,11 @@ IU3 = 11                          # the virtual vertical speed of C
 # front_height, the rear vertical), then the tangency rows' two, which
 # vanish (they move no mass) and are written only where lam has 8 rows
 LAM_ROWS = (0, 1, 2, 3, 5, 7, 4, 6)
+# the rolling couples' normal columns as keys of their own (the
+# elimination is linear in its right-hand sides): n_R = (h_x b_0 + h_y b_1
+# + |n|^2 b_u3) / |n| at C, n_F = (h_x b_2 + h_y b_3 + |n|^2 b_5) / |n| at
+# P, so two keys are eliminated for the rolling rows instead of six
+NORMAL_KEYS = ("nR", "nF")
 
 
 def S(name):
@@ -103,7 +108,8 @@ def _eliminate(rows, name):
     inv_det = name("inv_det_rear3", 1 / det, None)
     adj = A.adjugate()
     inv = sp.Matrix(3, 3, lambda r, c: name(f"ainv_{r}_{c}", adj[r, c] * inv_det, None))
-    rhs_keys = [ILEAN, ISTEER, IRW, CONST, "u3"] + [f"v{i}" for i in VIRTUAL_ROWS]
+    rhs_keys = ([ILEAN, ISTEER, IRW, CONST, "u3"] + [f"v{i}" for i in VIRTUAL_ROWS]
+                + list(NORMAL_KEYS))
     sol = {}
     for j, u in enumerate(unknown):
         sol[u] = {k: name(f"x_{u}_{k}", -sum(inv[j, r] * sysrows[r].get(k, 0) for r in range(3)),
@@ -126,7 +132,26 @@ def _eliminate(rows, name):
     return sol
 
 
-def _constraint_rows(d, trig, kin_of, D, gamma, n):
+def _normal_weights(d):
+    """The normal columns' right-hand sides (NORMAL_KEYS) as named values:
+    ([(symbol, value)], {(row, key): symbol}). Row i's entry is the
+    column's weight of virtual column b_i (key v<i>: -1 in row i) or of u3
+    (+1 in row 5)."""
+    defs, entries = [], {}
+    for key, jet, (rx, ry, rz), zsign in (("nR", d.jc, (0, 1, 5), 1),
+                                          ("nF", d.jp, (2, 3, 5), -1)):
+        hx, hy = jet[(1, 0)], jet[(0, 1)]
+        inv = S(f"inv_{key}")
+        defs.append((inv, 1 / sp.sqrt(1 + hx * hx + hy * hy)))
+        for row, value, label in ((rx, -hx * inv, "x"), (ry, -hy * inv, "y"),
+                                  (rz, zsign * (1 + hx * hx + hy * hy) * inv, "z")):
+            sym = S(f"{key}_{label}")
+            defs.append((sym, value))
+            entries[(row, key)] = sym
+    return defs, entries
+
+
+def _constraint_rows(d, trig, kin_of, D, gamma, n, normal_entries):
     """D's rows as dicts (speed index, CONST, virtual keys -> coefficient
     symbol) and the configuration-only values of their entries."""
     # the rear rows are small: simplified, their cancelling entries vanish
@@ -155,6 +180,9 @@ def _constraint_rows(d, trig, kin_of, D, gamma, n):
             row[f"v{i}"] = sp.Integer(-1)
         if i == 5:
             row["u3"] = sp.Integer(1)       # lifting C lifts P (D's u3 column)
+        for key in NORMAL_KEYS:
+            if (i, key) in normal_entries:
+                row[key] = normal_entries[(i, key)]
         rows.append(row)
     return stage1_d, rows
 
@@ -189,15 +217,30 @@ def _projection(d, body_terms, B, ca, Q, q_sym, n):
                     sym = S(f"wt_{b_}_{j}_{i}")
                     stage5.append((sym, wt[j][i]))
                     wt[j][i] = sym
-        Iw = [I * wt[j] for j in range(4)]
-        body_data.append((m, I, Jv, Jw, vt, Iw, a0, al0, oa, om))
+        # named once: the branches' rows use them too (sympy's CSE runs
+        # on each block alone, so unnamed they would be computed again)
+        Iw = [_named(stage5, f"iw_{b_}_{j}", I * wt[j]) for j in range(4)]
+        gvec = sp.Matrix([0, 0, g])
+        force = _named(stage5, f"fa_{b_}", m * (a0 - gvec))
+        torque = _named(stage5, f"ta_{b_}", I * al0 + oa.cross(I * om))
+        body_data.append((m, Jv, Jw, vt, Iw, force, torque))
         for j in range(4):
             for l in range(j, 4):
                 M4[j][l] += m * vt[j].dot(vt[l]) + wt[j].dot(Iw[l])
-        gvec = sp.Matrix([0, 0, g])
         for j in range(4):
-            F4[j] -= m * vt[j].dot(a0 - gvec) + wt[j].dot(I * al0 + oa.cross(I * om))
+            F4[j] -= vt[j].dot(force) + wt[j].dot(torque)
     return M4, F4, stage5, body_data
+
+
+def _named(pairs, label, vector):
+    """vector (3x1) with each nonzero component a symbol label_i whose
+    value is appended to pairs."""
+    out = sp.zeros(3, 1)
+    for i in range(3):
+        if vector[i] != 0:
+            out[i] = S(f"{label}_{i}")
+            pairs.append((out[i], vector[i]))
+    return out
 
 
 def _speed_stages(d, trig, B, body_terms, gamma, Q, kin_of, names, chain_w):
@@ -242,7 +285,8 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
     speed_names = names[0]
     kin_of = dict(kin)
     n = len(d.w)
-    stage1_d, rows = _constraint_rows(d, trig, kin_of, D, gamma, n)
+    normal_defs, normal_entries = _normal_weights(d)
+    stage1_d, rows = _constraint_rows(d, trig, kin_of, D, gamma, n, normal_entries)
     name = _Namer()
     sol = _eliminate(rows, name)
     ind3 = (ILEAN, ISTEER, IRW)
@@ -275,7 +319,7 @@ def reduced_function(d, trig, kin, body_terms, D, gamma, Q, loads_unpack, unpack
                 for j in range(4)]
     lower = [f"    M4[{l}, {j}] = M4[{j}, {l}]" for j in range(4) for l in range(j + 1, 4)]
 
-    head = u3_jac + name.virtual
+    head = normal_defs + u3_jac + name.virtual
     branch = (_normal_rows(d, sol, body_data, Q, q_sym, n, head, B)
               + _multiplier_rows(d, sol, body_data, Q, q_sym, n, head))
 
@@ -328,15 +372,13 @@ def _residual_rows(d, columns, body_data, Q, q_sym, Gq, n, label):
     coefficients of wi', the constant, 2 of the couples (rear, front)]:
     b'Q - sum m vb . (a0 + vt wi' - g) + wb . (I (al0 + wt wi') + oa x I om)
     + b' Gq C."""
-    g = d.P["g"]
-    gvec = sp.Matrix([0, 0, g])
     pre, rows = [], []
     for c, col in enumerate(columns):
         row = [sp.Integer(0)] * 7
         row[4] = sum(col.get(k, 0) * q_sym[k] for k in range(n + 1) if Q[k] != 0)
         for r in range(2):
             row[5 + r] = sum(col.get(k, 0) * Gq[r][k] for k in range(n + 1))
-        for b_, (m, I, Jv, Jw, vt, Iw, a0, al0, oa, om) in enumerate(body_data):
+        for b_, (m, Jv, Jw, vt, Iw, force, torque) in enumerate(body_data):
             vb = sp.Matrix(3, 1, lambda i, _: sum(Jv[i, k] * col.get(k, 0)
                                                   for k in range(Jv.shape[1])))
             wb = sp.Matrix(3, 1, lambda i, _: sum(Jw[i, k] * col.get(k, 0)
@@ -350,24 +392,41 @@ def _residual_rows(d, columns, body_data, Q, q_sym, Gq, n, label):
                     sym = S(f"w{label}_{c}_{b_}_{i}")
                     pre.append((sym, wb[i]))
                     wb[i] = sym
-            row[4] -= m * vb.dot(a0 - gvec) + wb.dot(I * al0 + oa.cross(I * om))
+            row[4] -= vb.dot(force) + wb.dot(torque)
             for j in range(4):
                 row[j] -= m * vb.dot(vt[j]) + wb.dot(Iw[j])
         rows.append(row)
     return pre, rows
 
 
-def _branch(condition, head, pairs_list):
-    """An if-block of reduced: head's values, then each (pairs, prefix)
-    CSE'd in turn."""
+def _branch(condition, head, pairs_list, later=()):
+    """An if-block of reduced: the values of head that pairs_list's (or
+    later's: a branch taken only after this one) use, then each (pairs,
+    prefix) CSE'd in turn."""
     lines = [f"    if {condition}:"]
-    lines += [f"        {s_} = {_tree_code(e)}" for s_, e in head]
+    lines += [f"        {s_} = {_tree_code(e)}"
+              for s_, e in _needed(head, list(pairs_list) + list(later))]
     for pairs, prefix in pairs_list:
         temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
                             order="canonical")
         lines += [f"        {s_} = {_tree_code(e)}" for s_, e in temps]
         lines += [f"        {nm} = {_tree_code(e)}" for (nm, _), e in zip(pairs, red)]
     return lines
+
+
+def _needed(head, pairs_list):
+    """The (symbol, value) pairs of head that pairs_list's values use,
+    directly or through others of head, in head's order."""
+    want = set()
+    for pairs, _ in pairs_list:
+        for _, e in pairs:
+            want |= sp.sympify(e).free_symbols
+    keep = []
+    for s_, e in reversed(head):
+        if s_ in want:
+            keep.append((s_, e))
+            want |= sp.sympify(e).free_symbols
+    return keep[::-1]
 
 
 def _rolling_gains(d, Q, n):
@@ -395,7 +454,8 @@ def _multiplier_rows(d, sol, body_data, Q, q_sym, n, head):
                 for j in range(7)]
         branches.append((pre, outs))
     (pre6, outs6), (pre_t, outs_t) = branches
-    return (_branch("lam.shape[0] > 0", head, [(pre6, "m"), (outs6, "n")])
+    return (_branch("lam.shape[0] > 0", head, [(pre6, "m"), (outs6, "n")],
+                    later=[(pre_t, "mt"), (outs_t, "nt")])
             + _branch("lam.shape[0] > 6", [], [(pre_t, "mt"), (outs_t, "nt")]))
 
 
@@ -407,16 +467,8 @@ def _normal_rows(d, sol, body_data, Q, q_sym, n, head, B):
     forces of a unit couple on wheel c on the independent speeds). N is
     -f . n_hat of the contact force f resolve_force resolves: b_N = (h_x b_x
     + h_y b_y + |n|^2 b_z) / |n| of the multipliers' columns."""
-    b0, b1, b2, b3, _, b5, _, bu3 = _virtual_columns(sol, n)
-    jc, jp = d.jc, d.jp
-    columns = []
-    for (hx, hy), bx, by, bz in (((jc[(1, 0)], jc[(0, 1)]), b0, b1, bu3),
-                                 ((jp[(1, 0)], jp[(0, 1)]), b2, b3, b5)):
-        nn2 = 1 + hx * hx + hy * hy
-        inv = 1 / sp.sqrt(nn2)
-        keys = set(bx) | set(by) | set(bz)
-        columns.append({k: (hx * bx.get(k, 0) + hy * by.get(k, 0) + nn2 * bz.get(k, 0)) * inv
-                        for k in keys})
+    columns = [{dep: sol[dep][key] for dep in DEPENDENT} for key in NORMAL_KEYS]
+    columns[0][IU3] = S("nR_z")         # b_u3's own entry (u3 = 1), weighted
     Gq = _rolling_gains(d, Q, n)
     pre, rows = _residual_rows(d, columns, body_data, Q, q_sym, Gq, n, "n")
     outs = [(f"nrm[{c}, {j}]", row[j]) for c, row in enumerate(rows) for j in range(7)]

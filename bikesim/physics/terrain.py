@@ -54,7 +54,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "463c18b0432a4881"
+GENERATED_FINGERPRINT = "d046dcc942439213"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
