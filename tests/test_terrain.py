@@ -11,7 +11,7 @@ import pytest
 import bikesim._data.generated_eom.terrain as gen
 from bikesim.physics import core, layout as L, surface as sf, terrain
 from bikesim.physics.model import Model
-from bikesim.physics.terrain_layout import N_TERRAIN_STATE, XI_REAR
+from bikesim.physics.terrain_layout import N_TERRAIN_STATE, N_TRIG, XI_REAR
 from bikesim.physics.terrain_model import TerrainModel
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -303,3 +303,20 @@ def test_a_fast_bump_fires_the_loops_lift_off_event_for_each_wheel_in_turn():
             "wheel"] == "rear" else L.OUT_FRONT_NORMAL] >= 0.0
         ahead = 0.0 if e.values["wheel"] == "rear" else PAR["wheelbase"]
         assert abs(states[k, L.X] + ahead - 3.0) < 0.5
+
+
+def test_the_stages_rotated_sines_and_cosines_are_those_of_the_stage_state():
+    """RK4's stages 2-4 rotate the step start's trig by the angles'
+    changes instead of computing sines and cosines afresh: they must be
+    the stage state's to round-off, the heading's included, for changes
+    below and above trig.SMALL_SHIFT."""
+    tm = TerrainModel(surface=sf.incline(0.05, 0.3))
+    y = tm.state(speed=4.0, lean=0.2, steer=0.1, yaw=2.0)
+    base, shifted, fresh = (np.zeros(N_TRIG) for _ in range(3))
+    terrain.fill_terrain_trig(y, base)
+    rng = np.random.default_rng(7)
+    for scale in (1e-4, 1e-2, 0.3):
+        yt = y + scale * rng.standard_normal(y.shape)
+        terrain.shift_terrain_trig(base, y, yt, shifted)
+        terrain.fill_terrain_trig(yt, fresh)
+        assert np.abs(shifted - fresh).max() < 1e-15

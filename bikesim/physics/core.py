@@ -31,7 +31,7 @@ from bikesim.physics.layout import (HOT, H_AB4_DT, H_AB4_ENTRIES, H_CONTINUES,
 from bikesim.physics.linalg import (lu_factor, lu_solve, lu_solve_transposed,  # noqa: F401
                                     solve_small)
 from bikesim.physics.trig import (SMALL_SHIFT, TRIG_ANGLES, TRIG_REFRESH,  # noqa: F401
-                                  _rotate, fill_trig, shift_trig)
+                                  rotate, fill_trig, shift_trig)
 from bikesim.physics.loads import (assemble_loads, configuration, saturate,  # noqa: F401
                                    steer_stop_torque)
 from bikesim.physics.rolling_flat import couple_rows, rolling_gain
@@ -119,8 +119,8 @@ def settle(y, par, trig, c, drift_check):
             return -1
         y[PITCH] += d_pitch
         y[XI] += d_xi
-        trig[1], trig[6] = _rotate(trig[1], trig[6], d_pitch)
-        trig[3], trig[8] = _rotate(trig[3], trig[8], d_xi)
+        trig[1], trig[6] = rotate(trig[1], trig[6], d_pitch)
+        trig[3], trig[8] = rotate(trig[3], trig[8], d_xi)
         updates += 1
         if done or (abs(d_pitch) < SETTLED_STEP and abs(d_xi) < SETTLED_STEP):
             return updates
@@ -136,6 +136,49 @@ def rhs(y, u, par, dy, trig, wi, loads, red):
     forces, torques, energy) see full_rhs."""
     fill_trig(y, trig)
     return rhs_of_trig(y, u, par, dy, trig, wi, loads, red)
+
+
+@njit(inline="always", **HOT)
+def free_accelerations(steer_imposed, speed_imposed, m00, m01, m02, m10, m11, m12, m20, m21,
+                       m22, r0, r1, r2, a1, a2):
+    """(lean'', steer'', rear wheel'', det): the free accelerations of the
+    3x3 block m (rows and columns lean, steer, rear wheel) with the
+    right-hand sides r (the imposed accelerations' terms already moved
+    there): lean always free, steer and rear wheel unless imposed (then
+    a1, a2 come back as given); det is the free block's determinant (0 or
+    not finite: singular). Cramer's rule, a = adj(m) r / det, the
+    adjugate written so that a symmetric block takes exactly the
+    operations of the symmetric formulas. The flat core's and the terrain
+    model's solve."""
+    if not steer_imposed and not speed_imposed:
+        c00 = m11 * m22 - m12 * m21
+        c01 = m02 * m21 - m01 * m22
+        c02 = m01 * m12 - m02 * m11
+        c10 = m12 * m20 - m10 * m22
+        c11 = m00 * m22 - m02 * m20
+        c12 = m02 * m10 - m00 * m12
+        c20 = m10 * m21 - m11 * m20
+        c21 = m01 * m20 - m00 * m21
+        c22 = m00 * m11 - m01 * m10
+        det = m00 * c00 + m01 * c10 + m02 * c20
+        inv = 1.0 / det
+        a0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv
+        a1 = (c10 * r0 + c11 * r1 + c12 * r2) * inv
+        a2 = (c20 * r0 + c21 * r1 + c22 * r2) * inv
+    elif steer_imposed and not speed_imposed:
+        det = m00 * m22 - m02 * m20
+        inv = 1.0 / det
+        a0 = (m22 * r0 - m02 * r2) * inv
+        a2 = (m00 * r2 - m20 * r0) * inv
+    elif speed_imposed and not steer_imposed:
+        det = m00 * m11 - m01 * m10
+        inv = 1.0 / det
+        a0 = (m11 * r0 - m01 * r1) * inv
+        a1 = (m00 * r1 - m10 * r0) * inv
+    else:
+        det = m00
+        a0 = r0 / m00
+    return a0, a1, a2, det
 
 
 @njit(inline="always", **HOT)
@@ -182,38 +225,9 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     r0 = f0 - m03 * a3 - m01 * a1 - m02 * a2
     r1 = f1 - m13 * a3 - m12 * a2
     r2 = f2 - m23 * a3 - m21 * a1
-    # the free ones (lean always, steer and rear wheel unless imposed; the
-    # upper lean is always imposed), by Cramer's rule: a = adj(M) r / det,
-    # the adjugate written so that a symmetric block (no rolling) takes
-    # exactly the operations of the symmetric formulas
-    if not steer_imposed and not speed_imposed:
-        c00 = m11 * m22 - m12 * m21
-        c01 = m02 * m21 - m01 * m22
-        c02 = m01 * m12 - m02 * m11
-        c10 = m12 * m20 - m10 * m22
-        c11 = m00 * m22 - m02 * m20
-        c12 = m02 * m10 - m00 * m12
-        c20 = m10 * m21 - m11 * m20
-        c21 = m01 * m20 - m00 * m21
-        c22 = m00 * m11 - m01 * m10
-        det = m00 * c00 + m01 * c10 + m02 * c20
-        inv = 1.0 / det
-        a0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv
-        a1 = (c10 * r0 + c11 * r1 + c12 * r2) * inv
-        a2 = (c20 * r0 + c21 * r1 + c22 * r2) * inv
-    elif steer_imposed and not speed_imposed:
-        det = m00 * m22 - m02 * m20
-        inv = 1.0 / det
-        a0 = (m22 * r0 - m02 * r2) * inv
-        a2 = (m00 * r2 - m20 * r0) * inv
-    elif speed_imposed and not steer_imposed:
-        det = m00 * m11 - m01 * m10
-        inv = 1.0 / det
-        a0 = (m11 * r0 - m01 * r1) * inv
-        a1 = (m00 * r1 - m10 * r0) * inv
-    else:
-        det = m00
-        a0 = r0 / m00
+    # the free ones (the upper lean is always imposed)
+    a0, a1, a2, det = free_accelerations(steer_imposed, speed_imposed, m00, m01, m02, m10,
+                                         m11, m12, m20, m21, m22, r0, r1, r2, a1, a2)
     sy, cy = trig[10], trig[11]
     u1, u2 = red[14], red[15]
     dy[X] = cy * u1 - sy * u2

@@ -19,9 +19,11 @@ horizontal velocity in the heading frame (u1, u2).
 DAE: M w' = F - D^T lambda, D w = 0 (7 rows on 11 speeds): dependent
 speeds [u1, u2, yaw', pitch', front_wheel', xi', xi_rear'], independent
 [lean', steer', rear_wheel', upper_lean'] (as the flat core): w = B w_i,
-w' = B w_i' + ca from a 7x7 LU of D's dependent columns, then the reduced
-system (B^T M B) w_i' = B^T (F - M ca) + tau solved with the imposed modes
-as ``full_equations._accelerations`` does.
+w' = B w_i' + ca and the reduced system (B^T M B) w_i' = B^T (F - M ca) +
+tau from the generated reduced() (D's sparsity followed explicitly; the
+numeric path with a 7x7 LU, terrain_full, is the tests' reference), solved
+with the imposed modes in scalars as the flat core does
+(solve_accelerations).
 
 Stepping (``terrain_step``): RK4 or AB4 with core.step's policies. On a
 FLAT surface the equations are the flat ones, so the step is core.step's
@@ -31,9 +33,11 @@ FLAT surface the equations are the flat ones, so the step is core.step's
 import numpy as np
 from numba import njit
 
-from bikesim.physics.core import AB4, apply_rheonomic, reset_history, step as core_step
-from bikesim.physics.full_equations import _accelerations
-from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
+from bikesim.physics.core import (AB4, apply_rheonomic, free_accelerations, reset_history,
+                                  step as core_step)
+from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_SPEED_MODE, IN_SPEED_RATE,
+                                    IN_STEER_ACCEL, IN_STEER_MODE, IN_UPPER_LEAN_ACCEL,
+                                    OUT_STATUS, P_RR,
                                     LOAD_FRONT_ROLLING, LOAD_REAR_ROLLING,
                                     NEWTON_MAX_ITER, NEWTON_TOL, SETTLED_STEP,
                                     STATUS_NEWTON_FAILED, STATUS_NOT_FINITE, STATUS_OK,
@@ -43,6 +47,7 @@ from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_STEER_MODE, OUT_STATUS,
 from bikesim.physics.linalg import solve_small
 from bikesim.physics.loads import assemble_loads
 from bikesim.physics.surface import FLAT, height_jet
+from bikesim.physics.trig import rotate
 from bikesim._data.generated_eom.terrain import contact, front_contact, reduced
 from bikesim.physics.terrain_full import terrain_full_equations
 from bikesim.physics.terrain_rolling import couple_terrain_rolling, has_rolling
@@ -58,11 +63,25 @@ GENERATED_FINGERPRINT = "d046dcc942439213"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
-    """trig (12): sin then cos of lean, pitch, steer, xi, upper lean, xi_rear."""
+    """trig (N_TRIG, 14): sin then cos of lean, pitch, steer, xi, upper lean,
+    xi_rear (the generated functions' 12), then sin and cos of the yaw."""
     for i in range(6):
         a = y[T_ANGLES[i]]
         trig[i] = np.sin(a)
         trig[6 + i] = np.cos(a)
+    trig[12] = np.sin(y[YAW])
+    trig[13] = np.cos(y[YAW])
+
+
+@njit(**HOT)
+def shift_terrain_trig(base, y, yt, trig):
+    """trig of the stage state yt from base, the trig of y (as
+    trig.shift_trig: within a step the angles move little, and a rotation
+    costs a fraction of a sine and cosine)."""
+    for i in range(6):
+        a = T_ANGLES[i]
+        trig[i], trig[6 + i] = rotate(base[i], base[6 + i], yt[a] - y[a])
+    trig[12], trig[13] = rotate(base[12], base[13], yt[YAW] - y[YAW])
 
 
 @njit(inline="always", **HOT)
@@ -102,8 +121,9 @@ def rotate_jet(jn, c, s, ja):
 def fill_jets(y, par, surface, work):
     """work.jc, work.jp: the surface's jets (heading-frame axes) at the
     rear contact (y[X], y[Y]) and at the front contact of the configuration
-    (work.trig filled), which work.pc holds (front_contact())."""
-    c, s = np.cos(y[YAW]), np.sin(y[YAW])
+    (work.trig filled: fill_terrain_trig), which work.pc holds
+    (front_contact())."""
+    c, s = work.trig[13], work.trig[12]
     height_jet(surface, y[X], y[Y], work.jn)
     rotate_jet(work.jn, c, s, work.jc)
     pc = work.pc
@@ -153,10 +173,11 @@ def terrain_newton(y, par, surface, work, max_iter, drift_check):
 
 
 @njit(**HOT)
-def _write_derivative(y, w, acc, dy):
-    """dy from the speeds w and the independent accelerations acc; a
-    status code (STATUS_NOT_FINITE where any is not finite)."""
-    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
+def _write_derivative(trig, w, acc, dy):
+    """dy from the speeds w and the independent accelerations acc (trig:
+    the state's, for the heading); a status code (STATUS_NOT_FINITE where
+    any is not finite)."""
+    sy, cy = trig[12], trig[13]
     dy[X] = cy * w[T_U1] - sy * w[T_U2]
     dy[Y] = sy * w[T_U1] + cy * w[T_U2]
     dy[YAW] = w[T_YAW]
@@ -179,6 +200,28 @@ def _write_derivative(y, w, acc, dy):
 
 
 @njit(**HOT)
+def solve_accelerations(u, par, M4, F4, acc):
+    """acc (4): the imposed accelerations and M4 acc = F4 for the free
+    ones, in scalars (core.free_accelerations, as the flat core's rhs);
+    a status code (STATUS_SINGULAR where the free block is)."""
+    steer_imposed = u[IN_STEER_MODE] > 0.5
+    speed_imposed = u[IN_SPEED_MODE] > 0.5
+    a3 = u[IN_UPPER_LEAN_ACCEL]
+    a1 = u[IN_STEER_ACCEL] if steer_imposed else 0.0
+    a2 = u[IN_SPEED_RATE] / par[P_RR] if speed_imposed else 0.0
+    r0 = F4[0] - M4[0, 3] * a3 - M4[0, 1] * a1 - M4[0, 2] * a2
+    r1 = F4[1] - M4[1, 3] * a3 - M4[1, 2] * a2
+    r2 = F4[2] - M4[2, 3] * a3 - M4[2, 1] * a1
+    a0, a1, a2, det = free_accelerations(
+        steer_imposed, speed_imposed, M4[0, 0], M4[0, 1], M4[0, 2], M4[1, 0], M4[1, 1],
+        M4[1, 2], M4[2, 0], M4[2, 1], M4[2, 2], r0, r1, r2, a1, a2)
+    acc[0], acc[1], acc[2], acc[3] = a0, a1, a2, a3
+    if det == 0.0 or not np.isfinite(det):
+        return STATUS_SINGULAR
+    return STATUS_OK
+
+
+@njit(**HOT)
 def terrain_rhs(y, u, par, surface, dy, work):
     """Time derivative dy (N_TERRAIN_STATE) of the terrain state y under
     inputs u (N_INPUT) on surface, from the generated reduced equations
@@ -186,6 +229,7 @@ def terrain_rhs(y, u, par, surface, dy, work):
     Leaves trig, jets, loads, w, B, ca, M4, F4 (without the rolling
     couples), M4c, F4c (with them) and acc of y in work (for
     terrain_outputs). Returns a status code."""
+    fill_terrain_trig(y, work.trig)
     return _rhs(y, u, par, surface, dy, work, work.no_lam)
 
 
@@ -194,11 +238,10 @@ def _rhs(y, u, par, surface, dy, work, lam):
     """terrain_rhs; with lam = work.lamrows (8x7) or work.lamstep (6x7:
     no tangency rows) also the multipliers' rows the outputs need (none
     with work.no_lam). The rolling couples at
-    the dynamic normal forces (terrain_rolling) where a tyre has an arm."""
-    fill_terrain_trig(y, work.trig)
+    the dynamic normal forces (terrain_rolling) where a tyre has an arm.
+    work.trig holds y's (fill_terrain_trig or shift_terrain_trig)."""
     fill_jets(y, par, surface, work)
-    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
-    assemble_loads(y, u, par, work.loads, sy, cy)
+    assemble_loads(y, u, par, work.loads, work.trig[12], work.trig[13])
     wi = work.wi
     wi[0] = y[LEAN_RATE]
     wi[1] = y[STEER_RATE]
@@ -213,10 +256,10 @@ def _rhs(y, u, par, surface, dy, work, lam):
                 return STATUS_SINGULAR
     couple_terrain_rolling(par, work)
     acc = work.acc
-    status = _accelerations(u, par, work.M4c, work.F4c, acc, work.fidx, work.sol, work.A)
+    status = solve_accelerations(u, par, work.M4c, work.F4c, acc)
     if status != STATUS_OK:
         return status
-    return _write_derivative(y, work.w, acc, dy)
+    return _write_derivative(work.trig, work.w, acc, dy)
 
 
 @njit(**HOT)
@@ -228,26 +271,27 @@ def terrain_rhs_full(y, u, par, surface, dy, work, rolling_loads):
     the wheels' rates there)."""
     fill_terrain_trig(y, work.trig)
     fill_jets(y, par, surface, work)
-    cy, sy = np.cos(y[YAW]), np.sin(y[YAW])
-    assemble_loads(y, u, par, work.loads, sy, cy)
+    assemble_loads(y, u, par, work.loads, work.trig[12], work.trig[13])
     work.loads[LOAD_REAR_ROLLING] = rolling_loads[0]
     work.loads[LOAD_FRONT_ROLLING] = rolling_loads[1]
     status = terrain_full_equations(y, u, par, work)
     if status != STATUS_OK:
         return status
-    return _write_derivative(y, work.w, work.acc, dy)
+    return _write_derivative(work.trig, work.w, work.acc, dy)
 
 
 @njit(**HOT)
 def _rk4(y, u, par, surface, dt, work):
-    """RK4's stages 2 to 4 (the first in stages[:, 0]), combined into y_stage."""
+    """RK4's stages 2 to 4 (the first in stages[:, 0], with y's trig in
+    work.trig_start), combined into y_stage."""
     k, yt = work.stages, work.y_stage
     n = y.shape[0]
     for s in range(1, 4):
         h = dt if s == 3 else 0.5 * dt
         for i in range(n):
             yt[i] = y[i] + h * k[i, s - 1]
-        status = terrain_rhs(yt, u, par, surface, k[:, s], work)
+        shift_terrain_trig(work.trig_start, y, yt, work.trig)
+        status = _rhs(yt, u, par, surface, k[:, s], work, work.no_lam)
         if status != STATUS_OK:
             return status
     for i in range(n):
@@ -321,6 +365,9 @@ def _begin(y, u, par, surface, out, work, want_out):
     for i in range(y.shape[0]):
         work.y_start[i] = y[i]
     lam = work.lamstep if want_out else work.no_lam
+    fill_terrain_trig(y, work.trig)
+    for i in range(work.trig.shape[0]):
+        work.trig_start[i] = work.trig[i]
     status = _rhs(y, u, par, surface, work.stages[:, 0], work, lam)
     if status == STATUS_OK and want_out:
         outputs_of_equations(y, u, par, out, work, work.lamstep)

@@ -21,6 +21,7 @@ T_DEPENDENT = np.array([T_U1, T_U2, T_YAW, T_PITCH, T_FW, T_XI, T_XI_REAR])
 T_INDEPENDENT = np.array([T_LEAN, T_STEER, T_RW, T_UL])
 # the configuration angles in trig's order (generated TRIG_NAMES)
 T_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN, XI_REAR])
+N_TRIG = 14         # trig: T_ANGLES' sines, their cosines, sin and cos of the yaw
 # history slots: 1 where y is the consistent state the last step left (0:
 # set from outside), the Newton updates that made it so, the past
 # derivatives in ab4_rates that still hold (0..3) and the step they were
@@ -28,7 +29,9 @@ T_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN, XI_REAR])
 TH_CONTINUES, TH_NEWTON_UPDATES, TH_AB4_ENTRIES, TH_AB4_DT = 0, 1, 2, 3
 N_TERRAIN_HISTORY = 4
 
-# The scratch and history of one terrain run: trig (sin, cos of T_ANGLES),
+# The scratch and history of one terrain run: trig (sin, cos of T_ANGLES,
+# then sin, cos of the heading), trig_start (trig at the step's start,
+# which the RK4 stages rotate: trig.shift_trig's trick),
 # jn (a jet in N), jc jp (the jets at C and P in A), pc (front_contact()),
 # con (contact()), Jn res (Newton's 3x3), D Dd piv B w (the partitioning),
 # M F gamma ca MB M4 F4 acc fidx sol A r (the equations), wd lam vrow (the
@@ -41,14 +44,14 @@ N_TERRAIN_HISTORY = 4
 # none), nrm no_nrm (likewise its rolling rows) and the rolling coupling's
 # M4c F4c (the equations with the couples) G Nrow N0 Ng gains (k) couples,
 # and lamstep (the step's own multipliers' rows: the contact forces' six,
-# without the tangency rows', which vanish).
+# without the tangency rows', which vanish) and trig_start.
 TerrainWork = namedtuple("TerrainWork", [
     "trig", "jn", "jc", "jp", "pc", "con", "Jn", "res",
     "D", "Dd", "piv", "B", "w", "M", "F", "gamma", "ca", "MB", "M4", "F4", "acc",
     "fidx", "sol", "A", "r", "wd", "lam", "vrow", "loads", "eom_loads", "scratch",
     "stages", "y_stage", "y_start", "history", "ab4_rates", "ab4_inputs", "flat", "wi", "lamrows", "no_lam",
     "nrm", "no_nrm", "M4c", "F4c", "G", "Nrow", "N0", "Ng", "gains", "couples",
-    "lamstep"])
+    "lamstep", "trig_start"])
 
 
 @njit(cache=True)
@@ -57,7 +60,7 @@ def make_terrain_work():
     order of the TerrainWork fields)."""
     n, k = N_SPEEDS, N_ROWS
     return TerrainWork(
-        np.zeros(12), np.zeros(10), np.zeros(10), np.zeros(10), np.zeros(6),
+        np.zeros(N_TRIG), np.zeros(10), np.zeros(10), np.zeros(10), np.zeros(6),
         np.zeros(12), np.zeros((3, 3)), np.zeros(3),
         np.zeros((k, n)), np.zeros((k, k)), np.zeros(k, np.int64), np.zeros((n, 4)),
         np.zeros(n), np.zeros((n, n)), np.zeros(n), np.zeros(k), np.zeros(n),
@@ -72,6 +75,6 @@ def make_terrain_work():
         np.zeros(4), np.zeros((8, 7)), np.zeros((0, 7)),
         np.zeros((2, 11)), np.zeros((0, 11)), np.zeros((4, 4)), np.zeros(4), np.zeros((4, 2)),
         np.zeros((2, 4)), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2),
-        np.zeros((6, 7)))
+        np.zeros((6, 7)), np.zeros(N_TRIG))
 
 

@@ -27,7 +27,7 @@ def fill_trig(y, trig):
 
 
 @njit(**HOT)
-def _rotate(s0, c0, d):
+def rotate(s0, c0, d):
     """(sin, cos) of a + d from those of a: the angle-addition formulas
     with the series of sin d and cos d (to round-off for |d| < 0.1; a
     larger d is rare and gets its own sin and cos)."""
@@ -46,5 +46,5 @@ def shift_trig(base, y, yt, trig):
     angles move little, and a rotation costs a fraction of a sin/cos."""
     for i in range(5):
         a = TRIG_ANGLES[i]
-        trig[i], trig[5 + i] = _rotate(base[i], base[5 + i], yt[a] - y[a])
-    trig[10], trig[11] = _rotate(base[10], base[11], yt[YAW] - y[YAW])
+        trig[i], trig[5 + i] = rotate(base[i], base[5 + i], yt[a] - y[a])
+    trig[10], trig[11] = rotate(base[10], base[11], yt[YAW] - y[YAW])
