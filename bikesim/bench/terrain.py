@@ -42,12 +42,31 @@ def _road_profile():
                                bumps=[speed_bump(30.0, 3.0, 0.05), speed_bump(60.0, 3.0, 0.05)])
 
 
-def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4")):
+def road_parameters():
+    """Road resistances (drag 0.5 m^2, crosswind area 1 m^2, Crr 0.004 on
+    both tyres, as bench.physics's resistance benchmark) and the pedalling
+    power that holds about 5 m/s against them on the level."""
+    from bikesim.physics.parameters import ModelParameters
+    from bikesim.physics.resistance import Resistance, static_normal_forces
+    on = ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=1.0, Crr_front=0.004,
+                                               Crr_rear=0.004))
+    r = on.resistance
+    rolling = sum(crr * load for crr, load in zip(
+        (r.Crr_rear, r.Crr_front), static_normal_forces(on.bicycle)))
+    power = 5.0 * (0.5 * on.air_density * r.CdA * 25.0 + rolling) / r.drivetrain_efficiency
+    return on, power
+
+
+def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4"),
+        resistances=False, output_every=NEVER):
     """Rows (round, integrator, name, us per step, ratio to the flat
     core's same integrator) of a 5 m/s ride of ``seconds`` at step ``dt``,
     the best of ``repeats`` runs; the rounds interleave the models so that
     a busy machine shows in all. Upright and steered straight, the
-    bicycle rides along the line of bumps and the road all the way.
+    bicycle rides along the line of bumps and the road all the way. With
+    resistances, every model (the flat core's too) has road_parameters()
+    and pedals their power; output_every as simulate's (NEVER: state
+    only).
 
     Raises
     ------
@@ -56,31 +75,44 @@ def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4")):
     """
     n = int(round(seconds / dt))
     inputs = np.zeros((n, layout.N_INPUT))
-    models = (("terrain FLAT", TerrainModel(surface=sf.flat())),
-              ("terrain INCLINE", TerrainModel(surface=sf.incline(0.01, np.pi))),
-              ("terrain BUMPS", TerrainModel(surface=_bumpy_road())),
-              ("terrain PROFILE", TerrainModel(surface=_road_profile())))
+    params = None
+    if resistances:
+        params, power = road_parameters()
+        inputs[:, layout.IN_DRIVE_POWER] = power
+    models = (("terrain FLAT", TerrainModel(params, surface=sf.flat())),
+              ("terrain INCLINE", TerrainModel(params, surface=sf.incline(0.01, np.pi))),
+              ("terrain BUMPS", TerrainModel(params, surface=_bumpy_road())),
+              ("terrain PROFILE", TerrainModel(params, surface=_road_profile())))
     rows = []
     for r in range(rounds):
         for integrator in integrators:
-            flat = Model(integrator=integrator)
+            flat = Model(params, integrator=integrator)
             start = flat.state(speed=5.0)
             us_flat = best(lambda: flat.simulate(start.copy(), inputs, dt,
-                                                 output_every=NEVER), repeats) / n * 1e6
+                                                 output_every=output_every), repeats) / n * 1e6
             rows.append((r, integrator, "core flat", us_flat, 1.0))
             for name, tm in models:
                 y0 = tm.state(speed=5.0)
-                if tm.simulate(y0.copy(), inputs, dt, output_every=NEVER,
+                if tm.simulate(y0.copy(), inputs, dt, output_every=output_every,
                                integrator=integrator)[2] != n:
                     raise RuntimeError(f"{name}: the ride stopped early")
-                us = best(lambda: tm.simulate(y0.copy(), inputs, dt, output_every=NEVER,
+                us = best(lambda: tm.simulate(y0.copy(), inputs, dt, output_every=output_every,
                                               integrator=integrator), repeats) / n * 1e6
                 rows.append((r, integrator, name, us, us / us_flat))
     return rows
 
 
-def main():
-    for r, integrator, name, us, ratio in run():
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m bikesim.bench.terrain",
+                                 description=__doc__.split("\n\n")[0])
+    ap.add_argument("--resistances", action="store_true",
+                    help="road drag and rolling resistance on every model")
+    ap.add_argument("--outputs", action="store_true", help="outputs at every step")
+    ap.add_argument("--rounds", type=int, default=2)
+    a = ap.parse_args(argv)
+    for r, integrator, name, us, ratio in run(rounds=a.rounds, resistances=a.resistances,
+                                              output_every=1 if a.outputs else NEVER):
         print(f"round {r} {integrator}: {name:16s} {us:7.2f} us/step  "
               f"({ratio:.2f}x the flat core)")
     return 0
