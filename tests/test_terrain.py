@@ -320,3 +320,24 @@ def test_the_stages_rotated_sines_and_cosines_are_those_of_the_stage_state():
         terrain.shift_terrain_trig(base, y, yt, shifted)
         terrain.fill_terrain_trig(yt, fresh)
         assert np.abs(shifted - fresh).max() < 1e-15
+
+
+def test_the_rotated_jet_is_the_tensors_contracted_with_the_heading_axes():
+    """rotate_jet's shared contractions against the plain sums over the
+    derivative tensors (to round-off; the finite-difference test above
+    checks what the jet means)."""
+    rng = np.random.default_rng(3)
+    jn = rng.standard_normal(10)
+    for yaw in (0.0, 0.7, 2.3, -1.9):
+        c, s = np.cos(yaw), np.sin(yaw)
+        e = (np.array([c, s]), np.array([-s, c]))
+        H = np.array([[jn[3], jn[4]], [jn[4], jn[5]]])
+        T = np.array([[[jn[6 + i + j + k] for k in range(2)] for j in range(2)]
+                      for i in range(2)])
+        want = [jn[0], e[0] @ jn[1:3], e[1] @ jn[1:3]]
+        want += [e[a] @ H @ e[b] for a, b in ((0, 0), (0, 1), (1, 1))]
+        want += [np.einsum("ijk,i,j,k", T, e[a], e[b], e[d])
+                 for a, b, d in ((0, 0, 0), (0, 0, 1), (0, 1, 1), (1, 1, 1))]
+        got = np.zeros(10)
+        terrain.rotate_jet(jn, c, s, got)
+        assert np.abs(got - np.array(want)).max() < 1e-14
