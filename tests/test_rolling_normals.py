@@ -13,7 +13,7 @@ from bikesim.physics.model import Inputs, Model
 from bikesim.physics.parameters import ModelParameters
 from bikesim.physics.resistance import Resistance, static_normal_forces
 from bikesim.physics.rolling import dense_reference, normal_forces
-from bikesim.physics.rolling_flat import rolling_gain
+from bikesim.physics.rolling import rolling_gain
 from bikesim._data.generated_eom.whipple import reduced_rolling
 
 CRR_REAR, CRR_FRONT = 0.004, 0.006

@@ -34,7 +34,8 @@ from bikesim.physics.trig import (SMALL_SHIFT, TRIG_ANGLES, TRIG_REFRESH,  # noq
                                   rotate, fill_trig, shift_trig)
 from bikesim.physics.loads import (assemble_loads, configuration, saturate,  # noqa: F401
                                    steer_stop_torque)
-from bikesim.physics.rolling_flat import couple_rows, rolling_gain
+from bikesim.physics.rolling import rolling_gain
+from bikesim.physics.rolling_flat import couple_rows
 from bikesim._data.generated_eom.whipple import (contact, contact_of_trig, points, reduced,
                                                 reduced_rolling)
 

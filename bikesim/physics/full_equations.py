@@ -16,7 +16,7 @@ from bikesim.physics.layout import (CA_ROWS, DEPENDENT, FRONT_DEPENDENT, HOT,
                                     P_ROLLING_REAR, P_RR)
 from bikesim.physics.linalg import lu_factor, lu_solve, lu_solve_transposed, solve_small
 from bikesim.physics.loads import assemble_loads, configuration, eom_loads
-from bikesim.physics.rolling_flat import rolling_gain
+from bikesim.physics.rolling import rolling_gain
 from bikesim._data.generated_eom.whipple import (constraint_jacobian, eom, potential_energy,
                                                 rolling_jacobian, vertical_row)
 

@@ -23,16 +23,28 @@ N0`` (no longer symmetric). ``couple_rolling`` rewrites M4 and F4 so;
 import numpy as np
 from numba import njit
 
+from bikesim._data.generated_eom.whipple import ROLLING_SLIP_RATE
 from bikesim.physics.layout import HOT
+from bikesim.physics.loads import saturate
 
 
 @njit(inline="always", **HOT)
-def _gain(Ng, k_rear, k_front):
-    """H = K A^-1 (2x2, row-major h00, h01, h10, h11), A = I - Ng K."""
-    a00 = 1.0 - Ng[0, 0] * k_rear
-    a01 = -Ng[0, 1] * k_front
-    a10 = -Ng[1, 0] * k_rear
-    a11 = 1.0 - Ng[1, 1] * k_front
+def rolling_gain(arm, rate):
+    """k = arm fade(rate) (m): the couple per newton of normal force,
+    faded in below ROLLING_SLIP_RATE of the wheel's rate relative to its
+    frame (rad/s), as derive.py's fade, so a stopped wheel stays stopped."""
+    return arm * saturate(rate / ROLLING_SLIP_RATE)
+
+
+@njit(inline="always", **HOT)
+def gain(ng00, ng01, ng10, ng11, k_rear, k_front):
+    """H = K A^-1 (2x2, row-major h00, h01, h10, h11), A = I - Ng K, from
+    Ng's entries (row-major): the coupling's one small inverse, in
+    scalars (the flat hot path's rolling_flat.couple_rows takes it too)."""
+    a00 = 1.0 - ng00 * k_rear
+    a01 = -ng01 * k_front
+    a10 = -ng10 * k_rear
+    a11 = 1.0 - ng11 * k_front
     inv = 1.0 / (a00 * a11 - a01 * a10)
     # A^-1 = [a11 -a01; -a10 a00] / det, then rows scaled by K
     return (k_rear * a11 * inv, -k_rear * a01 * inv,
@@ -45,7 +57,7 @@ def couple_rolling(M4, F4, G, Nrow, N0, Ng, k_rear, k_front):
     rolling couples k N at the dynamic normal forces (module docstring)."""
     if k_rear == 0.0 and k_front == 0.0:
         return
-    h00, h01, h10, h11 = _gain(Ng, k_rear, k_front)
+    h00, h01, h10, h11 = gain(Ng[0, 0], Ng[0, 1], Ng[1, 0], Ng[1, 1], k_rear, k_front)
     for i in range(4):
         # (G K A^-1)[i, :]
         p0 = G[i, 0] * h00 + G[i, 1] * h10

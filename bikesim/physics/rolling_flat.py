@@ -12,22 +12,9 @@ solve stays in registers. The coupled matrix is not symmetric.
 from numba import njit
 
 from bikesim.physics.layout import HOT
-from bikesim._data.generated_eom.whipple import ROLLING_SLIP_RATE
+from bikesim.physics.rolling import gain
 
 G_AT, NROW_AT, N0_AT, NG_AT = 24, 32, 40, 42   # derive_rolling.py
-
-
-@njit(inline="always", **HOT)
-def rolling_gain(arm, rate):
-    """k = arm fade(rate) (m): the couple per newton of normal force,
-    faded in below ROLLING_SLIP_RATE of the wheel's rate relative to its
-    frame (rad/s), as derive.py's fade, so a stopped wheel stays stopped."""
-    x = rate / ROLLING_SLIP_RATE
-    if x > 1.0:
-        x = 1.0
-    elif x < -1.0:
-        x = -1.0
-    return arm * x
 
 
 @njit(inline="always", **HOT)
@@ -44,15 +31,8 @@ def couple_rows(red, k_rear, k_front):
     the rolling couples k N bring (red: reduced()'s out with rolling):
     returns (d00, d01, d02, d03, d10, ..., d23, e0, e1, e2) with M4 -= d,
     F4 += e."""
-    a00 = 1.0 - red[NG_AT] * k_rear
-    a01 = -red[NG_AT + 1] * k_front
-    a10 = -red[NG_AT + 2] * k_rear
-    a11 = 1.0 - red[NG_AT + 3] * k_front
-    inv = 1.0 / (a00 * a11 - a01 * a10)
-    h00 = k_rear * a11 * inv
-    h01 = -k_rear * a01 * inv
-    h10 = -k_front * a10 * inv
-    h11 = k_front * a00 * inv
+    h00, h01, h10, h11 = gain(red[NG_AT], red[NG_AT + 1], red[NG_AT + 2], red[NG_AT + 3],
+                              k_rear, k_front)
     n0, n1 = red[N0_AT], red[N0_AT + 1]
     r0 = NROW_AT
     r1 = NROW_AT + 4

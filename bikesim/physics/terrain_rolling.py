@@ -13,10 +13,8 @@ on the accelerations: rolling.couple_rolling solves that exactly."""
 
 from numba import njit
 
-from bikesim._data.generated_eom.whipple import ROLLING_SLIP_RATE
 from bikesim.physics.layout import HOT, P_ROLLING_FRONT, P_ROLLING_REAR
-from bikesim.physics.loads import saturate
-from bikesim.physics.rolling import couple_rolling, normal_forces
+from bikesim.physics.rolling import couple_rolling, normal_forces, rolling_gain
 from bikesim.physics.terrain_layout import T_FW, T_RW
 
 
@@ -51,8 +49,8 @@ def couple_terrain_rolling(par, work):
         Ng[c, 0] = nrm[c, 5]
         Ng[c, 1] = nrm[c, 6]
     w = work.w
-    k[0] = par[P_ROLLING_REAR] * saturate(w[T_RW] / ROLLING_SLIP_RATE)
-    k[1] = par[P_ROLLING_FRONT] * saturate(w[T_FW] / ROLLING_SLIP_RATE)
+    k[0] = rolling_gain(par[P_ROLLING_REAR], w[T_RW])
+    k[1] = rolling_gain(par[P_ROLLING_FRONT], w[T_FW])
     couple_rolling(M4c, F4c, G, Nrow, N0, Ng, k[0], k[1])
 
 
