@@ -51,17 +51,21 @@ def sample_arguments():
     return _sample()
 
 
-# (what a person would call it, the dispatcher, how to call it)
+# (what a person would call it, the dispatcher, how to call it): the
+# functions a run calls from Python. core.step and core.rhs_of_trig are
+# inlined (numba's inline="always") into the stepping loops, which compile
+# them as part of themselves; compiled on their own as well, they cost a
+# first headless ride about 5 s more (58 against 63 s, the means of four
+# cold runs each, alternated) and no run calls them (core.rhs and
+# core.step from Python: benchmarks and tests, which compile them when
+# first called)
 def _entry_points():
     par, work, y, u, inputs, states, outs = _sample()
     dy, out, heights = np.zeros(core.N_STATE), np.zeros(core.N_OUT), np.zeros(2)
     return (
         ("contact constraints", core.project, lambda: core.project(y, par, work)),
-        ("equations of motion", core.rhs,
-         lambda: core.rhs(y, u, par, dy, work.trig, work.wi, work.loads, work.red)),
         ("outputs", core.full_rhs,
          lambda: core.full_rhs(y, u, par, dy, out, True, work)),
-        ("integrators", core.step, lambda: core.step(y, u, par, 1e-3, out, work, core.RK4)),
         ("stepping loop", core.simulate,
          lambda: core.simulate(y, inputs, par, 1e-3, states, outs, work, core.RK4, 1, 0)),
         ("outputs of a state", core.outputs, lambda: core.outputs(y, u, par, out, work)),
