@@ -72,7 +72,7 @@ from bikesim.physics.derive import (BRAKE_SLIP_RATE, LOAD_NAMES, PARAMETER_NAMES
                                     RESISTANCE_NAMES, Derivation, Rx, Ry, Rz, _emit,
                                     source_fingerprint, write_generated,
                                     _unpack, vec)
-from bikesim.physics.derive_terrain_reduced import reduced_function
+from bikesim.physics.derive_terrain_reduced import needed, reduced_function
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUTPUT = ROOT / "generated_eom" / "terrain.py"
@@ -327,15 +327,7 @@ def _kinematics(d, trig):
 def _two_stage(name, doc, args, unpack, kin, outputs, tail=()):
     """Straight-line function: the kinematic temporaries the outputs need
     (one CSE), then the outputs as forms of them (a second CSE)."""
-    needed = set()
-    for _, e in outputs:
-        needed |= sp.sympify(e).free_symbols
-    keep = []
-    for s, e in reversed(kin):
-        if s in needed:
-            keep.append((s, e))
-            needed |= e.free_symbols
-    keep.reverse()
+    keep = needed(kin, [e for _, e in outputs])
     t1, red1 = sp.cse([e for _, e in keep], symbols=sp.numbered_symbols("t"),
                       order="canonical")
     t2, red2 = sp.cse([e for _, e in outputs], symbols=sp.numbered_symbols("s"),

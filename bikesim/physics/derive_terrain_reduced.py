@@ -405,7 +405,8 @@ def _branch(condition, head, pairs_list, later=()):
     prefix) CSE'd in turn."""
     lines = [f"    if {condition}:"]
     lines += [f"        {s_} = {_tree_code(e)}"
-              for s_, e in _needed(head, list(pairs_list) + list(later))]
+              for s_, e in needed(head, [e for pairs, _ in list(pairs_list) + list(later)
+                                         for _, e in pairs])]
     for pairs, prefix in pairs_list:
         temps, red = sp.cse([e for _, e in pairs], symbols=sp.numbered_symbols(prefix),
                             order="canonical")
@@ -414,13 +415,12 @@ def _branch(condition, head, pairs_list, later=()):
     return lines
 
 
-def _needed(head, pairs_list):
-    """The (symbol, value) pairs of head that pairs_list's values use,
+def needed(head, exprs):
+    """The (symbol, value) pairs of head that the expressions exprs use,
     directly or through others of head, in head's order."""
     want = set()
-    for pairs, _ in pairs_list:
-        for _, e in pairs:
-            want |= sp.sympify(e).free_symbols
+    for e in exprs:
+        want |= sp.sympify(e).free_symbols
     keep = []
     for s_, e in reversed(head):
         if s_ in want:
