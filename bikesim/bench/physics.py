@@ -55,6 +55,21 @@ def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4"), output_eve
     return rows, rhs_cost
 
 
+def road_parameters():
+    """Road resistances (drag 0.5 m^2, crosswind area 1 m^2, Crr 0.004 on
+    both tyres; the resistance benchmark's and bench.terrain's) and the
+    pedalling power that holds about 5 m/s against them on the level."""
+    from bikesim.physics.parameters import ModelParameters
+    from bikesim.physics.resistance import Resistance, static_normal_forces
+    on = ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=1.0, Crr_front=0.004,
+                                               Crr_rear=0.004))
+    r = on.resistance
+    rolling = sum(crr * load for crr, load in zip(
+        (r.Crr_rear, r.Crr_front), static_normal_forces(on.bicycle)))
+    power = 5.0 * (0.5 * on.air_density * r.CdA * 25.0 + rolling) / r.drivetrain_efficiency
+    return on, power
+
+
 def resistance_benchmark(seconds=20.0, dt=1e-3, repeats=5, integrator="rk4"):
     """Microseconds per step (CPU time: the rides share the machine with
     whatever else runs) of the same ride, straight at 5 m/s after a lean-rate
@@ -63,14 +78,8 @@ def resistance_benchmark(seconds=20.0, dt=1e-3, repeats=5, integrator="rk4"):
     on in a 3 m/s quartering wind; the three alternate within each repeat,
     side by side. Returns {"off": us, "on": us, "wind": us}."""
     from bikesim.physics.parameters import ModelParameters
-    from bikesim.physics.resistance import Resistance, static_normal_forces
     n = int(round(seconds / dt))
-    on = ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=1.0, Crr_front=0.004,
-                                               Crr_rear=0.004))
-    r = on.resistance
-    rolling = sum(crr * load for crr, load in zip(
-        (r.Crr_rear, r.Crr_front), static_normal_forces(on.bicycle)))
-    power = 5.0 * (0.5 * on.air_density * r.CdA * 25.0 + rolling) / r.drivetrain_efficiency
+    on, power = road_parameters()
     cases = {"off": (ModelParameters(), Inputs()),
              "on": (on, Inputs(drive_power=power)),
              "wind": (on, Inputs(drive_power=power, wind_speed=3.0, wind_direction=2.0))}

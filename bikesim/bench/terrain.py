@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from bikesim.bench import timing
+from bikesim.bench.physics import road_parameters
 from bikesim.physics import layout, surface as sf
 from bikesim.physics.model import Model
 from bikesim.physics.surface_splines import profile_from_points, speed_bump
@@ -40,21 +41,6 @@ def _road_profile():
     time fewer steps)."""
     return profile_from_points([0.0, 40.0, 80.0, 120.0, 160.0], [0.0, 0.8, 0.0, 0.8, 0.0],
                                bumps=[speed_bump(30.0, 3.0, 0.05), speed_bump(60.0, 3.0, 0.05)])
-
-
-def road_parameters():
-    """Road resistances (drag 0.5 m^2, crosswind area 1 m^2, Crr 0.004 on
-    both tyres, as bench.physics's resistance benchmark) and the pedalling
-    power that holds about 5 m/s against them on the level."""
-    from bikesim.physics.parameters import ModelParameters
-    from bikesim.physics.resistance import Resistance, static_normal_forces
-    on = ModelParameters(resistance=Resistance(CdA=0.5, CdA_side=1.0, Crr_front=0.004,
-                                               Crr_rear=0.004))
-    r = on.resistance
-    rolling = sum(crr * load for crr, load in zip(
-        (r.Crr_rear, r.Crr_front), static_normal_forces(on.bicycle)))
-    power = 5.0 * (0.5 * on.air_density * r.CdA * 25.0 + rolling) / r.drivetrain_efficiency
-    return on, power
 
 
 def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4"),
