@@ -280,7 +280,11 @@ def terrain_rhs_full(y, u, par, surface, dy, work, rolling_loads):
     return _write_derivative(work.trig, work.w, work.acc, dy)
 
 
-@njit(**HOT)
+# The step's parts take the run's whole scratch (work, some 50 arrays):
+# numba passes a tuple of arrays as its every field, about 700 arguments a
+# call, so they are inlined (inline="always") into terrain_step and it into
+# its loops, which leaves no such call on the hot path (9 % of a step).
+@njit(inline="always", **HOT)
 def _rk4(y, u, par, surface, dt, work):
     """RK4's stages 2 to 4 (the first in stages[:, 0], with y's trig in
     work.trig_start), combined into y_stage."""
@@ -308,7 +312,7 @@ def reset_terrain_history(work):
     reset_history(work.flat)
 
 
-@njit(**HOT)
+@njit(inline="always", **HOT)
 def _ab4_admit(u, dt, work):
     """As core's: the past derivatives hold only while the step and every
     input are as they were."""
@@ -322,7 +326,7 @@ def _ab4_admit(u, dt, work):
             last[j] = u[j]
 
 
-@njit(**HOT)
+@njit(inline="always", **HOT)
 def _ab4(y, dt, work):
     """y_stage: the Adams-Bashforth step from the stage rate and the three
     past ones (when three hold); then the stage rate becomes the newest."""
@@ -350,7 +354,7 @@ def _flat_step(y, u, par, dt, out, work, method, want_out):
     return status
 
 
-@njit(**HOT)
+@njit(inline="always", **HOT)
 def _begin(y, u, par, surface, out, work, want_out):
     """A step's start: the imposed coordinates, Newton where the state is
     new or an imposed steer moved the front, the stage rate and outputs."""
@@ -374,7 +378,7 @@ def _begin(y, u, par, surface, out, work, want_out):
     return status
 
 
-@njit(**HOT)
+@njit(inline="always", **HOT)
 def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
     """One step of the terrain state y in place, as core.step: method
     core.RK4 (0) or core.AB4 (1: RK4 until three past derivatives with the
