@@ -187,12 +187,15 @@ def test_ab4_starts_with_rk4_and_restarts_when_the_step_inputs_or_state_change()
     assert 1e-14 < np.max(np.abs(a[3] - r[3])) < 1e-8     # then Adams-Bashforth
 
     def restarts_as_rk4(change):
+        # two identical AB4 runs (the same states and history, the sines
+        # and cosines the steps carry over included), then one step of
+        # each: AB4 and, as the reference, RK4
         wa, wr = tm.new_work(), tm.new_work()
         ya, yr = y0.copy(), y0.copy()
         steps(ya, wa, "ab4", 4)
-        steps(yr, wr, "rk4", 4)
-        yr[:] = ya
+        steps(yr, wr, "ab4", 4)
         kw = change(wa)
+        change(wr)
         return np.array_equal(steps(ya, wa, "ab4", 1, **kw)[0],
                               steps(yr, wr, "rk4", 1, **kw)[0])
     assert not restarts_as_rk4(lambda w: {})
@@ -341,3 +344,26 @@ def test_the_rotated_jet_is_the_tensors_contracted_with_the_heading_axes():
         got = np.zeros(10)
         terrain.rotate_jet(jn, c, s, got)
         assert np.abs(got - np.array(want)).max() < 1e-14
+
+
+def test_the_trig_carried_over_steps_stays_that_of_the_state():
+    """The step's end rotates the trig to the new state (Newton's updates
+    included) and the next step starts from it, afresh every
+    TRIG_REFRESH steps: after a lively bumpy ride it must be the state's to
+    round-off; a state set from outside, or a reset, gets its trig afresh."""
+    tm = TerrainModel(surface=_bumpy_road())
+    y = tm.state(speed=4.0, lean=0.05, lean_rate=0.8, steer_rate=1.0, x=2.0)
+    work = tm.new_work()
+    u = np.zeros(L.N_INPUT)
+    u[L.IN_STEER_TORQUE] = 0.2
+    fresh = np.zeros(N_TRIG)
+    for _ in range(3 * 64 - 5):
+        tm.step(y, u, 1e-3, work)
+    terrain.fill_terrain_trig(y, fresh)
+    assert np.abs(work.trig_start - fresh).max() < 1e-14
+    assert terrain._trig_current(y, work.trig_of)
+    moved = y.copy()
+    moved[L.LEAN] += 0.01              # set from outside: computed afresh
+    assert not terrain._trig_current(moved, work.trig_of)
+    tm.reset(work)
+    assert not terrain._trig_current(y, work.trig_of)

@@ -47,14 +47,14 @@ from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_SPEED_MODE, IN_SPEED_RA
 from bikesim.physics.linalg import solve_small
 from bikesim.physics.loads import assemble_loads
 from bikesim.physics.surface import FLAT, height_jet
-from bikesim.physics.trig import rotate
+from bikesim.physics.trig import TRIG_REFRESH, rotate
 from bikesim._data.generated_eom.terrain import contact, front_contact, reduced
 from bikesim.physics.terrain_full import terrain_full_equations
 from bikesim.physics.terrain_rolling import couple_terrain_rolling, has_rolling
 from bikesim.physics.terrain_layout import (T_ANGLES, T_FW, T_LEAN, T_PITCH, T_RW, T_STEER,
                                 T_U1, T_U2, T_UL, T_XI, T_XI_REAR, T_YAW,
                                 TH_AB4_DT, TH_AB4_ENTRIES, TH_CONTINUES,
-                                TH_NEWTON_UPDATES, XI_REAR)
+                                TH_NEWTON_UPDATES, TRIG_OF_AGE, XI_REAR)
 from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_outputs  # noqa: F401
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
@@ -133,17 +133,21 @@ def fill_jets(y, par, surface, work):
 
 
 @njit(**HOT)
-def terrain_newton(y, par, surface, work, max_iter, drift_check):
+def terrain_newton(y, par, surface, work, max_iter, drift_check, trig_ready=False):
     """Newton on the three holonomic constraints: pitch, xi and xi_rear
     from the rest of y (changed in place), the front contact's jets
     evaluated afresh at each iterate. As core.newton: a state within
     NEWTON_TOL is left as it is unless drift_check (the end of a step: at
     least one update, and a first update above DRIFT_LIMIT means the step
-    crossed a singular configuration). Returns the updates or -1."""
-    con, A, d = work.con, work.Jn, work.res
+    crossed a singular configuration). Returns the updates or -1. With
+    trig_ready, work.trig holds y's trig on entry and is kept so by
+    rotating it with each update (the step's end); otherwise it is
+    computed afresh at each iterate (and left as the last iterate's)."""
+    con, A, d, trig = work.con, work.Jn, work.res, work.trig
     updates = 0
     for it in range(max_iter + 2):
-        fill_terrain_trig(y, work.trig)
+        if not trig_ready:
+            fill_terrain_trig(y, trig)
         fill_jets(y, par, surface, work)
         contact(work.trig, work.jc, work.jp, par, con)
         big = max(abs(con[0]), abs(con[1]), abs(con[2]))
@@ -166,10 +170,38 @@ def terrain_newton(y, par, surface, work, max_iter, drift_check):
         y[PITCH] += d[0]
         y[XI] += d[1]
         y[XI_REAR] += d[2]
+        if trig_ready:          # T_ANGLES' pitch, xi and xi_rear
+            trig[1], trig[7] = rotate(trig[1], trig[7], d[0])
+            trig[3], trig[9] = rotate(trig[3], trig[9], d[1])
+            trig[5], trig[11] = rotate(trig[5], trig[11], d[2])
         updates += 1
         if done or step < SETTLED_STEP:
             return updates
     return -1
+
+
+@njit(**HOT)
+def _trig_current(y, of):
+    """Does work.trig_start hold y's trig: the last step left y so (the
+    angles work.trig_of records are y's: an imposed steer or upper lean,
+    or a state set from outside, moves one) and fewer than TRIG_REFRESH
+    steps have rotated it since it was computed afresh? (of: work.trig_of)"""
+    if not of[TRIG_OF_AGE] < TRIG_REFRESH:
+        return False
+    for i in range(6):
+        if y[T_ANGLES[i]] != of[i]:
+            return False
+    return y[YAW] == of[6]
+
+
+@njit(**HOT)
+def _remember_trig(y, of, age):
+    """work.trig_start holds y's trig, rotated for age steps (of:
+    work.trig_of)."""
+    for i in range(6):
+        of[i] = y[T_ANGLES[i]]
+    of[6] = y[YAW]
+    of[TRIG_OF_AGE] = age
 
 
 @njit(**HOT)
@@ -309,6 +341,7 @@ def reset_terrain_history(work):
     history, the state to be made consistent at the next step's start."""
     work.history[TH_CONTINUES] = 0.0
     work.history[TH_AB4_ENTRIES] = 0.0
+    work.trig_of[TRIG_OF_AGE] = np.nan      # the trig afresh too
     reset_history(work.flat)
 
 
@@ -369,9 +402,14 @@ def _begin(y, u, par, surface, out, work, want_out):
     for i in range(y.shape[0]):
         work.y_start[i] = y[i]
     lam = work.lamstep if want_out else work.no_lam
-    fill_terrain_trig(y, work.trig)
-    for i in range(work.trig.shape[0]):
-        work.trig_start[i] = work.trig[i]
+    if _trig_current(y, work.trig_of):
+        for i in range(work.trig.shape[0]):
+            work.trig[i] = work.trig_start[i]
+    else:
+        fill_terrain_trig(y, work.trig)
+        for i in range(work.trig.shape[0]):
+            work.trig_start[i] = work.trig[i]
+        _remember_trig(y, work.trig_of, 0.0)
     status = _rhs(y, u, par, surface, work.stages[:, 0], work, lam)
     if status == STATUS_OK and want_out:
         outputs_of_equations(y, u, par, out, work, work.lamstep)
@@ -403,13 +441,25 @@ def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
     elif status == STATUS_OK:
         status = _rk4(y, u, par, surface, dt, work)
     if status == STATUS_OK:
+        # the new state's trig rotated from the start's (afresh every
+        # TRIG_REFRESH steps, so that rounding cannot build up), kept by
+        # Newton, and the next step's start takes it (_begin)
         yt = work.y_stage
-        it = terrain_newton(yt, par, surface, work, NEWTON_MAX_ITER, True)
+        age = work.trig_of[TRIG_OF_AGE] + 1.0
+        if age >= TRIG_REFRESH:
+            age = 0.0
+            fill_terrain_trig(yt, work.trig)
+        else:
+            shift_terrain_trig(work.trig_start, y, yt, work.trig)
+        it = terrain_newton(yt, par, surface, work, NEWTON_MAX_ITER, True, True)
         if it < 0:
             status = STATUS_NEWTON_FAILED
         else:
             for i in range(y.shape[0]):
                 y[i] = yt[i]
+            for i in range(work.trig.shape[0]):
+                work.trig_start[i] = work.trig[i]
+            _remember_trig(y, work.trig_of, age)
             history[TH_CONTINUES] = 1.0
             history[TH_NEWTON_UPDATES] = it
     if status != STATUS_OK:

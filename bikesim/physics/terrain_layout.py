@@ -22,6 +22,10 @@ T_INDEPENDENT = np.array([T_LEAN, T_STEER, T_RW, T_UL])
 # the configuration angles in trig's order (generated TRIG_NAMES)
 T_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN, XI_REAR])
 N_TRIG = 14         # trig: T_ANGLES' sines, their cosines, sin and cos of the yaw
+# trig_of: the angles (T_ANGLES', then the yaw) whose trig trig_start
+# holds, then the steps it has been rotated since computed afresh (NaN:
+# none holds)
+TRIG_OF_AGE = 7
 # history slots: 1 where y is the consistent state the last step left (0:
 # set from outside), the Newton updates that made it so, the past
 # derivatives in ab4_rates that still hold (0..3) and the step they were
@@ -31,7 +35,9 @@ N_TERRAIN_HISTORY = 4
 
 # The scratch and history of one terrain run: trig (sin, cos of T_ANGLES,
 # then sin, cos of the heading), trig_start (trig at the step's start,
-# which the RK4 stages rotate: trig.shift_trig's trick),
+# which the RK4 stages rotate: trig.shift_trig's trick; the step's end
+# rotates it to the new state, for the next step's start), trig_of (the
+# angles trig_start is of, and its age: TRIG_OF_AGE),
 # jn (a jet in N), jc jp (the jets at C and P in A), pc (front_contact()),
 # con (contact()), Jn res (Newton's 3x3), D Dd piv B w (the partitioning),
 # M F gamma ca MB M4 F4 acc fidx sol A r (the equations), wd lam vrow (the
@@ -44,14 +50,14 @@ N_TERRAIN_HISTORY = 4
 # none), nrm no_nrm (likewise its rolling rows) and the rolling coupling's
 # M4c F4c (the equations with the couples) G Nrow N0 Ng gains (k) couples,
 # and lamstep (the step's own multipliers' rows: the contact forces' six,
-# without the tangency rows', which vanish) and trig_start.
+# without the tangency rows', which vanish), trig_start and trig_of.
 TerrainWork = namedtuple("TerrainWork", [
     "trig", "jn", "jc", "jp", "pc", "con", "Jn", "res",
     "D", "Dd", "piv", "B", "w", "M", "F", "gamma", "ca", "MB", "M4", "F4", "acc",
     "fidx", "sol", "A", "r", "wd", "lam", "vrow", "loads", "eom_loads", "scratch",
     "stages", "y_stage", "y_start", "history", "ab4_rates", "ab4_inputs", "flat", "wi", "lamrows", "no_lam",
     "nrm", "no_nrm", "M4c", "F4c", "G", "Nrow", "N0", "Ng", "gains", "couples",
-    "lamstep", "trig_start"])
+    "lamstep", "trig_start", "trig_of"])
 
 
 @njit(cache=True)
@@ -75,6 +81,6 @@ def make_terrain_work():
         np.zeros(4), np.zeros((8, 7)), np.zeros((0, 7)),
         np.zeros((2, 11)), np.zeros((0, 11)), np.zeros((4, 4)), np.zeros(4), np.zeros((4, 2)),
         np.zeros((2, 4)), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2),
-        np.zeros((6, 7)), np.zeros(N_TRIG))
+        np.zeros((6, 7)), np.zeros(N_TRIG), np.full(TRIG_OF_AGE + 1, np.nan))
 
 
