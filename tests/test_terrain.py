@@ -367,3 +367,18 @@ def test_the_trig_carried_over_steps_stays_that_of_the_state():
     assert not terrain._trig_current(moved, work.trig_of)
     tm.reset(work)
     assert not terrain._trig_current(y, work.trig_of)
+
+
+def test_an_incline_jet_is_its_plane():
+    """INCLINE keeps its gradient, computed once: the jet is the plane's
+    height and slope at any point, in any direction."""
+    for angle, direction in ((0.05, 0.3), (-0.1, 2.5), (0.0, 1.0)):
+        surface = sf.incline(angle, direction)
+        t = np.tan(angle)
+        for x, y in ((0.0, 0.0), (3.0, -2.0), (-7.5, 11.0)):
+            jet = _jet(surface, x, y)
+            assert jet[0] == pytest.approx(t * (np.cos(direction) * x + np.sin(direction) * y),
+                                           abs=1e-15)
+            assert jet[1:3] == pytest.approx([t * np.cos(direction), t * np.sin(direction)],
+                                             abs=1e-16)
+            assert not jet[3:].any()

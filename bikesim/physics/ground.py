@@ -202,7 +202,7 @@ def _compile_ground():
     run's argument types."""
     from bikesim.physics import jit
     par, _, _, _, inputs, _, outs = jit.sample_arguments()
-    surface = np.array([1.0, 0.0, 0.0])             # INCLINE of angle 0: flat
+    surface = np.array([1.0, 0.0, 0.0, 0.0, 0.0])             # INCLINE of angle 0: flat
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     y = np.zeros(N_TERRAIN_STATE)
     states = np.zeros((inputs.shape[0] + 1, N_TERRAIN_STATE))

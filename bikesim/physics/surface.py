@@ -11,8 +11,10 @@ of a rolling contact follows the surface's curvature's rate).
 Kinds (the array layout after the kind code):
 
 * FLAT = 0: h = 0; no data.
-* INCLINE = 1: [angle, direction]: h = tan(angle) (cos(b) x + sin(b) y),
-  a plane rising at ``angle`` (rad) towards the heading ``b`` (rad).
+* INCLINE = 1: [angle, direction, h_x, h_y]: h = tan(angle) (cos(b) x +
+  sin(b) y), a plane rising at ``angle`` (rad) towards the heading ``b``
+  (rad); h_x, h_y = tan(angle) (cos(b), sin(b)), its gradient, computed
+  once (a jet is asked for twice an RHS).
 * BUMPS = 2: [n, power, reach, (x, y, height, radius) * n]: a sum of
   compact bumps height (1 - r^2 / radius^2)^power for r < radius (r the
   distance to the bump's centre), zero beyond: C^(power - 1) across the
@@ -39,13 +41,12 @@ MIN_BUMP_POWER = 4       # C3: the equations use third derivatives
 
 @njit(cache=True, _nrt=False, error_model="numpy")
 def _incline_jet(surface, x, y, jet):
-    t = np.tan(surface[1])
-    cb, sb = np.cos(surface[2]), np.sin(surface[2])
+    hx, hy = surface[3], surface[4]
     for k in range(N_JET):
         jet[k] = 0.0
-    jet[0] = t * (cb * x + sb * y)
-    jet[1] = t * cb
-    jet[2] = t * sb
+    jet[0] = hx * x + hy * y
+    jet[1] = hx
+    jet[2] = hy
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
@@ -128,7 +129,9 @@ def incline(angle: float, direction: float = 0.0) -> np.ndarray:
     to the right)."""
     if not np.isfinite(angle) or abs(angle) >= np.pi / 2:
         raise ValueError(f"incline angle = {angle!r} rad: expected |angle| < pi/2")
-    return np.array([float(INCLINE), float(angle), float(direction)])
+    t = np.tan(angle)
+    return np.array([float(INCLINE), float(angle), float(direction),
+                     t * np.cos(direction), t * np.sin(direction)])
 
 
 def bumps(centres, heights, radii, power: int = MIN_BUMP_POWER) -> np.ndarray:

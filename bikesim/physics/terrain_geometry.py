@@ -111,7 +111,7 @@ def _compile_geometry():
     and surface, as a GroundModel holds them)."""
     from bikesim.physics import jit
     par = jit.sample_arguments()[0]
-    surface = np.array([1.0, 0.0, 0.0])             # INCLINE of angle 0
+    surface = np.array([1.0, 0.0, 0.0, 0.0, 0.0])             # INCLINE of angle 0
     surface.flags.writeable = False
     states = np.zeros((2, core.N_STATE + 1))
     terrain_lowest_heights(states, par, surface, np.zeros(2))

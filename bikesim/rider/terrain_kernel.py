@@ -54,7 +54,7 @@ def _compile_sample():
     rp[K.P_EVERY], rp[K.P_NS], rp[K.P_DV], rp[K.P_N_PATH], rp[K.P_DS] = 1, 3, 1.0, 1, 1.0
     rp[K.P_RR], rp[K.P_G], rp[K.P_SPEED], rp[K.P_SPEED_LEAN] = 0.3, 9.81, np.nan, 0.1
     z = np.zeros(1)
-    surface = np.array([1.0, 0.0, 0.0])             # INCLINE of angle 0: flat
+    surface = np.array([1.0, 0.0, 0.0, 0.0, 0.0])             # INCLINE of angle 0: flat
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     simulate_ridden_terrain(y, inputs, par, surface, 1e-3, states, outs,
                             make_terrain_work(), 0, 1, 0, np.full((1, K.N_TARGETS), np.nan),
