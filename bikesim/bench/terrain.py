@@ -1,11 +1,13 @@
 """Benchmark of the terrain model against the flat core, side by side in
-one sitting: CPU microseconds per step (state only, no outputs) of
+one sitting: CPU microseconds per step (state only; --outputs: outputs
+every step) of
 ``core.simulate`` on flat ground and of ``terrain.terrain_simulate`` on
 FLAT (stepped by core.step), a 1 % descent (INCLINE, the terrain
 equations), BUMPS and a road PROFILE (rolling grades with speed bumps),
 the surface evaluation included, for each
-integrator against the flat core's same integrator. A report, not a test:
-``python -m bikesim.bench.terrain``."""
+integrator against the flat core's same integrator, without resistances
+or (--resistances) with road drag and rolling resistance on every model.
+A report, not a test: ``python -m bikesim.bench.terrain``."""
 
 from __future__ import annotations
 
