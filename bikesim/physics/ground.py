@@ -197,17 +197,45 @@ def model_on(params=None, integrator: str = "rk4", surface=None) -> Model:
     return GroundModel(params, integrator, surface)
 
 
-def _compile_ground():
-    """ground_simulate (and ground_step, which it calls) on a terrain
-    run's argument types."""
+def _samples():
+    """Arguments of a terrain run's types: (y, u, par, surface, out,
+    inputs, outs, work)."""
     from bikesim.physics import jit
-    par, _, _, _, inputs, _, outs = jit.sample_arguments()
+    par, _, _, u, inputs, _, outs = jit.sample_arguments()
     surface = np.array([1.0, 0.0, 0.0, 0.0, 0.0])             # INCLINE of angle 0: flat
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     y = np.zeros(N_TERRAIN_STATE)
+    return y, u, par, surface, outs[0], inputs, outs, make_terrain_work()
+
+
+def _compile_ground():
+    """ground_simulate (and ground_step, which it calls) on a terrain
+    run's argument types."""
+    y, _, par, surface, _, inputs, outs, work = _samples()
     states = np.zeros((inputs.shape[0] + 1, N_TERRAIN_STATE))
-    ground_simulate(y, inputs, par, surface, 1e-3, states, outs, make_terrain_work(), 0, 1, 0)
+    ground_simulate(y, inputs, par, surface, 1e-3, states, outs, work, 0, 1, 0)
     grade(surface, 0.0, 0.0, 0.0, np.zeros(10))
+
+
+# the terrain stepping loop's parts that are functions of their own, with
+# the types terrain_simulate calls them with (a stage's derivative is a
+# column of work.stages), in pieces that compile side by side
+# (jit_parallel) before the loop types itself and loads them
+def _compile_equations():
+    y, u, par, surface, _, _, _, work = _samples()
+    terrain._rhs(y, u, par, surface, work.stages[:, 0], work, work.no_lam)
+
+
+def _compile_contact_and_outputs():
+    y, u, par, surface, out, _, _, work = _samples()
+    terrain.terrain_newton(y, par, surface, work, terrain.NEWTON_MAX_ITER, False)
+    terrain.terrain_newton(y, par, surface, work, terrain.NEWTON_MAX_ITER, True, True)
+    terrain.outputs_of_equations(y, u, par, out, work, work.lamstep)
+
+
+def _compile_flat_step():
+    y, u, par, _, out, _, _, work = _samples()
+    terrain._flat_step(y, u, par, 1e-3, out, work, 0, True)
 
 
 def register_compile() -> None:
@@ -216,4 +244,9 @@ def register_compile() -> None:
     rest, before its clocks start (the rider's terrain loop registers
     itself: ``rider.terrain_kernel.register_compile``)."""
     from bikesim.physics import jit
-    jit.register("terrain stepping loop", ground_simulate, _compile_ground)
+    parts = ("terrain equations", "terrain contact and outputs", "terrain's flat step")
+    jit.register(parts[0], terrain._rhs, _compile_equations, needs=())
+    jit.register(parts[1], terrain.terrain_newton, _compile_contact_and_outputs, needs=())
+    jit.register(parts[2], terrain._flat_step, _compile_flat_step)
+    jit.register("terrain stepping loop", ground_simulate, _compile_ground,
+                 needs=jit.CORE_NEEDS + parts)

@@ -11,6 +11,7 @@ the cache without compiling anything. Where the cache lives:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -36,13 +37,30 @@ def _sample():
 
 _EXTRA = []      # entry points of the layers above (the rider's loop)
 
+# what the layers above need compiled first, by default: their loops call
+# the core's step, so they type its parts and its outputs
+CORE_NEEDS = ("outputs", "stepping parts")
 
-def register(name, dispatcher, call) -> None:
+
+@dataclasses.dataclass(frozen=True)
+class Entry:
+    """One piece of the compile step: what a person would call it, the
+    dispatchers it compiles (cached when all of them are), how to call it
+    (with the argument types it is used with), and the pieces whose
+    compiled code it calls (compiled first: jit_parallel compiles the
+    pieces whose needs are met side by side, in processes of their own)."""
+    name: str
+    dispatchers: tuple
+    call: object
+    needs: tuple = ()
+
+
+def register(name, dispatcher, call, needs=CORE_NEEDS) -> None:
     """Add a compiled entry point of a layer above the physics to the
     compile step: call() compiles it with the argument types it is used
-    with."""
-    if all(d is not dispatcher for _, d, _ in _EXTRA):
-        _EXTRA.append((name, dispatcher, call))
+    with; needs: the entries it calls into (Entry)."""
+    if all(e.dispatchers[0] is not dispatcher for e in _EXTRA):
+        _EXTRA.append(Entry(name, (dispatcher,), call, tuple(needs)))
 
 
 def sample_arguments():
@@ -51,30 +69,56 @@ def sample_arguments():
     return _sample()
 
 
-# (what a person would call it, the dispatcher, how to call it): the
-# functions a run calls from Python. core.step and core.rhs_of_trig are
+def _stepping_parts(y, u, par, work, out):
+    """The step's parts that are functions of their own (core.step inlines
+    the rest), with the types core.simulate calls them with: the stepping
+    loop and the rider's loop then only type themselves and load these."""
+    core.apply_rheonomic(y, u, par)
+    core._make_consistent(y, u, par, out, work)
+    core._rk4_rest(y, u, par, 1e-3, work)
+    core._ab4_admit(u, 1e-3, work)
+    core._ab4_predict(y, 1e-3, work)
+    core._ab4_remember(work)
+    core._all_finite(y)
+    core._finish(y, par, work)
+
+
+# the functions a run calls from Python. core.step and core.rhs_of_trig are
 # inlined (numba's inline="always") into the stepping loops, which compile
 # them as part of themselves; compiled on their own as well, they cost a
 # first headless ride about 5 s more (58 against 63 s, the means of four
 # cold runs each, alternated) and no run calls them (core.rhs and
 # core.step from Python: benchmarks and tests, which compile them when
-# first called)
-def _entry_points():
+# first called). "stepping parts" are the stepping loop's own callees, a
+# piece of their own so that they compile beside "outputs"
+def entries() -> tuple:
+    """The compile step's pieces (Entry), the core's then those
+    registered by the layers above, in the order they compile one by one."""
     par, work, y, u, inputs, states, outs = _sample()
     dy, out, heights = np.zeros(core.N_STATE), np.zeros(core.N_OUT), np.zeros(2)
     return (
-        ("contact constraints", core.project, lambda: core.project(y, par, work)),
-        ("outputs", core.full_rhs,
-         lambda: core.full_rhs(y, u, par, dy, out, True, work)),
-        ("stepping loop", core.simulate,
-         lambda: core.simulate(y, inputs, par, 1e-3, states, outs, work, core.RK4, 1, 0)),
-        ("outputs of a state", core.outputs, lambda: core.outputs(y, u, par, out, work)),
-        ("ground check", core.lowest_heights,
-         lambda: core.lowest_heights(states, par, heights)),
-        ("history reset", core.reset_history, lambda: core.reset_history(work)),
-        ("front contacts", core.front_contacts,
-         lambda: core.front_contacts(states, par, np.zeros((len(states), 2)))),
+        Entry("contact constraints", (core.project,), lambda: core.project(y, par, work)),
+        Entry("outputs", (core.full_rhs,),
+              lambda: core.full_rhs(y, u, par, dy, out, True, work)),
+        Entry("stepping parts", (core._make_consistent, core._rk4_rest, core._finish),
+              lambda: _stepping_parts(y, u, par, work, out)),
+        Entry("stepping loop", (core.simulate,),
+              lambda: core.simulate(y, inputs, par, 1e-3, states, outs, work, core.RK4, 1, 0),
+              CORE_NEEDS),
+        Entry("outputs of a state", (core.outputs,),
+              lambda: core.outputs(y, u, par, out, work), ("outputs",)),
+        Entry("ground check", (core.lowest_heights,),
+              lambda: core.lowest_heights(states, par, heights)),
+        Entry("history reset", (core.reset_history,), lambda: core.reset_history(work)),
+        Entry("front contacts", (core.front_contacts,),
+              lambda: core.front_contacts(states, par, np.zeros((len(states), 2)))),
     ) + tuple(_EXTRA)
+
+
+def cached(entry) -> bool:
+    """Are current compiled versions of all of entry's functions in numba's
+    cache?"""
+    return all(_cached(d) for d in entry.dispatchers)
 
 
 def _cached(dispatcher) -> bool:
@@ -95,40 +139,52 @@ def cache_folder() -> str:
 def cache_report() -> dict:
     """What the cache holds, without compiling: entry points cached and
     current, their total, the folder, and the fallback's reason if any."""
-    entries = _entry_points()
-    cached = [name for name, d, _ in entries if _cached(d)]
-    return {"cached": cached, "total": len(entries), "folder": cache_folder(),
-            "fallback": jitcache.reason}
+    pieces = entries()
+    return {"cached": [e.name for e in pieces if cached(e)], "total": len(pieces),
+            "folder": cache_folder(), "fallback": jitcache.reason}
 
 
 _done = False
 
 
-def prepare(say=None) -> float:
+def prepare(say=None, processes=None) -> float:
     """Load the compiled model, compiling what the cache lacks. ``say(text,
     end)`` shows progress (nothing is said when everything is cached).
-    Returns the seconds spent compiling (0 when it all came from the
-    cache). Does the work once per process."""
+    processes: how many compile side by side (jit_parallel; None: as many
+    as the machine has cores, up to jit_parallel.MAX_PROCESSES, or
+    BIKESIM_COMPILE_PROCESSES; 1: all in this process). Returns the seconds
+    spent compiling (0 when it all came from the cache). Does the work once
+    per process."""
     global _done
     if _done:
         return 0.0
-    entries = _entry_points()
-    missing = [e for e in entries if not _cached(e[1])]
+    from bikesim.physics import jit_parallel
+    pieces = entries()
+    missing = [e for e in pieces if not cached(e)]
     if not missing:
-        for _, _, call in entries:
-            call()
+        for e in pieces:
+            e.call()
         _done = True
         return 0.0
     t0 = time.perf_counter()
+    n = jit_parallel.processes(processes, len(missing))
     if say:
         where = cache_folder()
-        say(f"compiling the model, once (a minute or two; cached in {where}"
+        side = f", {n} processes side by side" if n > 1 else ""
+        est = jit_parallel.estimate(missing, n)
+        say(f"compiling the model, once (about {est:.0f} s on a 2-core machine{side}; "
+            f"cached in {where}"
             + (f" because {jitcache.reason}" if jitcache.reason else "") + "):", " ")
-    for k, (name, _, call) in enumerate(entries, start=1):
+
+    def done(name, seconds):
+        if say:
+            say(f"{name} {seconds:.1f} s,", " ")
+    left = jit_parallel.compile_side_by_side(missing, n, done) if n > 1 else missing
+    for e in pieces:              # loads what the processes compiled
         t = time.perf_counter()
-        call()
-        if say and (name, _, call) in missing:
-            say(f"{name} {time.perf_counter() - t:.1f} s,", " ")
+        e.call()
+        if e in left:
+            done(e.name, time.perf_counter() - t)
     seconds = time.perf_counter() - t0
     if say:
         say(f"done in {seconds:.1f} s", "\n")

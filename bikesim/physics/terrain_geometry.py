@@ -123,4 +123,4 @@ def register_compile() -> None:
     step (``physics.jit.prepare``), so that a terrain ride does not stop to
     compile it at its first check."""
     from bikesim.physics import jit
-    jit.register("terrain geometry", terrain_lowest_heights, _compile_geometry)
+    jit.register("terrain geometry", terrain_lowest_heights, _compile_geometry, needs=())

@@ -438,7 +438,7 @@ def _compile_sample():
 def _register():
     from bikesim.physics import jit
     jit.register("rider in the loop", simulate_ridden, _compile_sample)
-    jit.register("steady turns", steady_turns, lambda: None)
+    jit.register("steady turns", steady_turns, lambda: None, needs=())
 
 
 _register()

@@ -66,4 +66,5 @@ def _compile_sample():
 def register_compile() -> None:
     """Add the rider's terrain loop to the compile step."""
     from bikesim.physics import jit
-    jit.register("rider on terrain", simulate_ridden_terrain, _compile_sample)
+    jit.register("rider on terrain", simulate_ridden_terrain, _compile_sample,
+                 needs=jit.CORE_NEEDS + ("terrain stepping loop",))
