@@ -36,6 +36,17 @@ def test_terrain_derivation_regenerates_the_committed_file_byte_for_byte():
     assert text == (ROOT / "generated_eom" / "terrain.py").read_text()
 
 
+def test_the_terrain_derivation_says_its_usage_and_writes_nothing_for_help(tmp_path, capsys,
+                                                                        monkeypatch):
+    from bikesim.physics import derive_terrain as dt
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as e:
+        dt.main(["--help"])
+    assert e.value.code == 0
+    assert "write a copy there instead" in capsys.readouterr().out
+    assert list(tmp_path.iterdir()) == []            # no file named --help
+
+
 def _jet(surface, x, y):
     jet = np.zeros(10)
     sf.height_jet(surface, x, y, jet)

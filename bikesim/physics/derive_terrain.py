@@ -483,12 +483,19 @@ def fingerprint() -> str:
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
+    import argparse
+    parser = argparse.ArgumentParser(
+        prog="python -m bikesim.physics.derive_terrain",
+        description="Derive the terrain equations with sympy and write the "
+                    f"generated module ({OUTPUT.name}; about 15 s).")
+    parser.add_argument("output", nargs="?", type=pathlib.Path,
+                        help="write a copy there instead (the package's module and "
+                             "its numeric companion are left alone)")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     fp = fingerprint()
     text = render(generate(TerrainDerivation()), fp)
-    # (an output path given: a copy elsewhere, the numeric module left alone)
-    write_generated(pathlib.Path(argv[0]) if argv else OUTPUT, text, fp,
-                    numeric=None if argv else NUMERIC)
+    write_generated(args.output or OUTPUT, text, fp,
+                    numeric=None if args.output else NUMERIC)
     return 0
 
 
