@@ -132,3 +132,32 @@ def test_the_estimate_follows_the_schedule():
     two = jit_parallel.estimate([outputs, parts, loop], 2)
     assert two == pytest.approx(max(cost["outputs"], cost["stepping parts"])
                                 + cost["stepping loop"])
+
+
+def test_a_piece_that_calls_prepare_does_not_start_it_again(monkeypatch):
+    """(an environment's task calls prepare, and the environments' piece
+    constructs tasks)"""
+    from numba import njit
+
+    @njit
+    def piece(x):
+        return x
+
+    nested = []
+    monkeypatch.setattr(jit, "_EXTRA", [])
+    monkeypatch.setattr(jit, "_done", False)
+    jit.register("nested", piece, lambda: nested.append(jit.prepare(processes=1)), needs=())
+    jit.prepare(processes=1)
+    assert nested == [0.0]
+    assert jit._done and not jit._running
+
+
+def test_prepare_ticks_its_progress_side_by_side(pieces, monkeypatch):
+    module, (first, second, broken, lost) = pieces
+    monkeypatch.setattr(jit, "_EXTRA", [first, second])
+    monkeypatch.setattr(jit, "_done", False)
+    monkeypatch.setattr(jit_parallel, "TICK", 0.01)
+    ticks = []
+    jit.prepare(processes=2, tick=lambda done, total: ticks.append((done, total)))
+    assert ticks[0] == (0, 2) and ticks[-1] == (2, 2)
+    assert [d for d, _ in ticks] == sorted(d for d, _ in ticks)     # never backwards

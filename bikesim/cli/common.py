@@ -179,7 +179,7 @@ class Settings:
                            sources=self.sources)
 
 
-def setup(settings: Settings, rider: bool = True, check=None, surface=None):
+def setup(settings: Settings, rider: bool = True, check=None, surface=None, tick=None):
     """Configuration and model (an InputError naming the file and key if
     either cannot be used; the initial state checked, see
     ``check_initial_state``). The model's compile (first run only) happens
@@ -189,8 +189,9 @@ def setup(settings: Settings, rider: bool = True, check=None, surface=None):
     command's own rules on the configuration, before the compile (a
     mistake is said at once, not a minute later). ``surface``: the ground
     (a course's ``Course.surface``): on any but FLAT the model steps the
-    terrain kernel (``physics.ground.model_on``). Returns (cfg, model,
-    seconds spent compiling)."""
+    terrain kernel (``physics.ground.model_on``). ``tick``: the compile's
+    progress hook (``jit.prepare``; a window's render.splash). Returns
+    (cfg, model, seconds spent compiling)."""
     if rider:
         import bikesim.rider.kernel  # noqa: F401  (its loop joins the compile step)
     from bikesim.physics import bicycles, jit
@@ -224,7 +225,7 @@ def setup(settings: Settings, rider: bool = True, check=None, surface=None):
         if rider:
             from bikesim.rider import terrain_kernel
             terrain_kernel.register_compile()
-    compiled = jit.prepare(say)
+    compiled = jit.prepare(say, tick=tick)
     try:
         model = model_on(params, cfg["physics"]["integrator"], surface)
         model.check_step(1.0 / cfg["physics"]["rate"])

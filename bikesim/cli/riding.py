@@ -168,10 +168,17 @@ def _ride_listeners(plan, cfg):
 
 def cmd_ride(args) -> int:
     plan = plan_ride(args)
+    # a window ride opens its window as the compile starts, if it must
+    # compile, and shows its progress there (the ride's window takes it over)
+    splash = None
+    if not plan.headless:
+        from bikesim.render.splash import CompileSplash
+        splash = CompileSplash(plan.window["size"], plan.window["fullscreen"])
     # a window ride may turn an assist on (B): it needs the rider's loop
     cfg, model, _ = setup(plan.settings, rider=plan.rider is not None or not plan.headless,
                           check=rider_check(plan.rider, plan.speed_option),
-                          surface=course_surface(plan.course))
+                          surface=course_surface(plan.course),
+                          tick=splash.tick if splash else None)
     if plan.headless:
         return _ride_headless(plan, cfg, model)
     return _ride_window(plan, cfg, model)

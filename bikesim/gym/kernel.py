@@ -40,7 +40,10 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
         inputs[j, core.IN_UPPER_LEAN] = ul0 + rate * j * dt
         inputs[j, core.IN_UPPER_LEAN_RATE] = rate
         inputs[j, core.IN_UPPER_LEAN_ACCEL] = 0.0
-    done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps, 1)
+    # phase an int64, not the literal 1: the signature the stepping loop is
+    # compiled and cached for (a literal is one of its own, 6 s more)
+    done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps,
+                         np.int64(1))
     if done < substeps:
         status[i] = int(outs[done, core.OUT_STATUS])
     else:
@@ -107,3 +110,24 @@ def path_view(ys, px, py, pth, index, ds, spacing, n_preview, errors, preview):
             ex, ey = px[i, j] - x, py[i, j] - yy
             preview[i, k, 0] = ex * c + ey * s
             preview[i, k, 1] = -ex * s + ey * c
+
+
+def _compile_sample():
+    """The control period and the path preview on a task's argument types
+    (a Balance and a PathFollow task of one bicycle, one period each)."""
+    from bikesim.gym import tasks
+    for task in (tasks.Balance, tasks.PathFollow):
+        t = task(1)
+        t.reset_one(0, np.random.default_rng(0))
+        t.act(np.zeros((1, 1)), np.ones(1, dtype=bool))
+
+
+def register_compile() -> None:
+    """Add the environments' kernels to the compile step (physics.jit):
+    a first environment compiles them with the model, side by side."""
+    from bikesim.physics import jit
+    jit.register("environments", control_period, _compile_sample,
+                 needs=jit.CORE_NEEDS + ("stepping loop",))
+
+
+register_compile()

@@ -55,7 +55,7 @@ import numpy as np
 
 from bikesim.gym import inputs, kernel
 from bikesim.gym.inputs import TaskError
-from bikesim.physics import bicycles, core
+from bikesim.physics import bicycles, core, jit
 from bikesim.physics.model import Model
 
 __all__ = ["Balance", "PathFollow", "TaskError", "random_path"]
@@ -98,6 +98,7 @@ class Balance:
                       push_duration, fall_lean, max_steer_torque, max_upper_lean,
                       control_rate, physics_rate, max_episode_steps, integrator)
         self._check_size()
+        jit.prepare()       # a first environment compiles the model side by side
         self._arrays()
 
     def _options(self, n, bicycle, speed_range, upper_body, push_interval, push_force,
@@ -340,6 +341,7 @@ class PathFollow(Balance):
         self._length = length
         self._points = int(math.ceil(length / self.DS)) + 1
         self._check_size()
+        jit.prepare()       # a first environment compiles the model side by side
         self._arrays()
         self.path_x = np.zeros((self.n, self._points))
         self.path_y = np.zeros((self.n, self._points))

@@ -145,19 +145,32 @@ def cache_report() -> dict:
 
 
 _done = False
+_running = False
 
 
-def prepare(say=None, processes=None) -> float:
+def prepare(say=None, processes=None, tick=None) -> float:
     """Load the compiled model, compiling what the cache lacks. ``say(text,
     end)`` shows progress (nothing is said when everything is cached).
     processes: how many compile side by side (jit_parallel; None: as many
     as the machine has cores, up to jit_parallel.MAX_PROCESSES, or
-    BIKESIM_COMPILE_PROCESSES; 1: all in this process). Returns the seconds
+    BIKESIM_COMPILE_PROCESSES; 1: all in this process). ``tick(done,
+    total)``: the pieces compiled so far, called while it compiles (about
+    ten times a second side by side, between pieces in one process): a
+    window's progress (render.splash). Returns the seconds
     spent compiling (0 when it all came from the cache). Does the work once
     per process."""
-    global _done
-    if _done:
+    global _running
+    if _done or _running:       # (a piece's call may construct what calls prepare)
         return 0.0
+    _running = True
+    try:
+        return _prepare(say, processes, tick)
+    finally:
+        _running = False
+
+
+def _prepare(say, processes, tick):
+    global _done
     from bikesim.physics import jit_parallel
     pieces = entries()
     missing = [e for e in pieces if not cached(e)]
@@ -176,10 +189,18 @@ def prepare(say=None, processes=None) -> float:
             f"cached in {where}"
             + (f" because {jitcache.reason}" if jitcache.reason else "") + "):", " ")
 
+    finished = []
+
     def done(name, seconds):
+        finished.append(name)
         if say:
             say(f"{name} {seconds:.1f} s,", " ")
-    left = jit_parallel.compile_side_by_side(missing, n, done) if n > 1 else missing
+        if tick:
+            tick(len(finished), len(missing))
+    if tick:
+        tick(0, len(missing))
+    left = (jit_parallel.compile_side_by_side(missing, n, done, tick) if n > 1
+            else missing)
     for e in pieces:              # loads what the processes compiled
         t = time.perf_counter()
         e.call()

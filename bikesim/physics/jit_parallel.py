@@ -37,6 +37,7 @@ import time
 MAX_PROCESSES = 4
 ENV = "BIKESIM_COMPILE_PROCESSES"
 TAG = "bikesim-compile:"
+TICK = 0.1                  # s between progress ticks
 # seconds each piece took on a 2-core machine (cold cache, alone): the
 # order in which ready pieces start, the longest first; others count 1
 COST = {"terrain equations": 25.0, "outputs": 19.0, "stepping parts": 17.0,
@@ -118,11 +119,13 @@ def _read(index, proc, messages):
     messages.put((index, None))            # the process ended
 
 
-def compile_side_by_side(pieces, n, done=None) -> list:
+def compile_side_by_side(pieces, n, done=None, tick=None) -> list:
     """Compile pieces (jit.Entry, in their order) into numba's cache in n
     worker processes, each piece once its needs are compiled; done(name,
-    seconds) as each finishes. Returns the pieces left to the caller (a
-    worker failed or died on them, or their needs never came)."""
+    seconds) as each finishes; tick(done, total) about every TICK seconds
+    while they compile (a window's progress). Returns the pieces left to
+    the caller (a worker failed or died on them, or their needs never
+    came)."""
     from bikesim.physics import jit
     known = {e.name for e in jit.entries()}
     finished = known - {e.name for e in pieces}          # cached already
@@ -157,7 +160,12 @@ def compile_side_by_side(pieces, n, done=None) -> list:
             if not busy:            # nothing runs and nothing can start
                 left.extend(pending)
                 break
-            i, words = messages.get()
+            try:
+                i, words = messages.get(timeout=TICK)
+            except queue.Empty:
+                if tick:
+                    tick(len(pieces) - len(pending) - len(busy) - len(left), len(pieces))
+                continue
             if words is None:                        # the worker ended
                 alive.discard(i)
                 if i in busy:
@@ -173,6 +181,10 @@ def compile_side_by_side(pieces, n, done=None) -> list:
             else:
                 left.append(piece)
                 finished.add(piece.name)    # the caller compiles it: its dependants may go
+    except BaseException:           # Ctrl-C, the window closed: stop them now
+        for w in workers:
+            w.kill()
+        raise
     finally:
         for w in workers:
             try:
@@ -189,6 +201,7 @@ def compile_side_by_side(pieces, n, done=None) -> list:
 
 def _worker(modules) -> int:
     from bikesim.physics import jit
+    jit._done = True            # the caller's prepare: pieces call no prepare of their own
     for name in modules:
         mod = importlib.import_module(name)
         if hasattr(mod, "register_compile"):

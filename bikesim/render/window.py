@@ -12,12 +12,12 @@ class NoDisplayError(RuntimeError):
     """No screen to open the window on (the message says why)."""
 
 
-def open_window(size, fullscreen=False):
-    """A pygame OpenGL window (vsync where available) and its moderngl
-    context; NoDisplayError with the reason when there is none."""
+def init_display():
+    """pygame's display initialised on a screen; NoDisplayError with the
+    reason when there is none (SDL's offscreen and dummy drivers count as
+    none unless SDL_VIDEODRIVER asks for them)."""
     import os
 
-    import moderngl
     import pygame
     requested = os.environ.get("SDL_VIDEODRIVER")
     if (not requested and sys.platform.startswith("linux")
@@ -32,6 +32,14 @@ def open_window(size, fullscreen=False):
     if driver in ("offscreen", "dummy") and requested != driver:
         pygame.display.quit()
         raise NoDisplayError(f"SDL found no screen (video driver {driver!r})")
+
+
+def open_window(size, fullscreen=False):
+    """A pygame OpenGL window (vsync where available) and its moderngl
+    context; NoDisplayError with the reason when there is none."""
+    import moderngl
+    import pygame
+    init_display()
     pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MAJOR_VERSION, 3)
     pygame.display.gl_set_attribute(pygame.GL_CONTEXT_MINOR_VERSION, 3)
     pygame.display.gl_set_attribute(pygame.GL_CONTEXT_PROFILE_MASK,
