@@ -41,7 +41,7 @@ from bikesim._data.generated_eom.whipple import (contact, contact_of_trig, point
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "46ff6e14e6ca4841"
+GENERATED_FINGERPRINT = "3300098c4a374715"
 
 
 @njit(inline="always", **HOT)

@@ -81,7 +81,7 @@ import sys
 
 import sympy as sp
 
-from bikesim.physics import derive_rolling
+from bikesim.physics import derive_lanes, derive_rolling
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 OUTPUT = ROOT / "generated_eom" / "whipple.py"
@@ -962,14 +962,28 @@ def _reduced(d, trig, body_terms, kin, Qload, Dm, gamma, unpack):
         "(det_contact or det_front zero) gives infinities, which the caller checks.")
     body = (["trig", "wi", "loads", "par", "out"], unpack + wi_unpack,
             assigns + temps, list(zip([t for t, _ in outputs], red)))
-    return [_emit("reduced", doc, *body, code=_tree_code),
-            _emit("reduced_rolling",
-                  "reduced(), then in out[24:46] the rolling couples' terms "
-                  "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), "
-                  "Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 "
-                  "+ Ng C (rear, front; N). Products and sums contract to fused "
-                  "multiply-adds (a quarter faster; round-off only).", *body,
-                  code=_tree_code, options=", fastmath={\"contract\"}") + rolling_lines]
+    scalar = [_emit("reduced", doc, *body, code=_tree_code),
+              _emit("reduced_rolling",
+                    "reduced(), then in out[24:46] the rolling couples' terms "
+                    "(derive_rolling.py; physics/rolling.py): G (4x2, row by row), "
+                    "Nrow (2x4), N0 (2), Ng (2x2), the normal forces N = Nrow wi' + N0 "
+                    "+ Ng C (rear, front; N). Products and sums contract to fused "
+                    "multiply-adds (a quarter faster; round-off only).", *body,
+                    code=_tree_code, options=", fastmath={\"contract\"}") + rolling_lines]
+    sizes = block_sizes(scalar)
+    blocks = [derive_lanes.lanes(
+        lines, f"{name}_block",
+        f"{name}() on BLOCK_LANES bicycles at once (derive_lanes.py): lane l's row r "
+        "in S[r * BLOCK_LANES + l], the rows BLOCK_TRIG..., each lane's result "
+        f"{name}()'s bit for bit.", sizes)
+        for lines, name in zip(scalar, ("reduced", "reduced_rolling"))]
+    return scalar + blocks
+
+
+def block_sizes(funcs):
+    """The rows of the block functions' arrays (derive_lanes.layout)."""
+    return {"trig": len(TRIG_NAMES), "wi": len(INDEPENDENT_NAMES), "loads": len(LOAD_NAMES),
+            "par": len(PARAMETER_NAMES), "out": derive_lanes.out_rows(funcs)}
 
 
 def render(funcs, fingerprint: str) -> str:
@@ -995,7 +1009,8 @@ def render(funcs, fingerprint: str) -> str:
         f"BRAKE_SLIP_RATE = {BRAKE_SLIP_RATE!r}",
         f"ROLLING_SLIP_RATE = {ROLLING_SLIP_RATE!r}",
         f"RESISTANCE_NAMES = {RESISTANCE_NAMES!r}",
-    ]
+    ] + derive_lanes.constants(block_sizes(
+        [f for f in funcs if any(line.startswith("def reduced") for line in f)]))
     body = []
     for f in funcs:
         body += f
@@ -1029,9 +1044,9 @@ def write_generated(output, text: str, fp: str, numeric=None) -> None:
 
 
 def fingerprint() -> str:
-    """Hash of the derivation inputs: this script, derive_rolling.py and
-    the sympy version."""
-    return source_fingerprint(__file__, derive_rolling.__file__)
+    """Hash of the derivation inputs: this script, derive_rolling.py,
+    derive_lanes.py and the sympy version."""
+    return source_fingerprint(__file__, derive_rolling.__file__, derive_lanes.__file__)
 
 
 def main(argv=None):
