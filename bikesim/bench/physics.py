@@ -13,6 +13,8 @@ from bikesim.bench.timing import best
 from bikesim.physics import core
 from bikesim.physics.model import STATUS_TEXT, Inputs, Model
 
+NEVER = 10 ** 9     # output_every: no outputs (the state only)
+
 
 @njit(**core.HOT)
 def _rhs_loop(n, y, u, par, dy, out, want_out, work):
@@ -147,8 +149,11 @@ def accuracy_table(seconds=10.0, reference_ms=0.05, repeats=3):
 
 def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
     """Bicycle-steps per second of simulate_batch (RK4, 1 kHz, each bicycle
-    its own parameters and push) for each N, on all cores and on one
-    thread: rows (N, steps/s all threads, steps/s one thread, threads)."""
+    its own parameters and push) for each N: vectorised (blocks of 8, the
+    default) on all cores and on one thread, and the scalar path on one
+    thread; and the single-bicycle RK4 step rate (Model.simulate, state
+    only) of the same run. Rows (N, vectorised all threads, vectorised one
+    thread, scalar one thread, single steps/s, threads)."""
     import dataclasses
 
     import numba
@@ -157,6 +162,10 @@ def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
     from bikesim.physics.parameters import Bicycle, ModelParameters
     rows = []
     threads = numba.config.NUMBA_NUM_THREADS
+    single = Model()
+    s0 = single.state(speed=4.0, lean_rate=0.2)
+    single_u = np.zeros((20_000, core.N_INPUT))
+    single.simulate(s0.copy(), single_u[:10], 1e-3, output_every=NEVER)
     for n_bikes in sizes:
         steps = max(100, bike_steps // n_bikes)
         models = [Model(ModelParameters(bicycle=dataclasses.replace(
@@ -167,14 +176,19 @@ def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
                        for k in range(n_bikes)])
         u = np.zeros((n_bikes, core.N_INPUT))
         u[:, core.IN_STEER_TORQUE] = np.linspace(-0.1, 0.1, n_bikes)
-        simulate_batch(y0.copy(), u, pars, 1e-3, 10)
+        for vec in (True, False):
+            simulate_batch(y0.copy(), u, pars, 1e-3, 10, vectorised=vec)
         per = {}
-        for t in (threads, 1):
+        for t, vec in ((threads, True), (1, True), (1, False)):
             numba.set_num_threads(t)
-            wall = best(lambda: simulate_batch(y0.copy(), u, pars, 1e-3, steps), repeats)
-            per[t] = n_bikes * steps / wall
+            wall = best(lambda: simulate_batch(y0.copy(), u, pars, 1e-3, steps, vectorised=vec),
+                        repeats)
+            per[t, vec] = n_bikes * steps / wall
         numba.set_num_threads(threads)
-        rows.append((n_bikes, per[threads], per[1], threads))
+        one = best(lambda: single.simulate(s0.copy(), single_u, 1e-3, output_every=NEVER),
+                   repeats)
+        rows.append((n_bikes, per[threads, True], per[1, True], per[1, False],
+                     len(single_u) / one, threads))
     return rows
 
 

@@ -79,10 +79,12 @@ def steps(plan) -> None:
 
 def batch(plan) -> None:
     from bikesim.bench.physics import batch_benchmark
-    print("simulate_batch, RK4 at 1 kHz, each bicycle its own parameters:")
-    for n_bikes, fast, one, threads in batch_benchmark(repeats=plan.repeats):
-        print(f"  N = {n_bikes:4d}: {fast / 1e6:5.2f} M bicycle-steps/s on {threads} "
-              f"threads, {one / 1e6:5.2f} M on one ({fast / one:.2f}x)")
+    print("simulate_batch, RK4 at 1 kHz, each bicycle its own parameters (M bicycle-steps/s;"
+          " one bicycle's RK4 step rate beside it, measured with each N):")
+    for n_bikes, fast, one, scalar, single, threads in batch_benchmark(repeats=plan.repeats):
+        print(f"  N = {n_bikes:4d}: {fast / 1e6:5.2f} on {threads} threads, {one / 1e6:5.2f} on "
+              f"one ({one / single:.2f}x one bicycle's {single / 1e6:.2f}); scalar lanes "
+              f"{scalar / 1e6:5.2f} on one ({scalar / single:.2f}x)")
 
 
 def render(plan) -> None:

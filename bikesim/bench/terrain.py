@@ -16,13 +16,12 @@ import time
 import numpy as np
 
 from bikesim.bench import timing
-from bikesim.bench.physics import road_parameters
+from bikesim.bench.physics import NEVER, road_parameters
 from bikesim.physics import layout, surface as sf
 from bikesim.physics.model import Model
 from bikesim.physics.surface_splines import profile_from_points, speed_bump
 from bikesim.physics.terrain_model import TerrainModel
 
-NEVER = 10 ** 9     # output_every: no outputs
 
 
 def best(fn, repeats):

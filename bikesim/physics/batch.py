@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from bikesim.physics import core
+from bikesim.physics.batch_block import batch_blocks
 
 
 @njit(**core.HOT)
@@ -56,7 +57,8 @@ def _batch(ys, inputs, pars, dt, method, n, outs, status, done, record, every):
 
 
 def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt: float,
-                   steps: int, integrator: str = "rk4", record_every: int = 0):
+                   steps: int, integrator: str = "rk4", record_every: int = 0,
+                   vectorised: bool = True):
     """Step N bicycles ``steps`` times, in parallel across the cores.
 
     Each bicycle is a run of its own, with its own run data (scratch and
@@ -81,6 +83,10 @@ def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt:
     integrator : {"rk4", "ab4"}
     record_every : int
         Record every record_every-th state (0: none).
+    vectorised : bool
+        RK4 on blocks of 8 bicycles, their reduced equations at once
+        (batch_block; the same results bit for bit); False: each bicycle
+        on the scalar step (AB4 always is), for comparison.
 
     Returns
     -------
@@ -124,6 +130,10 @@ def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt:
     done = np.zeros(n_bikes, dtype=np.int64)
     every = int(record_every)
     record = np.full((n_bikes, steps // every + 1 if every else 1, core.N_STATE), np.nan)
-    _batch(states, u, pars, float(dt), method, int(steps), outs, status, done, record,
-           every)
+    if method == core.RK4 and vectorised:
+        batch_blocks(states, u, pars, float(dt), int(steps), outs, status, done, record,
+                     every)
+    else:
+        _batch(states, u, pars, float(dt), method, int(steps), outs, status, done, record,
+               every)
     return outs, status, done, (record if every else None)

@@ -192,20 +192,44 @@ def rhs_of_trig(y, u, par, dy, trig, wi, loads, red):
     then not symmetric). (Arrays, not the Work tuple, and no
     reference counting: at this size the bookkeeping would cost more than
     the arithmetic.)"""
-    steer_imposed = u[IN_STEER_MODE] > 0.5
-    speed_imposed = u[IN_SPEED_MODE] > 0.5
+    rhs_inputs(y, u, par, trig, wi, loads)
+    if has_rolling_arm(par):
+        reduced_rolling(trig, wi, loads, par, red)
+    else:
+        reduced(trig, wi, loads, par, red)
+    return rhs_of_reduced(y, u, par, dy, trig, wi, red)
+
+
+# rhs_of_trig's two halves about its one reduced() call, for the block
+# stepper (batch_block), which makes that call for a block of bicycles at
+# once: inlined, so each lane runs the scalar step's operations exactly
+@njit(inline="always", **HOT)
+def rhs_inputs(y, u, par, trig, wi, loads):
+    """reduced()'s inputs of the state y under u: the independent speeds
+    wi and the loads (trig: y's)."""
     wi[0] = y[LEAN_RATE]
     wi[1] = y[STEER_RATE]
     wi[2] = y[REAR_WHEEL_RATE]
     wi[3] = y[UPPER_LEAN_RATE]
     assemble_loads(y, u, par, loads, trig[10], trig[11])
+
+
+@njit(inline="always", **HOT)
+def has_rolling_arm(par):
+    """Does a tyre have a rolling arm (reduced_rolling, not reduced)?"""
+    return par[P_ROLLING_REAR] != 0.0 or par[P_ROLLING_FRONT] != 0.0
+
+
+@njit(inline="always", **HOT)
+def rhs_of_reduced(y, u, par, dy, trig, wi, red):
+    """dy from reduced()'s out red (reduced_rolling's where
+    has_rolling_arm): the rolling coupling, the free accelerations, the
+    derivative; returns a status."""
+    steer_imposed = u[IN_STEER_MODE] > 0.5
+    speed_imposed = u[IN_SPEED_MODE] > 0.5
+    rolling = has_rolling_arm(par)
     arm_rear = par[P_ROLLING_REAR]
     arm_front = par[P_ROLLING_FRONT]
-    rolling = arm_rear != 0.0 or arm_front != 0.0
-    if rolling:
-        reduced_rolling(trig, wi, loads, par, red)
-    else:
-        reduced(trig, wi, loads, par, red)
     # M4 (upper triangle, row by row) and F4: M4 a = F4 + imposed torques
     m00, m01, m02, m03 = red[0], red[1], red[2], red[3]
     m11, m12, m13 = red[4], red[5], red[6]

@@ -1,0 +1,250 @@
+"""RK4 on blocks of BLOCK_LANES bicycles: the reduced equations of a
+block's lanes evaluated at once (the generated reduced_block and
+reduced_rolling_block: one vector instruction per operation across the
+lanes), the rest of each step lane by lane through the scalar step's own
+functions.
+
+The guarantee (kept by a test): each lane's trajectory, status, steps
+done and final outputs are bit for bit those of ``Model.simulate`` on that
+bicycle alone with RK4, whatever the other lanes hold. It holds because
+each lane runs core.step's operations in core.step's order: the step's
+start (core.apply_rheonomic, core._make_consistent, the trig), four
+stages of core.rhs_inputs -> the reduced equations -> core.rhs_of_reduced
+(the halves of core.rhs_of_trig about its one reduced() call, inlined in
+both), RK4's combination, core._finish. The block functions give each
+lane the scalar reduced()'s numbers bit for bit (tested); a lane whose
+parameters have a rolling arm takes reduced_rolling's. A lane that fails
+stops where a single run stops, and the block goes on without it.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit, prange
+
+from bikesim._data.generated_eom.whipple import (BLOCK_LANES, BLOCK_LOADS, BLOCK_OUT,
+                                                BLOCK_PAR, BLOCK_ROWS, BLOCK_TRIG,
+                                                BLOCK_WI, reduced_block,
+                                                reduced_rolling_block)
+from bikesim.physics import core
+from bikesim.physics.layout import N_LOADS, N_RED, Work
+
+LANES = BLOCK_LANES
+N_BLOCK_TRIG = BLOCK_WI - BLOCK_TRIG         # the trig reduced() reads
+N_PAR_ROWS = BLOCK_OUT - BLOCK_PAR
+N_PLAIN_OUT = 24                             # reduced()'s out (reduced_rolling: N_RED)
+
+# each Work field with a leading axis of LANES: lane l's Work is the views
+# [l] of them (lane(), the types core's functions are compiled for)
+BlockWork = namedtuple("BlockWork", Work._fields)
+
+
+@njit(cache=True)
+def _lanes(a):
+    out = np.empty((LANES,) + a.shape, a.dtype)
+    for l in range(LANES):
+        out[l] = a
+    return out
+
+
+@njit(cache=True)
+def make_block_work():
+    """LANES runs' scratch and history (make_work's, each field stacked)."""
+    w = core.make_work()
+    return BlockWork(
+        _lanes(w.q), _lanes(w.w), _lanes(w.M), _lanes(w.F), _lanes(w.D), _lanes(w.gamma),
+        _lanes(w.B), _lanes(w.ca), _lanes(w.M4), _lanes(w.F4), _lanes(w.acc), _lanes(w.vrow),
+        _lanes(w.r), _lanes(w.lam), _lanes(w.wd), _lanes(w.loads), _lanes(w.eom_loads),
+        _lanes(w.sol), _lanes(w.A), _lanes(w.fidx), _lanes(w.c), _lanes(w.Df), _lanes(w.pf),
+        _lanes(w.MB), _lanes(w.trig), _lanes(w.scratch), _lanes(w.stages),
+        _lanes(w.y_stage), _lanes(w.y_start), _lanes(w.wi), _lanes(w.red),
+        _lanes(w.dy_outputs), _lanes(w.history), _lanes(w.ab4_rates), _lanes(w.ab4_inputs),
+        _lanes(w.trig_start), _lanes(w.rolling))
+
+
+@njit(inline="always", **core.HOT)
+def lane(bw, l):
+    """Lane l's Work: views of the block's arrays."""
+    return Work(
+        bw.q[l], bw.w[l], bw.M[l], bw.F[l], bw.D[l], bw.gamma[l], bw.B[l], bw.ca[l],
+        bw.M4[l], bw.F4[l], bw.acc[l], bw.vrow[l], bw.r[l], bw.lam[l], bw.wd[l],
+        bw.loads[l], bw.eom_loads[l], bw.sol[l], bw.A[l], bw.fidx[l], bw.c[l], bw.Df[l],
+        bw.pf[l], bw.MB[l], bw.trig[l], bw.scratch[l], bw.stages[l], bw.y_stage[l],
+        bw.y_start[l], bw.wi[l], bw.red[l], bw.dy_outputs[l], bw.history[l],
+        bw.ab4_rates[l], bw.ab4_inputs[l], bw.trig_start[l], bw.rolling[l])
+
+
+@njit(inline="always", **core.HOT)
+def _pack(S, l, trig, wi, loads, par):
+    """Lane l's inputs of the reduced equations into the block S."""
+    for r in range(N_BLOCK_TRIG):
+        S[(BLOCK_TRIG + r) * LANES + l] = trig[r]
+    for r in range(4):
+        S[(BLOCK_WI + r) * LANES + l] = wi[r]
+    for r in range(N_LOADS):
+        S[(BLOCK_LOADS + r) * LANES + l] = loads[r]
+
+
+@njit(inline="always", **core.HOT)
+def _pack_par(S, l, par):
+    for r in range(N_PAR_ROWS):
+        S[(BLOCK_PAR + r) * LANES + l] = par[r]
+
+
+@njit(inline="always", **core.HOT)
+def _unpack(S, l, red, n):
+    for r in range(n):
+        red[r] = S[(BLOCK_OUT + r) * LANES + l]
+
+
+@njit(inline="always", **core.HOT)
+def _reduce(S, saved, rolling, any_plain, any_rolling):
+    """The reduced equations of every lane in S's out rows: reduced's
+    where rolling[l] is false, reduced_rolling's where true (both, and the
+    plain lanes' kept aside, where the block holds both kinds)."""
+    if any_plain:
+        reduced_block(S)
+        if any_rolling:
+            for r in range(N_PLAIN_OUT * LANES):
+                saved[r] = S[BLOCK_OUT * LANES + r]
+    if any_rolling:
+        reduced_rolling_block(S)
+        if any_plain:
+            for l in range(LANES):
+                if not rolling[l]:
+                    for r in range(N_PLAIN_OUT):
+                        S[(BLOCK_OUT + r) * LANES + l] = saved[r * LANES + l]
+
+
+@njit(inline="always", **core.HOT)
+def _start(y, u, par, out, work):
+    """core.step up to its first right-hand side (RK4, no outputs)."""
+    history = work.history
+    out[core.OUT_STATUS] = core.STATUS_OK
+    core.apply_rheonomic(y, u, par)
+    fresh = (history[core.H_CONTINUES] > 0.5 and u[core.IN_STEER_MODE] < 0.5
+             and y[core.UPPER_LEAN] == history[core.H_TRIG_UPPER_LEAN]
+             and y[core.YAW] == history[core.H_TRIG_YAW])
+    status = core._make_consistent(y, u, par, out, work)
+    if status == core.STATUS_OK:
+        for i in range(y.shape[0]):
+            work.y_start[i] = y[i]
+        if not fresh:
+            core.fill_trig(y, work.trig_start)
+    return status
+
+
+@njit(**core.HOT)
+def _ride_block(b, bw, S, saved, outs_l, alive, code, rolling, ys, inputs, pars, dt, n,
+                outs, status, done, record, every):
+    """The block b's lanes (bicycles b LANES ...) through n RK4 steps, as
+    batch._ride_one does each alone."""
+    first = b * LANES
+    lanes = min(LANES, ys.shape[0] - first)
+    held = inputs.shape[1] == 1
+    any_plain = False
+    any_rolling = False
+    for l in range(LANES):
+        alive[l] = l < lanes
+        rolling[l] = False
+        if l < lanes:
+            par = pars[first + l]
+            rolling[l] = core.has_rolling_arm(par)
+            any_rolling = any_rolling or rolling[l]
+            any_plain = any_plain or not rolling[l]
+            _pack_par(S, l, par)
+    for k in range(n):
+        for l in range(lanes):
+            if not alive[l]:
+                continue
+            i = first + l
+            y, par, work = ys[i], pars[i], lane(bw, l)
+            u = inputs[i if inputs.shape[0] > 1 else 0, 0 if held else k]
+            if every > 0 and k % every == 0:
+                for c in range(core.N_STATE):
+                    record[i, k // every, c] = y[c]
+            code[l] = _start(y, u, par, outs_l[l], work)
+            if code[l] == core.STATUS_OK:
+                core.rhs_inputs(y, u, par, work.trig_start, work.wi, work.loads)
+                _pack(S, l, work.trig_start, work.wi, work.loads, par)
+        # four stages: the block's reduced equations, then each lane's rest
+        for s in range(4):
+            _reduce(S, saved, rolling, any_plain, any_rolling)
+            for l in range(lanes):
+                if not alive[l] or code[l] != core.STATUS_OK:
+                    continue
+                i = first + l
+                y, par, work = ys[i], pars[i], lane(bw, l)
+                u = inputs[i if inputs.shape[0] > 1 else 0, 0 if held else k]
+                kk, yt = work.stages, work.y_stage
+                nrow = N_RED if rolling[l] else N_PLAIN_OUT
+                _unpack(S, l, work.red, nrow)
+                if s == 0:
+                    code[l] = core.rhs_of_reduced(y, u, par, kk[:, 0], work.trig_start,
+                                                  work.wi, work.red)
+                else:
+                    code[l] = core.rhs_of_reduced(yt, u, par, kk[:, s], work.trig, work.wi,
+                                                  work.red)
+                if code[l] != core.STATUS_OK:
+                    continue
+                if s < 3:               # the next stage's state, as core._rk4_rest
+                    h = dt if s == 2 else 0.5 * dt
+                    for c in range(y.shape[0]):
+                        yt[c] = y[c] + h * kk[c, s]
+                    core.shift_trig(work.trig_start, y, yt, work.trig)
+                    core.rhs_inputs(yt, u, par, work.trig, work.wi, work.loads)
+                    _pack(S, l, work.trig, work.wi, work.loads, par)
+        for l in range(lanes):
+            if not alive[l]:
+                continue
+            i = first + l
+            y, par, work = ys[i], pars[i], lane(bw, l)
+            out = outs_l[l]
+            st = code[l]
+            if st == core.STATUS_OK:
+                kk, yt = work.stages, work.y_stage
+                for c in range(y.shape[0]):
+                    yt[c] = y[c] + dt / 6.0 * (kk[c, 0] + 2.0 * kk[c, 1]
+                                               + 2.0 * kk[c, 2] + kk[c, 3])
+                if not core._all_finite(yt):
+                    st = core.STATUS_NOT_FINITE
+                else:
+                    st = core._finish(y, par, work)
+            out[core.OUT_STATUS] = st
+            if st != core.STATUS_OK:
+                status[i] = st
+                done[i] = k
+                alive[l] = False
+    for l in range(lanes):
+        if not alive[l]:
+            continue
+        i = first + l
+        y, par, work = ys[i], pars[i], lane(bw, l)
+        done[i] = n
+        if every > 0 and n % every == 0:
+            for c in range(core.N_STATE):
+                record[i, n // every, c] = y[c]
+        u = inputs[i if inputs.shape[0] > 1 else 0, 0 if held else n - 1]
+        out = outs_l[l]
+        status[i] = core.outputs(y, u, par, out, work)
+        for c in range(core.N_OUT):
+            outs[i, c] = out[c]
+
+
+@njit(cache=True, parallel=True)
+def batch_blocks(ys, inputs, pars, dt, n, outs, status, done, record, every):
+    """simulate_batch's RK4 (batch.py): the blocks of LANES bicycles
+    across the cores, each with scratch of its own."""
+    blocks = (ys.shape[0] + LANES - 1) // LANES
+    for b in prange(blocks):
+        bw = make_block_work()
+        S = np.zeros(BLOCK_ROWS * LANES)
+        saved = np.zeros(N_PLAIN_OUT * LANES)
+        outs_l = np.full((LANES, core.N_OUT), np.nan)
+        alive = np.zeros(LANES, np.bool_)
+        code = np.zeros(LANES, np.int64)
+        rolling = np.zeros(LANES, np.bool_)
+        _ride_block(np.int64(b), bw, S, saved, outs_l, alive, code, rolling, ys, inputs,
+                    pars, dt, n, outs, status, done, record, every)
