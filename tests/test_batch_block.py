@@ -89,3 +89,43 @@ def test_the_scalar_lanes_agree_with_the_blocks(batch):
     np.testing.assert_array_equal(a, b)
     for x, y in zip(ra[:3], rb[:3]):
         np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("method", [core.RK4, core.AB4])
+def test_the_environments_blocks_are_their_control_period(batch, method):
+    """gym.kernel.control_period_blocks against control_period (a lane
+    each, the scalar step): five periods of 10 steps, some bicycles
+    resting, one given a steer torque that fails it."""
+    from bikesim.gym import kernel
+    models, starts, u, pars, y0 = batch
+    rng = np.random.default_rng(3)
+    u0 = np.zeros((N, core.N_INPUT))
+    u0[:, core.IN_SPEED_MODE] = 1.0
+    u0[:, core.IN_SPEED] = y0[:, core.REAR_WHEEL_RATE] * pars[:, core.P_RR]
+    results = []
+    for period in (kernel.control_period, kernel.control_period_blocks):
+        ys = y0.copy()
+        status = np.zeros(N, np.int64)
+        normals = np.zeros((N, 2))
+        trace = []
+        for p in range(5):
+            active = np.ones(N, dtype=np.bool_)
+            active[[2, 9]] = p % 2 == 1
+            torque = rng.normal(0.0, 1.0, N) if period is kernel.control_period else torques[p]
+            if period is kernel.control_period:
+                trace.append(torque)
+            if p == 3:
+                torque = torque.copy()
+                torque[5] = np.nan
+            force = np.zeros(N)
+            aim = np.linspace(-0.1, 0.1, N)
+            period(ys, pars, u0, active, torque, force, aim, 1e-3, 10, method, status,
+                   normals)
+            results.append((ys.copy(), status.copy(), normals.copy()))
+        torques = trace
+    half = len(results) // 2
+    assert results[2][1][5] == core.STATUS_OK and results[3][1][5] != core.STATUS_OK
+    for (ya, sa, na), (yb, sb, nb) in zip(results[:half], results[half:]):
+        np.testing.assert_array_equal(ya, yb)
+        np.testing.assert_array_equal(sa, sb)
+        np.testing.assert_array_equal(na, nb)

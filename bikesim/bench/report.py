@@ -32,8 +32,9 @@ def gym(plan) -> None:
     from bikesim.bench.physics import numba_threads
     print("Gymnasium vector environments: env steps/s (control 100 Hz, physics 1 kHz, "
           f"best of {plan.repeats}, {numba_threads()} threads):")
-    for env_id, n, integrator, rate in gym_benchmark(repeats=plan.repeats):
-        print(f"  {env_id:24s} {integrator} N = {n:4d}: {rate:10,.0f}")
+    for env_id, n, integrator, rate, single in gym_benchmark(repeats=plan.repeats):
+        print(f"  {env_id:24s} {integrator} N = {n:4d}: {rate:10,.0f} on blocks of 8, "
+              f"{single:10,.0f} a bicycle at a time ({rate / single:.2f}x)")
 
 
 def sweep(plan) -> None:

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from bikesim.physics import core
+from bikesim.physics import batch_block, core
 
 # the upper body follows its aim at most this fast (rad/s): a person's
 # trunk, not a step change, which an imposed angle cannot take
@@ -73,6 +73,72 @@ def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, sub
                     force, upper_aim, dt, substeps, method, status, normals)
 
 
+@njit(**core.HOT)
+def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0, rate, ys,
+                  pars, u0, active, steer_torque, force, upper_aim, dt, substeps, method,
+                  status, normals):
+    """_period_one for the block b's bicycles at once (batch_block): the
+    same inputs, steps and outputs, each lane bit for bit its own."""
+    first = b * batch_block.LANES
+    lanes = min(batch_block.LANES, ys.shape[0] - first)
+    any_plain, any_rolling = batch_block.block_kinds(first, lanes, pars, rolling, S)
+    for l in range(batch_block.LANES):
+        i = first + l
+        alive[l] = l < lanes and active[i]
+        if alive[l]:
+            ul0[l] = ys[i, core.UPPER_LEAN]
+            r = (upper_aim[i] - ul0[l]) / (dt * substeps)
+            rate[l] = min(max(r, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
+            status[i] = core.STATUS_OK
+            normals[i, 0] = np.nan
+            normals[i, 1] = np.nan
+    for j in range(substeps):
+        last = j == substeps - 1
+        for l in range(lanes):
+            if not alive[l]:
+                continue
+            i = first + l
+            for c in range(core.N_INPUT):
+                us[l, c] = u0[i, c]
+            us[l, core.IN_STEER_TORQUE] = steer_torque[i]
+            us[l, core.IN_LATERAL_FORCE] = force[i]
+            us[l, core.IN_UPPER_LEAN] = ul0[l] + rate[l] * j * dt
+            us[l, core.IN_UPPER_LEAN_RATE] = rate[l]
+            us[l, core.IN_UPPER_LEAN_ACCEL] = 0.0
+            if last:
+                for c in range(core.N_OUT):
+                    outs_l[l, c] = np.nan
+        batch_block.block_step(first, lanes, alive, code, stages, rolling, any_plain,
+                               any_rolling, ys, us, pars, dt, method, last, outs_l, bw, S,
+                               saved)
+        for l in range(lanes):
+            if not alive[l]:
+                continue
+            i = first + l
+            if last:
+                normals[i, 0] = outs_l[l, core.OUT_REAR_NORMAL]
+                normals[i, 1] = outs_l[l, core.OUT_FRONT_NORMAL]
+            if code[l] != core.STATUS_OK:
+                status[i] = code[l]
+                alive[l] = False
+
+
+@njit(cache=True, parallel=True)
+def control_period_blocks(ys, pars, u0, active, steer_torque, force, upper_aim, dt,
+                          substeps, method, status, normals):
+    """control_period on blocks of batch_block.LANES bicycles (their
+    reduced equations at once): the same results bit for bit."""
+    blocks = (ys.shape[0] + batch_block.LANES - 1) // batch_block.LANES
+    for b in prange(blocks):
+        bw = batch_block.make_block_work()
+        S, saved, outs_l, alive, code, stages, rolling, us = batch_block.block_scratch()
+        ul0 = np.zeros(batch_block.LANES)          # each lane's upper lean at the start
+        rate = np.zeros(batch_block.LANES)         # and its rate over the period
+        _period_block(np.int64(b), bw, S, saved, outs_l, alive, code, stages, rolling, us,
+                      ul0, rate, ys, pars, u0, active, steer_torque, force, upper_aim, dt,
+                      substeps, method, status, normals)
+
+
 @njit(cache=True)
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -112,22 +178,26 @@ def path_view(ys, px, py, pth, index, ds, spacing, n_preview, errors, preview):
             preview[i, k, 1] = -ex * s + ey * c
 
 
-def _compile_sample():
+def _compile_sample(n):
     """The control period and the path preview on a task's argument types
-    (a Balance and a PathFollow task of one bicycle, one period each)."""
+    (a Balance and a PathFollow task of n bicycles, one period each: one
+    takes control_period, a block's worth control_period_blocks)."""
     from bikesim.gym import tasks
     for task in (tasks.Balance, tasks.PathFollow):
-        t = task(1)
-        t.reset_one(0, np.random.default_rng(0))
-        t.act(np.zeros((1, 1)), np.ones(1, dtype=bool))
+        t = task(n)
+        for i in range(n):
+            t.reset_one(i, np.random.default_rng(i))
+        t.act(np.zeros((n, 1)), np.ones(n, dtype=bool))
 
 
 def register_compile() -> None:
     """Add the environments' kernels to the compile step (physics.jit):
     a first environment compiles them with the model, side by side."""
     from bikesim.physics import jit
-    jit.register("environments", control_period, _compile_sample,
+    jit.register("environments", control_period, lambda: _compile_sample(1),
                  needs=jit.CORE_NEEDS + ("stepping loop",))
+    jit.register("environments on blocks", control_period_blocks,
+                 lambda: _compile_sample(batch_block.LANES), needs=jit.CORE_NEEDS)
 
 
 register_compile()

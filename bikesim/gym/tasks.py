@@ -86,6 +86,10 @@ class Balance:
     """
 
     name = "Balance"
+    # the control period on blocks of 8 bicycles (kernel.control_period_blocks,
+    # the same results bit for bit); False: a bicycle at a time (a benchmark's
+    # comparison)
+    vectorised = True
     observation_names = ("lean", "steer", "lean_rate", "steer_rate", "speed")
     observation_units = ("rad", "rad", "rad/s", "rad/s", "m/s")
 
@@ -234,8 +238,11 @@ class Balance:
         k = np.minimum(self.steps, self.max_steps)
         force = np.ascontiguousarray(self.pushes[np.arange(self.n), k])
         active = np.ascontiguousarray(active, dtype=np.bool_)
-        kernel.control_period(self.ys, self.pars, self.u0, active, torque, force, aim,
-                              self.dt, self.substeps, self.method, self.status, self.normals)
+        # blocks from a block's worth of bicycles up (fewer fill one part-way)
+        blocks = self.vectorised and self.n >= kernel.batch_block.LANES
+        period = kernel.control_period_blocks if blocks else kernel.control_period
+        period(self.ys, self.pars, self.u0, active, torque, force, aim, self.dt, self.substeps,
+               self.method, self.status, self.normals)
         self.steps[active] += 1
         self.after_period(active)
         lean = self.ys[:, core.LEAN]

@@ -84,9 +84,9 @@ def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt:
     record_every : int
         Record every record_every-th state (0: none).
     vectorised : bool
-        RK4 on blocks of 8 bicycles, their reduced equations at once
+        Blocks of 8 bicycles, their reduced equations at once
         (batch_block; the same results bit for bit); False: each bicycle
-        on the scalar step (AB4 always is), for comparison.
+        on the scalar step, for comparison.
 
     Returns
     -------
@@ -130,9 +130,9 @@ def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt:
     done = np.zeros(n_bikes, dtype=np.int64)
     every = int(record_every)
     record = np.full((n_bikes, steps // every + 1 if every else 1, core.N_STATE), np.nan)
-    if method == core.RK4 and vectorised:
-        batch_blocks(states, u, pars, float(dt), int(steps), outs, status, done, record,
-                     every)
+    if vectorised:
+        batch_blocks(states, u, pars, float(dt), method, int(steps), outs, status, done,
+                     record, every)
     else:
         _batch(states, u, pars, float(dt), method, int(steps), outs, status, done, record,
                every)

@@ -1,17 +1,19 @@
-"""RK4 on blocks of BLOCK_LANES bicycles: the reduced equations of a
+"""Steps on blocks of BLOCK_LANES bicycles: the reduced equations of a
 block's lanes evaluated at once (the generated reduced_block and
 reduced_rolling_block: one vector instruction per operation across the
 lanes), the rest of each step lane by lane through the scalar step's own
 functions.
 
 The guarantee (kept by a test): each lane's trajectory, status, steps
-done and final outputs are bit for bit those of ``Model.simulate`` on that
-bicycle alone with RK4, whatever the other lanes hold. It holds because
-each lane runs core.step's operations in core.step's order: the step's
-start (core.apply_rheonomic, core._make_consistent, the trig), four
-stages of core.rhs_inputs -> the reduced equations -> core.rhs_of_reduced
-(the halves of core.rhs_of_trig about its one reduced() call, inlined in
-both), RK4's combination, core._finish. The block functions give each
+done and outputs are bit for bit those of ``Model.simulate`` on that
+bicycle alone (RK4 or AB4), whatever the other lanes hold. It holds
+because each lane runs core.step's operations in core.step's order: the
+step's start (core.apply_rheonomic, core._make_consistent, the outputs
+where asked, the trig), the stages of core.rhs_inputs -> the reduced
+equations -> core.rhs_of_reduced (the halves of core.rhs_of_trig about
+its one reduced() call, inlined in both): four for RK4, one for AB4 once
+the lane has its history (core._ab4_admit, _ab4_predict, _ab4_remember as
+core.step calls them), then core._finish. The block functions give each
 lane the scalar reduced()'s numbers bit for bit (tested); a lane whose
 parameters have a rolling arm takes reduced_rolling's. A lane that fails
 stops where a single run stops, and the block goes on without it.
@@ -119,8 +121,8 @@ def _reduce(S, saved, rolling, any_plain, any_rolling):
 
 
 @njit(inline="always", **core.HOT)
-def _start(y, u, par, out, work):
-    """core.step up to its first right-hand side (RK4, no outputs)."""
+def _start(y, u, par, out, work, want_out):
+    """core.step up to its first right-hand side."""
     history = work.history
     out[core.OUT_STATUS] = core.STATUS_OK
     core.apply_rheonomic(y, u, par)
@@ -131,23 +133,96 @@ def _start(y, u, par, out, work):
     if status == core.STATUS_OK:
         for i in range(y.shape[0]):
             work.y_start[i] = y[i]
-        if not fresh:
-            core.fill_trig(y, work.trig_start)
+        if want_out:
+            status = core.outputs(y, u, par, out, work)
+    if status == core.STATUS_OK and not fresh:
+        core.fill_trig(y, work.trig_start)
     return status
 
 
-@njit(**core.HOT)
-def _ride_block(b, bw, S, saved, outs_l, alive, code, rolling, ys, inputs, pars, dt, n,
-                outs, status, done, record, every):
-    """The block b's lanes (bicycles b LANES ...) through n RK4 steps, as
-    batch._ride_one does each alone."""
-    first = b * LANES
-    lanes = min(LANES, ys.shape[0] - first)
-    held = inputs.shape[1] == 1
+@njit(inline="always", **core.HOT)
+def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rolling, ys, us,
+               pars, dt, method, want_out, outs_l, bw, S, saved):
+    """One core.step (method core.RK4 or core.AB4, want_out as its) of
+    the block's alive lanes l < lanes (bicycle first + l, inputs us[l]):
+    the reduced equations of a stage for all of them at once, the rest
+    lane by lane in core.step's order. code[l]: the lane's status (as
+    core.step returns it; outs_l[l] as its out); stages: scratch (LANES)."""
+    for l in range(lanes):
+        if not alive[l]:
+            continue
+        y, u, par, work = ys[first + l], us[l], pars[first + l], lane(bw, l)
+        code[l] = _start(y, u, par, outs_l[l], work, want_out)
+        stages[l] = 0
+        if code[l] == core.STATUS_OK:
+            stages[l] = 4           # RK4's, or AB4's one once it has its history
+            core.rhs_inputs(y, u, par, work.trig_start, work.wi, work.loads)
+            _pack(S, l, work.trig_start, work.wi, work.loads, par)
+    for s in range(4):
+        more = False
+        for l in range(lanes):
+            more = more or (alive[l] and stages[l] > s)
+        if not more:
+            break
+        _reduce(S, saved, rolling, any_plain, any_rolling)
+        for l in range(lanes):
+            if not alive[l] or stages[l] <= s:
+                continue
+            i = first + l
+            y, u, par, work = ys[i], us[l], pars[i], lane(bw, l)
+            kk, yt = work.stages, work.y_stage
+            _unpack(S, l, work.red, N_RED if rolling[l] else N_PLAIN_OUT)
+            if s == 0:
+                code[l] = core.rhs_of_reduced(y, u, par, kk[:, 0], work.trig_start,
+                                              work.wi, work.red)
+            else:
+                code[l] = core.rhs_of_reduced(yt, u, par, kk[:, s], work.trig, work.wi,
+                                              work.red)
+            if code[l] != core.STATUS_OK:
+                stages[l] = 0
+                continue
+            if s == 0 and method == core.AB4:
+                core._ab4_admit(u, dt, work)
+                if work.history[core.H_AB4_ENTRIES] >= 3.0:
+                    core._ab4_predict(y, dt, work)
+                    stages[l] = 1
+                    continue
+            if s < 3:               # the next stage's state, as core._rk4_rest
+                h = dt if s == 2 else 0.5 * dt
+                for c in range(y.shape[0]):
+                    yt[c] = y[c] + h * kk[c, s]
+                core.shift_trig(work.trig_start, y, yt, work.trig)
+                core.rhs_inputs(yt, u, par, work.trig, work.wi, work.loads)
+                _pack(S, l, work.trig, work.wi, work.loads, par)
+            else:
+                for c in range(y.shape[0]):
+                    yt[c] = y[c] + dt / 6.0 * (kk[c, 0] + 2.0 * kk[c, 1]
+                                               + 2.0 * kk[c, 2] + kk[c, 3])
+    for l in range(lanes):
+        if not alive[l]:
+            continue
+        i = first + l
+        y, par, work = ys[i], pars[i], lane(bw, l)
+        out = outs_l[l]
+        st = code[l]
+        if st == core.STATUS_OK:
+            if method == core.AB4:
+                core._ab4_remember(work)
+            if not core._all_finite(work.y_stage) or (want_out and not core._all_finite(out)):
+                st = core.STATUS_NOT_FINITE
+            else:
+                st = core._finish(y, par, work)
+        out[core.OUT_STATUS] = st
+        code[l] = st
+
+
+@njit(inline="always", **core.HOT)
+def block_kinds(first, lanes, pars, rolling, S):
+    """rolling[l]: lane l's parameters have a rolling arm; each lane's
+    parameters into S; returns (any plain lane, any rolling lane)."""
     any_plain = False
     any_rolling = False
     for l in range(LANES):
-        alive[l] = l < lanes
         rolling[l] = False
         if l < lanes:
             par = pars[first + l]
@@ -155,67 +230,37 @@ def _ride_block(b, bw, S, saved, outs_l, alive, code, rolling, ys, inputs, pars,
             any_rolling = any_rolling or rolling[l]
             any_plain = any_plain or not rolling[l]
             _pack_par(S, l, par)
+    return any_plain, any_rolling
+
+
+@njit(**core.HOT)
+def _ride_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ys, inputs, pars,
+                dt, method, n, outs, status, done, record, every):
+    """The block b's lanes (bicycles b LANES ...) through n steps, as
+    batch._ride_one does each alone."""
+    first = b * LANES
+    lanes = min(LANES, ys.shape[0] - first)
+    held = inputs.shape[1] == 1
+    any_plain, any_rolling = block_kinds(first, lanes, pars, rolling, S)
+    for l in range(LANES):
+        alive[l] = l < lanes
     for k in range(n):
         for l in range(lanes):
             if not alive[l]:
                 continue
             i = first + l
-            y, par, work = ys[i], pars[i], lane(bw, l)
             u = inputs[i if inputs.shape[0] > 1 else 0, 0 if held else k]
+            for c in range(core.N_INPUT):
+                us[l, c] = u[c]
             if every > 0 and k % every == 0:
                 for c in range(core.N_STATE):
-                    record[i, k // every, c] = y[c]
-            code[l] = _start(y, u, par, outs_l[l], work)
-            if code[l] == core.STATUS_OK:
-                core.rhs_inputs(y, u, par, work.trig_start, work.wi, work.loads)
-                _pack(S, l, work.trig_start, work.wi, work.loads, par)
-        # four stages: the block's reduced equations, then each lane's rest
-        for s in range(4):
-            _reduce(S, saved, rolling, any_plain, any_rolling)
-            for l in range(lanes):
-                if not alive[l] or code[l] != core.STATUS_OK:
-                    continue
-                i = first + l
-                y, par, work = ys[i], pars[i], lane(bw, l)
-                u = inputs[i if inputs.shape[0] > 1 else 0, 0 if held else k]
-                kk, yt = work.stages, work.y_stage
-                nrow = N_RED if rolling[l] else N_PLAIN_OUT
-                _unpack(S, l, work.red, nrow)
-                if s == 0:
-                    code[l] = core.rhs_of_reduced(y, u, par, kk[:, 0], work.trig_start,
-                                                  work.wi, work.red)
-                else:
-                    code[l] = core.rhs_of_reduced(yt, u, par, kk[:, s], work.trig, work.wi,
-                                                  work.red)
-                if code[l] != core.STATUS_OK:
-                    continue
-                if s < 3:               # the next stage's state, as core._rk4_rest
-                    h = dt if s == 2 else 0.5 * dt
-                    for c in range(y.shape[0]):
-                        yt[c] = y[c] + h * kk[c, s]
-                    core.shift_trig(work.trig_start, y, yt, work.trig)
-                    core.rhs_inputs(yt, u, par, work.trig, work.wi, work.loads)
-                    _pack(S, l, work.trig, work.wi, work.loads, par)
+                    record[i, k // every, c] = ys[i, c]
+        block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rolling, ys, us,
+                   pars, dt, method, False, outs_l, bw, S, saved)
         for l in range(lanes):
-            if not alive[l]:
-                continue
-            i = first + l
-            y, par, work = ys[i], pars[i], lane(bw, l)
-            out = outs_l[l]
-            st = code[l]
-            if st == core.STATUS_OK:
-                kk, yt = work.stages, work.y_stage
-                for c in range(y.shape[0]):
-                    yt[c] = y[c] + dt / 6.0 * (kk[c, 0] + 2.0 * kk[c, 1]
-                                               + 2.0 * kk[c, 2] + kk[c, 3])
-                if not core._all_finite(yt):
-                    st = core.STATUS_NOT_FINITE
-                else:
-                    st = core._finish(y, par, work)
-            out[core.OUT_STATUS] = st
-            if st != core.STATUS_OK:
-                status[i] = st
-                done[i] = k
+            if alive[l] and code[l] != core.STATUS_OK:
+                status[first + l] = code[l]
+                done[first + l] = k
                 alive[l] = False
     for l in range(lanes):
         if not alive[l]:
@@ -233,18 +278,23 @@ def _ride_block(b, bw, S, saved, outs_l, alive, code, rolling, ys, inputs, pars,
             outs[i, c] = out[c]
 
 
+@njit(cache=True)
+def block_scratch():
+    """A block's scratch beside its BlockWork: (S, saved, outs_l, alive,
+    code, stages, rolling, us)."""
+    return (np.zeros(BLOCK_ROWS * LANES), np.zeros(N_PLAIN_OUT * LANES),
+            np.full((LANES, core.N_OUT), np.nan), np.zeros(LANES, np.bool_),
+            np.zeros(LANES, np.int64), np.zeros(LANES, np.int64), np.zeros(LANES, np.bool_),
+            np.zeros((LANES, core.N_INPUT)))
+
+
 @njit(cache=True, parallel=True)
-def batch_blocks(ys, inputs, pars, dt, n, outs, status, done, record, every):
-    """simulate_batch's RK4 (batch.py): the blocks of LANES bicycles
+def batch_blocks(ys, inputs, pars, dt, method, n, outs, status, done, record, every):
+    """simulate_batch (batch.py) on blocks of LANES bicycles, the blocks
     across the cores, each with scratch of its own."""
     blocks = (ys.shape[0] + LANES - 1) // LANES
     for b in prange(blocks):
         bw = make_block_work()
-        S = np.zeros(BLOCK_ROWS * LANES)
-        saved = np.zeros(N_PLAIN_OUT * LANES)
-        outs_l = np.full((LANES, core.N_OUT), np.nan)
-        alive = np.zeros(LANES, np.bool_)
-        code = np.zeros(LANES, np.int64)
-        rolling = np.zeros(LANES, np.bool_)
-        _ride_block(np.int64(b), bw, S, saved, outs_l, alive, code, rolling, ys, inputs,
-                    pars, dt, n, outs, status, done, record, every)
+        S, saved, outs_l, alive, code, stages, rolling, us = block_scratch()
+        _ride_block(np.int64(b), bw, S, saved, outs_l, alive, code, stages, rolling, us, ys,
+                    inputs, pars, dt, method, n, outs, status, done, record, every)

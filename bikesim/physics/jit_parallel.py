@@ -42,7 +42,8 @@ TICK = 0.1                  # s between progress ticks
 # order in which ready pieces start, the longest first; others count 1
 COST = {"terrain equations": 25.0, "outputs": 19.0, "stepping parts": 17.0,
         "rider in the loop": 18.0, "terrain contact and outputs": 16.0, "rider on terrain": 16.0,
-        "terrain stepping loop": 12.0, "terrain's flat step": 7.5, "stepping loop": 6.0}
+        "terrain stepping loop": 12.0, "terrain's flat step": 7.5, "stepping loop": 6.0,
+        "environments": 18.0, "environments on blocks": 60.0}
 
 
 def processes(asked, pieces) -> int:
