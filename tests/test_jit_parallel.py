@@ -145,17 +145,18 @@ def test_a_piece_that_calls_prepare_does_not_start_it_again(monkeypatch):
 
     nested = []
     monkeypatch.setattr(jit, "_EXTRA", [])
-    monkeypatch.setattr(jit, "_done", False)
+    monkeypatch.setattr(jit, "_prepared", set())
     jit.register("nested", piece, lambda: nested.append(jit.prepare(processes=1)), needs=())
     jit.prepare(processes=1)
     assert nested == [0.0]
-    assert jit._done and not jit._running
+    assert "nested" in jit._prepared and not jit._running
+    assert jit.prepare(processes=1) == 0.0 and nested == [0.0]     # once: nothing new
 
 
 def test_prepare_ticks_its_progress_side_by_side(pieces, monkeypatch):
     module, (first, second, broken, lost) = pieces
     monkeypatch.setattr(jit, "_EXTRA", [first, second])
-    monkeypatch.setattr(jit, "_done", False)
+    monkeypatch.setattr(jit, "_prepared", set())
     monkeypatch.setattr(jit_parallel, "TICK", 0.01)
     ticks = []
     jit.prepare(processes=2, tick=lambda done, total: ticks.append((done, total)))

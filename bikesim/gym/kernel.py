@@ -196,6 +196,13 @@ def register_compile() -> None:
     from bikesim.physics import jit
     jit.register("environments", control_period, lambda: _compile_sample(1),
                  needs=jit.CORE_NEEDS + ("stepping loop",))
+
+
+def register_blocks() -> None:
+    """Add the blocks' control period to the compile step: a task of a
+    block's worth of bicycles or more steps through it (a minute's compile
+    that an environment of one does not need)."""
+    from bikesim.physics import jit
     jit.register("environments on blocks", control_period_blocks,
                  lambda: _compile_sample(batch_block.LANES), needs=jit.CORE_NEEDS)
 

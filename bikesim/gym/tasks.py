@@ -102,6 +102,8 @@ class Balance:
                       push_duration, fall_lean, max_steer_torque, max_upper_lean,
                       control_rate, physics_rate, max_episode_steps, integrator)
         self._check_size()
+        if self.vectorised and n >= kernel.batch_block.LANES:
+            kernel.register_blocks()
         jit.prepare()       # a first environment compiles the model side by side
         self._arrays()
 
@@ -348,6 +350,8 @@ class PathFollow(Balance):
         self._length = length
         self._points = int(math.ceil(length / self.DS)) + 1
         self._check_size()
+        if self.vectorised and n >= kernel.batch_block.LANES:
+            kernel.register_blocks()
         jit.prepare()       # a first environment compiles the model side by side
         self._arrays()
         self.path_x = np.zeros((self.n, self._points))

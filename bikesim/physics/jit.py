@@ -144,8 +144,9 @@ def cache_report() -> dict:
             "folder": cache_folder(), "fallback": jitcache.reason}
 
 
-_done = False
+_done = False           # True: no compile step in this process (a worker's)
 _running = False
+_prepared = set()       # the pieces a prepare() of this process has loaded
 
 
 def prepare(say=None, processes=None, tick=None) -> float:
@@ -158,9 +159,11 @@ def prepare(say=None, processes=None, tick=None) -> float:
     ten times a second side by side, between pieces in one process): a
     window's progress (render.splash). Returns the seconds
     spent compiling (0 when it all came from the cache). Does the work once
-    per process."""
+    per process, and again only for pieces registered since."""
     global _running
     if _done or _running:       # (a piece's call may construct what calls prepare)
+        return 0.0
+    if _prepared and all(e.name in _prepared for e in entries()):
         return 0.0
     _running = True
     try:
@@ -170,14 +173,13 @@ def prepare(say=None, processes=None, tick=None) -> float:
 
 
 def _prepare(say, processes, tick):
-    global _done
     from bikesim.physics import jit_parallel
-    pieces = entries()
+    pieces = [e for e in entries() if e.name not in _prepared]
     missing = [e for e in pieces if not cached(e)]
+    _prepared.update(e.name for e in pieces)
     if not missing:
         for e in pieces:
             e.call()
-        _done = True
         return 0.0
     t0 = time.perf_counter()
     n = jit_parallel.processes(processes, len(missing))
@@ -209,5 +211,4 @@ def _prepare(say, processes, tick):
     seconds = time.perf_counter() - t0
     if say:
         say(f"done in {seconds:.1f} s", "\n")
-    _done = True
     return seconds
