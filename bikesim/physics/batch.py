@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from bikesim.physics import core
-from bikesim.physics.batch_block import batch_blocks
+from bikesim.physics.batch_block import LANES, batch_blocks
 
 
 @njit(**core.HOT)
@@ -85,8 +85,8 @@ def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt:
         Record every record_every-th state (0: none).
     vectorised : bool
         Blocks of 8 bicycles, their reduced equations at once
-        (batch_block; the same results bit for bit); False: each bicycle
-        on the scalar step, for comparison.
+        (batch_block; the same results bit for bit), from 8 bicycles up;
+        False: each bicycle on the scalar step, for comparison.
 
     Returns
     -------
@@ -130,7 +130,7 @@ def simulate_batch(states: np.ndarray, inputs: np.ndarray, pars: np.ndarray, dt:
     done = np.zeros(n_bikes, dtype=np.int64)
     every = int(record_every)
     record = np.full((n_bikes, steps // every + 1 if every else 1, core.N_STATE), np.nan)
-    if vectorised:
+    if vectorised and n_bikes >= LANES:        # (fewer fill one block part-way)
         batch_blocks(states, u, pars, float(dt), method, int(steps), outs, status, done,
                      record, every)
     else:
