@@ -1009,8 +1009,10 @@ def render(funcs, fingerprint: str) -> str:
         f"BRAKE_SLIP_RATE = {BRAKE_SLIP_RATE!r}",
         f"ROLLING_SLIP_RATE = {ROLLING_SLIP_RATE!r}",
         f"RESISTANCE_NAMES = {RESISTANCE_NAMES!r}",
-    ] + derive_lanes.constants(block_sizes(
-        [f for f in funcs if any(line.startswith("def reduced") for line in f)]))
+    ]
+    reduced_funcs = [f for f in funcs if any(line.startswith("def reduced") for line in f)]
+    if reduced_funcs:           # (derive_tilted takes the head alone)
+        head += derive_lanes.constants(block_sizes(reduced_funcs))
     body = []
     for f in funcs:
         body += f

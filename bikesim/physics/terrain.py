@@ -59,7 +59,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "9cf4db5ecfb8564e"
+GENERATED_FINGERPRINT = "ea98d7c9b8369860"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
