@@ -9,6 +9,7 @@ import textwrap
 
 import pytest
 
+from bikesim.errors import InputError
 from bikesim.physics import jit, jit_parallel
 
 PIECES = '''
@@ -108,7 +109,7 @@ def test_how_many_processes(monkeypatch):
     assert jit_parallel.processes(None, 10) == 3
     assert jit_parallel.processes(1, 10) == 1            # asked wins
     monkeypatch.setenv(jit_parallel.ENV, "two")
-    with pytest.raises(ValueError, match="BIKESIM_COMPILE_PROCESSES='two': expected a whole"):
+    with pytest.raises(InputError, match="BIKESIM_COMPILE_PROCESSES='two': expected a whole"):
         jit_parallel.processes(None, 10)
 
 

@@ -34,6 +34,8 @@ import sys
 import threading
 import time
 
+from bikesim.errors import InputError
+
 MAX_PROCESSES = 4
 ENV = "BIKESIM_COMPILE_PROCESSES"
 TAG = "bikesim-compile:"
@@ -56,7 +58,7 @@ def processes(asked, pieces) -> int:
             try:
                 asked = int(raw)
             except ValueError:
-                raise ValueError(f"{ENV}={raw!r}: expected a whole number of "
+                raise InputError(f"{ENV}={raw!r}: expected a whole number of "
                                  "processes (1: compile in this process)") from None
         else:
             asked = min(os.cpu_count() or 1, MAX_PROCESSES)
