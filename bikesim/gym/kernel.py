@@ -22,6 +22,27 @@ from bikesim.physics import batch_block, core
 MAX_UPPER_LEAN_RATE = 2.0
 
 
+@njit(inline="always", **core.HOT)
+def _upper_lean_rate(aim, start, dt, substeps):
+    """The upper lean's rate over a period towards its aim (rad/s), at most
+    MAX_UPPER_LEAN_RATE."""
+    rate = (aim - start) / (dt * substeps)
+    return min(max(rate, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
+
+
+@njit(inline="always", **core.HOT)
+def _substep_inputs(row, i, j, u0, steer_torque, force, ul0, rate, dt):
+    """Bicycle i's inputs at step j of a period: its held inputs, the
+    action's steer torque, the push and the upper lean's ramp."""
+    for c in range(core.N_INPUT):
+        row[c] = u0[i, c]
+    row[core.IN_STEER_TORQUE] = steer_torque[i]
+    row[core.IN_LATERAL_FORCE] = force[i]
+    row[core.IN_UPPER_LEAN] = ul0 + rate * j * dt
+    row[core.IN_UPPER_LEAN_RATE] = rate
+    row[core.IN_UPPER_LEAN_ACCEL] = 0.0
+
+
 @njit(**core.HOT)
 def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force, upper_aim,
                 dt, substeps, method, status, normals):
@@ -30,16 +51,9 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
     cost a 40 s compile of its own), outputs at the last step."""
     y = ys[i]
     ul0 = y[core.UPPER_LEAN]
-    rate = (upper_aim[i] - ul0) / (dt * substeps)
-    rate = min(max(rate, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
+    rate = _upper_lean_rate(upper_aim[i], ul0, dt, substeps)
     for j in range(substeps):
-        for c in range(core.N_INPUT):
-            inputs[j, c] = u0[i, c]
-        inputs[j, core.IN_STEER_TORQUE] = steer_torque[i]
-        inputs[j, core.IN_LATERAL_FORCE] = force[i]
-        inputs[j, core.IN_UPPER_LEAN] = ul0 + rate * j * dt
-        inputs[j, core.IN_UPPER_LEAN_RATE] = rate
-        inputs[j, core.IN_UPPER_LEAN_ACCEL] = 0.0
+        _substep_inputs(inputs[j], i, j, u0, steer_torque, force, ul0, rate, dt)
     # phase an int64, not the literal 1: the signature the stepping loop is
     # compiled and cached for (a literal is one of its own, 6 s more)
     done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps,
@@ -87,8 +101,7 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
         alive[l] = l < lanes and active[i]
         if alive[l]:
             ul0[l] = ys[i, core.UPPER_LEAN]
-            r = (upper_aim[i] - ul0[l]) / (dt * substeps)
-            rate[l] = min(max(r, -MAX_UPPER_LEAN_RATE), MAX_UPPER_LEAN_RATE)
+            rate[l] = _upper_lean_rate(upper_aim[i], ul0[l], dt, substeps)
             status[i] = core.STATUS_OK
             normals[i, 0] = np.nan
             normals[i, 1] = np.nan
@@ -98,13 +111,7 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
             if not alive[l]:
                 continue
             i = first + l
-            for c in range(core.N_INPUT):
-                us[l, c] = u0[i, c]
-            us[l, core.IN_STEER_TORQUE] = steer_torque[i]
-            us[l, core.IN_LATERAL_FORCE] = force[i]
-            us[l, core.IN_UPPER_LEAN] = ul0[l] + rate[l] * j * dt
-            us[l, core.IN_UPPER_LEAN_RATE] = rate[l]
-            us[l, core.IN_UPPER_LEAN_ACCEL] = 0.0
+            _substep_inputs(us[l], i, j, u0, steer_torque, force, ul0[l], rate[l], dt)
             if last:
                 for c in range(core.N_OUT):
                     outs_l[l, c] = np.nan

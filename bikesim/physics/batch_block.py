@@ -8,12 +8,11 @@ The guarantee (kept by a test): each lane's trajectory, status, steps
 done and outputs are bit for bit those of ``Model.simulate`` on that
 bicycle alone (RK4 or AB4), whatever the other lanes hold. It holds
 because each lane runs core.step's operations in core.step's order: the
-step's start (core.apply_rheonomic, core._make_consistent, the outputs
-where asked, the trig), the stages of core.rhs_inputs -> the reduced
+step's start (core.step_start), the stages of core.rhs_inputs -> the reduced
 equations -> core.rhs_of_reduced (the halves of core.rhs_of_trig about
 its one reduced() call, inlined in both): four for RK4, one for AB4 once
-the lane has its history (core._ab4_admit, _ab4_predict, _ab4_remember as
-core.step calls them), then core._finish. The block functions give each
+the lane has its history (core._ab4_admit, _ab4_predict as core.step
+calls them), then its end (core.step_end). The block functions give each
 lane the scalar reduced()'s numbers bit for bit (tested); a lane whose
 parameters have a rolling arm takes reduced_rolling's. A lane that fails
 stops where a single run stops, and the block goes on without it.
@@ -121,26 +120,6 @@ def _reduce(S, saved, rolling, any_plain, any_rolling):
 
 
 @njit(inline="always", **core.HOT)
-def _start(y, u, par, out, work, want_out):
-    """core.step up to its first right-hand side."""
-    history = work.history
-    out[core.OUT_STATUS] = core.STATUS_OK
-    core.apply_rheonomic(y, u, par)
-    fresh = (history[core.H_CONTINUES] > 0.5 and u[core.IN_STEER_MODE] < 0.5
-             and y[core.UPPER_LEAN] == history[core.H_TRIG_UPPER_LEAN]
-             and y[core.YAW] == history[core.H_TRIG_YAW])
-    status = core._make_consistent(y, u, par, out, work)
-    if status == core.STATUS_OK:
-        for i in range(y.shape[0]):
-            work.y_start[i] = y[i]
-        if want_out:
-            status = core.outputs(y, u, par, out, work)
-    if status == core.STATUS_OK and not fresh:
-        core.fill_trig(y, work.trig_start)
-    return status
-
-
-@njit(inline="always", **core.HOT)
 def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rolling, ys, us,
                pars, dt, method, want_out, outs_l, bw, S, saved):
     """One core.step (method core.RK4 or core.AB4, want_out as its) of
@@ -152,7 +131,7 @@ def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rollin
         if not alive[l]:
             continue
         y, u, par, work = ys[first + l], us[l], pars[first + l], lane(bw, l)
-        code[l] = _start(y, u, par, outs_l[l], work, want_out)
+        code[l] = core.step_start(y, u, par, outs_l[l], work, want_out)
         stages[l] = 0
         if code[l] == core.STATUS_OK:
             stages[l] = 4           # RK4's, or AB4's one once it has its history
@@ -203,17 +182,10 @@ def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rollin
             continue
         i = first + l
         y, par, work = ys[i], pars[i], lane(bw, l)
-        out = outs_l[l]
-        st = code[l]
-        if st == core.STATUS_OK:
-            if method == core.AB4:
-                core._ab4_remember(work)
-            if not core._all_finite(work.y_stage) or (want_out and not core._all_finite(out)):
-                st = core.STATUS_NOT_FINITE
-            else:
-                st = core._finish(y, par, work)
-        out[core.OUT_STATUS] = st
-        code[l] = st
+        if code[l] == core.STATUS_OK:
+            code[l] = core.step_end(y, par, outs_l[l], work, method, want_out)
+        else:
+            outs_l[l, core.OUT_STATUS] = code[l]
 
 
 @njit(inline="always", **core.HOT)

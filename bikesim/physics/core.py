@@ -444,22 +444,8 @@ def step(y, u, par, dt, out, work, method, want_out=True):
     step; at the start only when the state is new (set from outside:
     reset_history) or an imposed steer angle moved the front frame."""
     history = work.history
-    out[OUT_STATUS] = STATUS_OK
-    apply_rheonomic(y, u, par)
-    # trig_start is the trig of y when the last step left y as it is (an
-    # imposed upper lean or steer moves an angle: then it is redone)
-    fresh = (history[H_CONTINUES] > 0.5 and u[IN_STEER_MODE] < 0.5
-             and y[UPPER_LEAN] == history[H_TRIG_UPPER_LEAN]
-             and y[YAW] == history[H_TRIG_YAW])
-    status = _make_consistent(y, u, par, out, work)
+    status = step_start(y, u, par, out, work, want_out)
     if status == STATUS_OK:
-        for i in range(y.shape[0]):
-            work.y_start[i] = y[i]
-        if want_out:
-            status = outputs(y, u, par, out, work)
-    if status == STATUS_OK:
-        if not fresh:
-            fill_trig(y, work.trig_start)
         status = rhs_of_trig(y, u, par, work.stages[:, 0], work.trig_start,
                              work.wi, work.loads, work.red)
     if status != STATUS_OK:
@@ -474,6 +460,40 @@ def step(y, u, par, dt, out, work, method, want_out=True):
         if status != STATUS_OK:
             out[OUT_STATUS] = status
             return status
+    return step_end(y, par, out, work, method, want_out)
+
+
+# step's start and end, each inlined, for the block stepper (batch_block)
+# too, which runs the stages between them for 8 bicycles at once
+@njit(inline="always", **HOT)
+def step_start(y, u, par, out, work, want_out):
+    """A step up to its first right-hand side: the imposed coordinates,
+    the constraints where needed, y_start, the outputs with want_out, and
+    trig_start y's. Returns a status."""
+    history = work.history
+    out[OUT_STATUS] = STATUS_OK
+    apply_rheonomic(y, u, par)
+    # trig_start is the trig of y when the last step left y as it is (an
+    # imposed upper lean or steer moves an angle: then it is redone)
+    fresh = (history[H_CONTINUES] > 0.5 and u[IN_STEER_MODE] < 0.5
+             and y[UPPER_LEAN] == history[H_TRIG_UPPER_LEAN]
+             and y[YAW] == history[H_TRIG_YAW])
+    status = _make_consistent(y, u, par, out, work)
+    if status == STATUS_OK:
+        for i in range(y.shape[0]):
+            work.y_start[i] = y[i]
+        if want_out:
+            status = outputs(y, u, par, out, work)
+    if status == STATUS_OK and not fresh:
+        fill_trig(y, work.trig_start)
+    return status
+
+
+@njit(inline="always", **HOT)
+def step_end(y, par, out, work, method, want_out):
+    """A step's end once work.y_stage holds the new state: the AB4
+    history, the finite check, then _finish; out[OUT_STATUS] and the
+    returned status say how it went."""
     if method == AB4:
         _ab4_remember(work)
     if not _all_finite(work.y_stage) or (want_out and not _all_finite(out)):
