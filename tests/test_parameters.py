@@ -1,6 +1,7 @@
 """Check 7: bad parameters raise a clear error naming the parameter."""
 import dataclasses
 
+import numpy as np
 import pytest
 from conftest import load_reference
 
@@ -45,3 +46,18 @@ def test_bad_rider_is_named():
 def test_valid_other_bicycle_builds():
     bike = dataclasses.replace(Bicycle(), rF=0.4, rR=0.4, w=1.1)
     Model(ModelParameters(bicycle=bike))
+
+
+def test_the_closed_form_principal_moments_are_numpys():
+    """An inertia tensor with y principal (every bicycle's: xz is its plane
+    of symmetry) in closed form; any other through numpy's eigvalsh."""
+    from bikesim.physics.parameters import _principal_moments
+    rng = np.random.default_rng(2)
+    for _ in range(500):
+        xx, yy, zz = rng.random(3) * 10
+        xz = rng.normal() * 3
+        planar = np.array([[xx, 0.0, xz], [0.0, yy, 0.0], [xz, 0.0, zz]])
+        np.testing.assert_allclose(_principal_moments(planar), np.linalg.eigvalsh(planar),
+                                   rtol=1e-13, atol=1e-13 * np.abs(planar).max())
+    general = planar + np.array([[0.0, 0.5, 0.0], [0.5, 0.0, 0.2], [0.0, 0.2, 0.0]])
+    np.testing.assert_array_equal(_principal_moments(general), np.linalg.eigvalsh(general))

@@ -168,13 +168,25 @@ def _within(name, value, lo, hi, what=""):
                              f"{hi:g} {unit}{above}".replace(" :", ":"))
 
 
+def _principal_moments(I: np.ndarray) -> np.ndarray:
+    """The eigenvalues of a symmetric inertia tensor, ascending. Every
+    tensor of a bicycle has y as a principal axis (the xz plane is its
+    plane of symmetry): then in closed form (a sweep checks thousands),
+    else numpy's."""
+    if I[0, 1] == I[1, 0] == I[1, 2] == I[2, 1] == 0.0:
+        mean, half = 0.5 * (I[0, 0] + I[2, 2]), 0.5 * (I[0, 0] - I[2, 2])
+        spread = math.hypot(half, I[0, 2])
+        return np.array(sorted((mean - spread, float(I[1, 1]), mean + spread)))
+    return np.linalg.eigvalsh(I)
+
+
 def _check_inertia(name: str, I: np.ndarray, allow_zero=False, tolerance=0.0,
                    warnings=None):
     """Positive definite, and the triangle inequality of the principal
     moments (largest <= sum of the others) up to ``tolerance`` (a fraction
     of that sum: measured data can break it within its errors), each such
     violation appended to ``warnings``."""
-    ev = np.linalg.eigvalsh(I)
+    ev = _principal_moments(I)
     if allow_zero and np.allclose(I, 0.0):
         return
     if np.max(np.abs(I)) > INERTIA_LIMIT:
