@@ -294,13 +294,14 @@ def test_a_journal_cut_short_is_resumed_from_its_last_whole_line(run_cli, tmp_pa
 def test_a_cell_that_fails_is_a_problem_row_and_the_sweep_goes_on(run_cli, tmp_path,
                                                                   monkeypatch):
     from bikesim.sweep import linear
-    stability = linear.stability
+    canonical = linear.canonical_matrices
 
-    def fails_with_trail(bicycle, speeds):
+    def fails_with_trail(bicycle):
+        # fails the chunk's call for them all, then this bicycle's own
         if bicycle.c > 0.05:
             raise RuntimeError("the solver gave up")
-        return stability(bicycle, speeds)
-    monkeypatch.setattr(linear, "stability", fails_with_trail)
+        return canonical(bicycle)
+    monkeypatch.setattr(linear, "canonical_matrices", fails_with_trail)
     spec, out = tmp_path / "s.toml", tmp_path / "r.csv"
     spec.write_text(GRID)
     code, said, err = run_cli("sweep", spec, "--out", out, "--workers", "1", "--no-progress")

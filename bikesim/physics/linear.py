@@ -193,10 +193,17 @@ class LinearBicycle:
                          m["capsize"], m["castor"], r1, r2, m.get("pair_im", nan)))
         return np.array(rows)
 
-    def weave_speed(self, lo=0.0, hi=15.0) -> float:
-        """Speed where the weave pair's real part turns negative."""
-        return _scan_root(lambda v: self.modes(v).get("weave", complex(np.nan)).real,
-                          lo, hi)
+    def weave_speed(self, lo=0.0, hi=15.0, step=0.01) -> float:
+        """Speed where the weave pair's real part turns negative. At
+        standstill the roots come in pairs +-s, so a weave pair there is on
+        the imaginary axis: 0 where it is stable from rest on, else the scan
+        starts at the next speed (a weave unstable from rest is not stable
+        at 0)."""
+        def weave_re(v):
+            return self.modes(v).get("weave", complex(np.nan)).real
+        if lo == 0.0 and weave_re(0.0) == 0.0 and not weave_re(step) < 0.0:
+            lo = step
+        return _scan_root(weave_re, lo, hi, step)
 
     def capsize_speed(self, lo=0.0, hi=15.0) -> float:
         """Speed where the (real) capsize root turns positive."""

@@ -73,23 +73,49 @@ def evaluate_chunk(spec: Spec, indices, points) -> list:
         rides = _rides_of(spec) if spec.task == "ride" else None
     except Exception as e:          # a file changed since the spec was checked
         return [{"index": int(i), "problem": _problem(e)} for i in indices]
-    rows = []
+    rows, found = [], []
     for i, values in zip(indices, points):
-        row = {"index": int(i)}
         try:
-            params = with_values(base, spec.names, values)
-            figures = (linear_task.stability(params.bicycle, speeds) if rides is None
-                       else rides.run(params))
-            bad = [k for k, v in figures.items()
+            found.append((int(i), with_values(base, spec.names, values)))
+        except Exception as e:          # noqa: BLE001 -- the row says what went wrong
+            found.append((int(i), e))
+    bicycles = [p for _, p in found if not isinstance(p, Exception)]
+    figures = iter(_linear_figures([p.bicycle for p in bicycles], speeds) if rides is None
+                   else [_run_one(rides.run, p) for p in bicycles])
+    for i, params in found:
+        row = {"index": i}
+        result = params if isinstance(params, Exception) else next(figures)
+        try:
+            if isinstance(result, Exception):
+                raise result
+            bad = [k for k, v in result.items()
                    if isinstance(v, float) and not math.isfinite(v)]
             if bad:
                 raise ArithmeticError(f"{', '.join(bad)} not finite")
             row.update({k: _one_line(v) if isinstance(v, str) else v
-                        for k, v in figures.items()})
+                        for k, v in result.items()})
         except Exception as e:          # noqa: BLE001 -- the row says what went wrong
             row["problem"] = _problem(e)
         rows.append(row)
     return rows
+
+
+def _run_one(f, *args):
+    """f(*args), or the exception it raised (a row's problem)."""
+    try:
+        return f(*args)
+    except Exception as e:              # noqa: BLE001 -- the row says what went wrong
+        return e
+
+
+def _linear_figures(bicycles, speeds) -> list:
+    """The linear figures of bicycles in one call (their eigenvalues on the
+    grid in one), or where that fails, each one's own: its figures or the
+    exception that is its row's problem."""
+    try:
+        return linear_task.stability_many(bicycles, speeds)
+    except Exception:                   # noqa: BLE001 -- which one: each on its own
+        return [_run_one(linear_task.stability, b, speeds) for b in bicycles]
 
 
 def _rides_of(spec):
