@@ -147,3 +147,22 @@ def test_a_weave_pair_at_standstill_leaves_with_the_next_speeds_sign(trail, head
     except ValueError:                 # eig: no weave speed in the range
         eig = None
     assert eig == weave_speed
+
+
+def test_a_fine_grid_is_solved_in_slices_with_the_same_figures(monkeypatch):
+    """A grid too fine for one call (points over POINTS_AT_ONCE) goes in
+    slices of speeds: the same tables and figures as in one call."""
+    bikes = random_bicycles(5, seed=9)
+    whole = linear.mode_tables([lin_of(b) for b in bikes], SPEEDS)
+    rows = linear.stability_many(bikes, SPEEDS)
+    monkeypatch.setattr(linear, "POINTS_AT_ONCE", 100)      # 20 speeds a slice
+    sliced = linear.mode_tables([lin_of(b) for b in bikes], SPEEDS)
+    for a, b in zip(whole, sliced):
+        assert a.shape == b.shape == (5, len(SPEEDS))
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    for a, b in zip(rows, linear.stability_many(bikes, SPEEDS)):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert (a[k] is None) == (b[k] is None)
+            if isinstance(a[k], float):
+                assert a[k] == pytest.approx(b[k], abs=1e-9)

@@ -89,11 +89,21 @@ def _labels(ev):
 QUARTICS_FROM = 64   # points: fewer cost less through numpy's eigvals (quartic's fixed cost)
 
 
+POINTS_AT_ONCE = 40_000   # (bicycle, speed) points a call solves together: tens of MB
+
+
 def mode_tables(lins, speeds, quartics=True):
     """mode_table of each bicycle, all at once (quartic.eigenvalues from
-    QUARTICS_FROM points, unless not quartics): three arrays of shape
-    (bicycles, speeds)."""
+    QUARTICS_FROM points, unless not quartics), in slices of speeds of at
+    most POINTS_AT_ONCE points (a fine grid must not take the memory of a
+    chunk times its speeds): three arrays of shape (bicycles, speeds)."""
+    speeds = np.asarray(speeds, dtype=float)
     matrices = _matrices(lins)
+    step = max(1, POINTS_AT_ONCE // max(1, len(lins)))
+    if len(speeds) > step:
+        slices = [mode_tables(lins, speeds[i:i + step], quartics)
+                  for i in range(0, len(speeds), step)]
+        return tuple(np.concatenate(column, axis=1) for column in zip(*slices))
     if not quartics or len(lins) * len(speeds) < QUARTICS_FROM:
         return _labels(np.linalg.eigvals(_state_matrices(*matrices, speeds)))
     return _labels(quartic.eigenvalues(*matrices, speeds,
