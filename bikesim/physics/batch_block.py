@@ -161,12 +161,12 @@ def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rollin
                 stages[l] = 0
                 continue
             if s == 0 and method == core.AB4:
-                core._ab4_admit(u, dt, work)
+                core._ab4_admit(u, dt, work.history, work.ab4_inputs)
                 if work.history[core.H_AB4_ENTRIES] >= 3.0:
-                    core._ab4_predict(y, dt, work)
+                    core._ab4_predict(y, dt, work.stages, work.ab4_rates, work.y_stage)
                     stages[l] = 1
                     continue
-            if s < 3:               # the next stage's state, as core._rk4_rest
+            if s < 3:               # the next stage's state, as core._stages
                 h = dt if s == 2 else 0.5 * dt
                 for c in range(y.shape[0]):
                     yt[c] = y[c] + h * kk[c, s]

@@ -338,15 +338,13 @@ def _make_consistent(y, u, par, out, work):
 
 
 @njit(**HOT)
-def _ab4_admit(u, dt, work):
+def _ab4_admit(u, dt, history, last):
     """The AB4 history extrapolates derivatives: it holds only while the
     step and every input are as they were (a jump in a torque would
     otherwise leak into the next three steps, a first-order error)."""
-    history = work.history
     if history[H_AB4_DT] != dt:
         history[H_AB4_ENTRIES] = 0.0
         history[H_AB4_DT] = dt
-    last = work.ab4_inputs
     for j in range(u.shape[0]):
         if u[j] != last[j]:
             history[H_AB4_ENTRIES] = 0.0
@@ -354,10 +352,9 @@ def _ab4_admit(u, dt, work):
 
 
 @njit(**HOT)
-def _ab4_predict(y, dt, work):
-    """y_stage: the Adams-Bashforth step from the stage rate and the
-    three past ones."""
-    k, past, yt = work.stages, work.ab4_rates, work.y_stage
+def _ab4_predict(y, dt, k, past, yt):
+    """yt (y_stage): the Adams-Bashforth step from the stage rate k[:, 0]
+    and the three past ones."""
     c = dt / 24.0
     for i in range(y.shape[0]):
         yt[i] = y[i] + c * (55.0 * k[i, 0] - 59.0 * past[i, 0]
@@ -376,28 +373,33 @@ def _ab4_remember(work):
 
 
 @njit(**HOT)
-def _rk4_rest(y, u, par, dt, work):
-    """RK4's stages 2 to 4 (the first is in stages[:, 0]) and their
-    combination into y_stage; the stages' trig rotated from the start's."""
-    k, yt, base, trig = work.stages, work.y_stage, work.trig_start, work.trig
-    wi, loads, red = work.wi, work.loads, work.red
+def _stages(y, u, par, dt, method, k, yt, base, trig, wi, loads, red, history, past,
+            last_inputs):
+    """A step's right-hand sides: the first (at y, with trig_start) into
+    stages[:, 0], then AB4's prediction where its history holds, else
+    RK4's stages 2 to 4 (their trig rotated from the start's), and the
+    new state in y_stage. One loop over the stages, so the right-hand side
+    is compiled once, here, and not in every stepping loop that inlines
+    core.step (the same operations in the same order). The Work arrays
+    it uses, one by one: a call passes each array's fields, and all of
+    Work's would cost an AB4 step a tenth more. Returns a status."""
     n = y.shape[0]
-    for i in range(n):
-        yt[i] = y[i] + 0.5 * dt * k[i, 0]
-    shift_trig(base, y, yt, trig)
-    status = rhs_of_trig(yt, u, par, k[:, 1], trig, wi, loads, red)
-    if status == STATUS_OK:
-        for i in range(n):
-            yt[i] = y[i] + 0.5 * dt * k[i, 1]
-        shift_trig(base, y, yt, trig)
-        status = rhs_of_trig(yt, u, par, k[:, 2], trig, wi, loads, red)
-    if status == STATUS_OK:
-        for i in range(n):
-            yt[i] = y[i] + dt * k[i, 2]
-        shift_trig(base, y, yt, trig)
-        status = rhs_of_trig(yt, u, par, k[:, 3], trig, wi, loads, red)
-    if status != STATUS_OK:
-        return status
+    for s in range(4):
+        if s > 0:
+            h = dt if s == 3 else 0.5 * dt
+            for i in range(n):
+                yt[i] = y[i] + h * k[i, s - 1]
+            shift_trig(base, y, yt, trig)
+        # the first stage at y itself, with the start's trig
+        status = rhs_of_trig(y if s == 0 else yt, u, par, k[:, s],
+                             base if s == 0 else trig, wi, loads, red)
+        if status != STATUS_OK:
+            return status
+        if s == 0 and method == AB4:
+            _ab4_admit(u, dt, history, last_inputs)
+            if history[H_AB4_ENTRIES] >= 3.0:
+                _ab4_predict(y, dt, k, past, yt)
+                return STATUS_OK
     for i in range(n):
         yt[i] = y[i] + dt / 6.0 * (k[i, 0] + 2.0 * k[i, 1]
                                    + 2.0 * k[i, 2] + k[i, 3])
@@ -443,23 +445,14 @@ def step(y, u, par, dt, out, work, method, want_out=True):
     The contact constraints are solved (to round-off) at the end of each
     step; at the start only when the state is new (set from outside:
     reset_history) or an imposed steer angle moved the front frame."""
-    history = work.history
     status = step_start(y, u, par, out, work, want_out)
     if status == STATUS_OK:
-        status = rhs_of_trig(y, u, par, work.stages[:, 0], work.trig_start,
-                             work.wi, work.loads, work.red)
+        status = _stages(y, u, par, dt, method, work.stages, work.y_stage, work.trig_start,
+                         work.trig, work.wi, work.loads, work.red, work.history,
+                         work.ab4_rates, work.ab4_inputs)
     if status != STATUS_OK:
         out[OUT_STATUS] = status
         return status
-    if method == AB4:
-        _ab4_admit(u, dt, work)
-    if method == AB4 and history[H_AB4_ENTRIES] >= 3.0:
-        _ab4_predict(y, dt, work)
-    else:
-        status = _rk4_rest(y, u, par, dt, work)
-        if status != STATUS_OK:
-            out[OUT_STATUS] = status
-            return status
     return step_end(y, par, out, work, method, want_out)
 
 

@@ -75,22 +75,21 @@ def _stepping_parts(y, u, par, work, out):
     loop and the rider's loop then only type themselves and load these."""
     core.apply_rheonomic(y, u, par)
     core._make_consistent(y, u, par, out, work)
-    core._rk4_rest(y, u, par, 1e-3, work)
-    core._ab4_admit(u, 1e-3, work)
-    core._ab4_predict(y, 1e-3, work)
+    core._stages(y, u, par, 1e-3, core.RK4, work.stages, work.y_stage, work.trig_start,
+                 work.trig, work.wi, work.loads, work.red, work.history, work.ab4_rates,
+                 work.ab4_inputs)
     core._ab4_remember(work)
     core._all_finite(y)
     core._finish(y, par, work)
 
 
-# the functions a run calls from Python. core.step and core.rhs_of_trig are
-# inlined (numba's inline="always") into the stepping loops, which compile
-# them as part of themselves; compiled on their own as well, they cost a
-# first headless ride about 5 s more (58 against 63 s, the means of four
-# cold runs each, alternated) and no run calls them (core.rhs and
-# core.step from Python: benchmarks and tests, which compile them when
-# first called). "stepping parts" are the stepping loop's own callees, a
-# piece of their own so that they compile beside "outputs"
+# the functions a run calls from Python. core.step is inlined (numba's
+# inline="always") into the stepping loops, which compile it as part of
+# themselves; the right-hand side is not: core._stages holds it, once, in a
+# loop over the stages (with three copies in RK4's stages and one more in
+# every stepping loop, a first headless ride compiled 4 to 6 s longer and
+# RK4 stepped a third slower). "stepping parts" are the stepping loop's own
+# callees, a piece of their own so that they compile beside "outputs"
 def entries() -> tuple:
     """The compile step's pieces (Entry), the core's then those
     registered by the layers above, in the order they compile one by one."""
@@ -100,7 +99,7 @@ def entries() -> tuple:
         Entry("contact constraints", (core.project,), lambda: core.project(y, par, work)),
         Entry("outputs", (core.full_rhs,),
               lambda: core.full_rhs(y, u, par, dy, out, True, work)),
-        Entry("stepping parts", (core._make_consistent, core._rk4_rest, core._finish),
+        Entry("stepping parts", (core._make_consistent, core._stages, core._finish),
               lambda: _stepping_parts(y, u, par, work, out)),
         Entry("stepping loop", (core.simulate,),
               lambda: core.simulate(y, inputs, par, 1e-3, states, outs, work, core.RK4, 1, 0),
