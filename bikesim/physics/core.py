@@ -318,10 +318,12 @@ def outputs(y, u, par, out, work):
     work's scratch only: the history is left as it is."""
     configuration(y, work.q)
     contact(work.q, par, work.c)        # the residuals as they are now
-    return full_rhs(y, u, par, work.dy_outputs, out, True, work)
+    # np.bool_: the literal True would be a signature of its own (a second
+    # compile of full_rhs, 1.7 s of a cold ride, beside the one Python calls)
+    return full_rhs(y, u, par, work.dy_outputs, out, np.bool_(True), work)
 
 
-@njit(**HOT)
+@compiled_only
 def _make_consistent(y, u, par, out, work):
     """The contact constraints solved at a step's start, where needed: a
     state set from outside, or an imposed steer angle that moved the front

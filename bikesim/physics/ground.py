@@ -162,7 +162,7 @@ class GroundModel(Model):
         if y.shape[0] != N_TERRAIN_STATE:
             return out
         it = terrain.terrain_newton(y, self.par, self.surface, self._tscratch,
-                                    layout.NEWTON_MAX_ITER, False)
+                                    layout.NEWTON_MAX_ITER, False, False)
         if it < 0:
             return out
         u = np.ascontiguousarray(inputs, float)
@@ -228,7 +228,6 @@ def _compile_equations():
 
 def _compile_contact_and_outputs():
     y, u, par, surface, out, _, _, work = _samples()
-    terrain.terrain_newton(y, par, surface, work, terrain.NEWTON_MAX_ITER, False)
     terrain.terrain_newton(y, par, surface, work, terrain.NEWTON_MAX_ITER, True, True)
     terrain.outputs_of_equations(y, u, par, out, work, work.lamstep)
 

@@ -162,7 +162,7 @@ def terrain_newton(y, par, surface, work, max_iter, drift_check, trig_ready=Fals
             d[i] = -con[i]
             for j in range(3):
                 A[i, j] = con[3 + 3 * i + j]
-        if not solve_small(A, d, 3):
+        if not solve_small(A, d, np.int64(3)):     # not a literal: one signature
             return -1
         step = max(abs(d[0]), abs(d[1]), abs(d[2]))
         if drift_check and updates == 0 and step > DRIFT_LIMIT:
@@ -394,7 +394,10 @@ def _begin(y, u, par, surface, out, work, want_out):
     history = work.history
     apply_rheonomic(y, u, par)
     if history[TH_CONTINUES] < 0.5 or u[IN_STEER_MODE] > 0.5:
-        it = terrain_newton(y, par, surface, work, NEWTON_MAX_ITER, False)
+        # np.int64, np.bool_: the Python calls' signature (ground's compile
+        # piece compiles it), where literals would compile another
+        it = terrain_newton(y, par, surface, work, np.int64(NEWTON_MAX_ITER), np.bool_(False),
+                            np.bool_(False))
         if it < 0:
             return STATUS_NEWTON_FAILED
         if it > 0 or history[TH_CONTINUES] < 0.5:
@@ -451,7 +454,8 @@ def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
             fill_terrain_trig(yt, work.trig)
         else:
             shift_terrain_trig(work.trig_start, y, yt, work.trig)
-        it = terrain_newton(yt, par, surface, work, NEWTON_MAX_ITER, True, True)
+        it = terrain_newton(yt, par, surface, work, np.int64(NEWTON_MAX_ITER), np.bool_(True),
+                            np.bool_(True))
         if it < 0:
             status = STATUS_NEWTON_FAILED
         else:

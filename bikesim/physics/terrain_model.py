@@ -42,7 +42,8 @@ def consistent_state(par, surface, work, speed, lean, steer, yaw, x, y, lean_rat
     v[layout.LEAN_RATE], v[layout.STEER_RATE] = lean_rate, steer_rate
     v[layout.REAR_WHEEL_RATE] = speed / par[layout.P_RR]
     v[layout.UPPER_LEAN], v[layout.UPPER_LEAN_RATE] = upper_lean, upper_lean_rate
-    if terrain.terrain_newton(v, par, surface, work, layout.NEWTON_MAX_ITER, False) < 0:
+    if terrain.terrain_newton(v, par, surface, work, layout.NEWTON_MAX_ITER, False,
+                              False) < 0:
         raise SolveError(f"no contact solution for lean={lean}, steer={steer} "
                          f"at ({x}, {y})")
     return v

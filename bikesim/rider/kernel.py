@@ -291,7 +291,7 @@ def _turn_residual(par, work, v, x, res):
     u[core.IN_SPEED] = v
     dy = np.zeros(core.N_STATE)
     out = np.zeros(core.N_OUT)
-    if core.full_rhs(y, u, par, dy, out, True, work) != core.STATUS_OK:
+    if core.full_rhs(y, u, par, dy, out, np.bool_(True), work) != core.STATUS_OK:
         return False
     res[0] = dy[core.LEAN_RATE]
     res[1] = dy[core.STEER_RATE]
