@@ -22,6 +22,7 @@ rate, upper-body lean.
 import numpy as np
 from numba import njit
 
+from bikesim.physics.compiled_only import compiled_only
 from bikesim.physics.full_equations import _accelerations, full_rhs  # noqa: F401
 from bikesim.physics.layout import *  # noqa: F401,F403  (the array layouts, re-exported)
 from bikesim.physics.layout import (HOT, H_AB4_DT, H_AB4_ENTRIES, H_CONTINUES,
@@ -97,7 +98,7 @@ def newton(y, par, q, c, max_iter, drift_check):
     return updates
 
 
-@njit(**HOT)
+@compiled_only
 def settle(y, par, trig, c, drift_check):
     """newton() for a stepping loop that has the trig of y (fill_trig):
     the contact residuals from trig, the updates applied to y and rotated
@@ -286,7 +287,7 @@ def apply_rheonomic(y, u, par):
         y[REAR_WHEEL_RATE] = u[IN_SPEED] / par[P_RR]
 
 
-@njit(**HOT)
+@compiled_only
 def _all_finite(y):
     for i in range(y.shape[0]):
         if not np.isfinite(y[i]):
@@ -339,7 +340,7 @@ def _make_consistent(y, u, par, out, work):
     return STATUS_OK
 
 
-@njit(**HOT)
+@compiled_only
 def _ab4_admit(u, dt, history, last):
     """The AB4 history extrapolates derivatives: it holds only while the
     step and every input are as they were (a jump in a torque would
@@ -353,7 +354,7 @@ def _ab4_admit(u, dt, history, last):
             last[j] = u[j]
 
 
-@njit(**HOT)
+@compiled_only
 def _ab4_predict(y, dt, k, past, yt):
     """yt (y_stage): the Adams-Bashforth step from the stage rate k[:, 0]
     and the three past ones."""
@@ -363,7 +364,7 @@ def _ab4_predict(y, dt, k, past, yt):
                             + 37.0 * past[i, 1] - 9.0 * past[i, 2])
 
 
-@njit(**HOT)
+@compiled_only
 def _ab4_remember(work):
     """The step's rate becomes the newest of the three past ones."""
     k, past = work.stages, work.ab4_rates
@@ -374,7 +375,7 @@ def _ab4_remember(work):
     work.history[H_AB4_ENTRIES] = min(work.history[H_AB4_ENTRIES] + 1.0, 3.0)
 
 
-@njit(**HOT)
+@compiled_only
 def _stages(y, u, par, dt, method, k, yt, base, trig, wi, loads, red, history, past,
             last_inputs):
     """A step's right-hand sides: the first (at y, with trig_start) into
@@ -408,7 +409,7 @@ def _stages(y, u, par, dt, method, k, yt, base, trig, wi, loads, red, history, p
     return STATUS_OK
 
 
-@njit(**HOT)
+@compiled_only
 def _finish(y, par, work):
     """The step's end: the trig of the new state (rotated from the step's
     start, a fraction of the sines and cosines; fresh every TRIG_REFRESH

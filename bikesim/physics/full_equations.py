@@ -10,6 +10,7 @@ normal forces and superposition), not with the reduced path's terms."""
 import numpy as np
 from numba import njit
 
+from bikesim.physics.compiled_only import compiled_only
 from bikesim.physics.layout import *  # noqa: F401,F403  (the array layouts)
 from bikesim.physics.layout import (CA_ROWS, DEPENDENT, FRONT_DEPENDENT, HOT,
                                     INDEPENDENT, B_ROWS, P_ROLLING_FRONT,
@@ -21,7 +22,7 @@ from bikesim._data.generated_eom.whipple import (constraint_jacobian, eom, poten
                                                 rolling_jacobian, vertical_row)
 
 
-@njit(**HOT)
+@compiled_only
 def _accelerations(u, par, M4, F4, acc, fidx, sol, A):
     """Imposed accelerations, then M4 acc = F4 for the free ones (lean
     always, steer and rear wheel unless imposed; upper lean is always
@@ -57,7 +58,7 @@ def _accelerations(u, par, M4, F4, acc, fidx, sol, A):
     return STATUS_OK
 
 
-@njit(**HOT)
+@compiled_only
 def _partition(y, par, work):
     """B and w (w = B w_i) at y, with the front block's LU in work.Df.
     The rear rows are explicit (u2 = 0, u1 = rR (rear_wheel' - pitch')),
@@ -102,7 +103,7 @@ def _partition(y, par, work):
     return True
 
 
-@njit(**HOT)
+@compiled_only
 def _reduce(par, work):
     """ca (the dependent accelerations' part that does not depend on
     w_i') and the reduced system M4 a = F4 + tau, with r = F - M ca.
@@ -208,7 +209,7 @@ def full_rhs(y, u, par, dy, out, want_out, work):
     return STATUS_OK
 
 
-@njit(**HOT)
+@compiled_only
 def _full_accelerations(work):
     """work.wd: the full accelerations w' = B acc + ca."""
     B, acc, ca, wd = work.B, work.acc, work.ca, work.wd
@@ -217,7 +218,7 @@ def _full_accelerations(work):
                  + B[i, 3] * acc[3] + ca[i])
 
 
-@njit(**HOT)
+@compiled_only
 def _solved_normal_forces(u, par, work, extra_rear, extra_front):
     """The normal forces (N: rear, front) with the generalised forces of
     rolling couples extra_rear, extra_front (N m; work.rolling[0:20] their
@@ -235,7 +236,7 @@ def _solved_normal_forces(u, par, work, extra_rear, extra_front):
     return status, _multipliers(par, work), work.lam[4]
 
 
-@njit(**HOT)
+@compiled_only
 def _couple_rolling(u, par, work):
     """The rolling couples C = k N at the normal forces N they change
     (physics/rolling.py), on the full equations: N is affine in C, so
@@ -264,7 +265,7 @@ def _couple_rolling(u, par, work):
     return _solved_normal_forces(u, par, work, c_rear, c_front - 1.0)[0]
 
 
-@njit(**HOT)
+@compiled_only
 def _multipliers(par, work):
     """The multipliers (work.lam), from work.wd (the full accelerations)
     and work.F; returns the rear normal force (N)."""
@@ -302,7 +303,7 @@ def _multipliers(par, work):
     return s - lam[4]
 
 
-@njit(**HOT)
+@compiled_only
 def _contact_forces(par, work, out):
     """The multipliers, from work.wd (the full accelerations), as the
     contact forces of out (N)."""
@@ -322,7 +323,7 @@ def _contact_forces(par, work, out):
     out[OUT_FRONT_NORMAL] = lam[4]
 
 
-@njit(**HOT)
+@compiled_only
 def _outputs(u, par, work, out):
     """Multipliers -> contact forces; torques of imposed coordinates;
     energy. Called once per step, from the first RK4 stage."""

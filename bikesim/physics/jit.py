@@ -71,16 +71,17 @@ def sample_arguments():
 
 def _stepping_parts(y, u, par, work, out):
     """The step's parts that are functions of their own (core.step inlines
-    the rest), with the types core.simulate calls them with: the stepping
-    loop and the rider's loop then only type themselves and load these."""
+    the rest), for the types core.simulate calls them with: the stepping
+    loop and the rider's loop then only type themselves and load these.
+    (Compiled, not called: they have no Python entry, compiled_only.)"""
     core.apply_rheonomic(y, u, par)
-    core._make_consistent(y, u, par, out, work)
-    core._stages(y, u, par, 1e-3, core.RK4, work.stages, work.y_stage, work.trig_start,
-                 work.trig, work.wi, work.loads, work.red, work.history, work.ab4_rates,
-                 work.ab4_inputs)
-    core._ab4_remember(work)
-    core._all_finite(y)
-    core._finish(y, par, work)
+    core._make_consistent.compile_for(y, u, par, out, work)
+    core._stages.compile_for(y, u, par, 1e-3, core.RK4, work.stages, work.y_stage,
+                             work.trig_start, work.trig, work.wi, work.loads, work.red,
+                             work.history, work.ab4_rates, work.ab4_inputs)
+    core._ab4_remember.compile_for(work)
+    core._all_finite.compile_for(y)
+    core._finish.compile_for(y, par, work)
 
 
 # the functions a run calls from Python. core.step is inlined (numba's
