@@ -279,6 +279,30 @@ def _over_one_bump(speed, height, radius):
     return states[:n], outs
 
 
+def test_ab4_rides_over_a_speed_bumps_rim_as_rk4_does():
+    # a speed bump's rim is only C3: AB4's extrapolated step across it ends
+    # further off the contact constraints than the drift check allows, and
+    # the step is taken again by RK4 (it stopped at the rim, x = 8.5 m,
+    # before); the ride is RK4's to integration accuracy
+    from bikesim.bench.physics import road_parameters
+    from bikesim.physics.surface_splines import profile_from_points, speed_bump
+    params, power = road_parameters()
+    tm = TerrainModel(params, surface=profile_from_points(
+        [0.0, 40.0], [0.0, 0.0], bumps=[speed_bump(10.0, 3.0, 0.05)]))
+    inputs = np.zeros((4000, L.N_INPUT))
+    inputs[:, L.IN_DRIVE_POWER] = power
+    runs = {}
+    for integrator in ("rk4", "ab4"):
+        states, outs, done = tm.simulate(tm.state(speed=5.0, x=2.0), inputs, 1e-3,
+                                         integrator=integrator)
+        assert done == len(inputs), f"{integrator} stopped at x = {states[done - 1, 0]:.2f} m"
+        runs[integrator] = states, outs
+    (rk4, _), (ab4, outs) = runs["rk4"], runs["ab4"]
+    assert rk4[-1, L.X] > 11.5                           # over the bump
+    assert np.ptp(outs[:, L.OUT_POTENTIAL]) > 1.0
+    assert 0.0 < np.max(np.abs(ab4 - rk4)) < 1e-4          # (7.7e-6)
+
+
 def test_the_normal_force_rises_over_a_bump_and_a_fast_bump_lifts_the_wheel():
     states, outs = _over_one_bump(5.0, 0.03, 1.5)
     rear = outs[:, L.OUT_REAR_NORMAL]

@@ -420,6 +420,29 @@ def _begin(y, u, par, surface, out, work, want_out):
 
 
 @njit(inline="always", **HOT)
+def _trig_age(work):
+    """The end state's trig: rotated from the start's one step more, or
+    (every TRIG_REFRESH steps, so that rounding cannot build up) afresh (0)."""
+    age = work.trig_of[TRIG_OF_AGE] + 1.0
+    return 0.0 if age >= TRIG_REFRESH else age
+
+
+@njit(inline="always", **HOT)
+def _settle_end(y, par, surface, work):
+    """The step's end state y_stage to round-off on the constraints
+    (terrain_newton with the drift check), work.trig its trig: rotated from
+    the start's (y's) or afresh (_trig_age), kept by Newton so that the
+    next step's start takes it (_begin). Returns Newton's updates or -1."""
+    yt = work.y_stage
+    if _trig_age(work) == 0.0:
+        fill_terrain_trig(yt, work.trig)
+    else:
+        shift_terrain_trig(work.trig_start, y, yt, work.trig)
+    return terrain_newton(yt, par, surface, work, np.int64(NEWTON_MAX_ITER), np.bool_(True),
+                          np.bool_(True))
+
+
+@njit(inline="always", **HOT)
 def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
     """One step of the terrain state y in place, as core.step: method
     core.RK4 (0) or core.AB4 (1: RK4 until three past derivatives with the
@@ -435,37 +458,41 @@ def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
     history = work.history
     out[OUT_STATUS] = STATUS_OK
     status = _begin(y, u, par, surface, out, work, want_out)
+    by_rk4 = True
     if status == STATUS_OK and method == AB4:
         _ab4_admit(u, dt, work)
-        if history[TH_AB4_ENTRIES] < 3.0:
-            status = _rk4(y, u, par, surface, dt, work)
-        _ab4(y, dt, work)
+        by_rk4 = history[TH_AB4_ENTRIES] < 3.0
+        _ab4(y, dt, work)       # y_stage (with three past rates); k[:, 0] joins them
         history[TH_AB4_ENTRIES] = min(history[TH_AB4_ENTRIES] + 1.0, 3.0)
-    elif status == STATUS_OK:
-        status = _rk4(y, u, par, surface, dt, work)
+    it = -1
+    for attempt in range(2):
+        if status != STATUS_OK:
+            break
+        if by_rk4:
+            status = _rk4(y, u, par, surface, dt, work)
+            if status != STATUS_OK:
+                break
+        it = _settle_end(y, par, surface, work)
+        if it >= 0 or by_rk4:
+            break
+        # AB4 extrapolates the past rates: where the surface's higher
+        # derivatives jump (a bump's rim is only C3) its step can end
+        # further from the contact constraints than DRIFT_LIMIT, which
+        # is integration error, not a singular crossing. The step again by
+        # RK4 from the same start (its first stage is the rate AB4 used;
+        # the past rates stay true ones); a step RK4 cannot settle fails.
+        by_rk4 = True
+    if status == STATUS_OK and it < 0:
+        status = STATUS_NEWTON_FAILED
     if status == STATUS_OK:
-        # the new state's trig rotated from the start's (afresh every
-        # TRIG_REFRESH steps, so that rounding cannot build up), kept by
-        # Newton, and the next step's start takes it (_begin)
         yt = work.y_stage
-        age = work.trig_of[TRIG_OF_AGE] + 1.0
-        if age >= TRIG_REFRESH:
-            age = 0.0
-            fill_terrain_trig(yt, work.trig)
-        else:
-            shift_terrain_trig(work.trig_start, y, yt, work.trig)
-        it = terrain_newton(yt, par, surface, work, np.int64(NEWTON_MAX_ITER), np.bool_(True),
-                            np.bool_(True))
-        if it < 0:
-            status = STATUS_NEWTON_FAILED
-        else:
-            for i in range(y.shape[0]):
-                y[i] = yt[i]
-            for i in range(work.trig.shape[0]):
-                work.trig_start[i] = work.trig[i]
-            _remember_trig(y, work.trig_of, age)
-            history[TH_CONTINUES] = 1.0
-            history[TH_NEWTON_UPDATES] = it
+        for i in range(y.shape[0]):
+            y[i] = yt[i]
+        for i in range(work.trig.shape[0]):
+            work.trig_start[i] = work.trig[i]
+        _remember_trig(y, work.trig_of, _trig_age(work))
+        history[TH_CONTINUES] = 1.0
+        history[TH_NEWTON_UPDATES] = it
     if status != STATUS_OK:
         history[TH_CONTINUES] = 0.0
         history[TH_AB4_ENTRIES] = 0.0
