@@ -92,40 +92,38 @@ def test_the_scalar_lanes_agree_with_the_blocks(batch):
 
 
 @pytest.mark.parametrize("method", [core.RK4, core.AB4])
-def test_the_environments_blocks_are_their_control_period(batch, method):
-    """gym.kernel.control_period_blocks against control_period (a lane
-    each, the scalar step): five periods of 10 steps, some bicycles
-    resting, one given a steer torque that fails it."""
+def test_the_environments_threads_and_blocks_are_their_control_period(batch, method):
+    """gym.kernel.control_period_threads (across the cores) and
+    control_period_blocks (a lane each, the scalar step) against
+    control_period (one bicycle after another): five periods of 10 steps,
+    some bicycles resting, one given a steer torque that fails it."""
     from bikesim.gym import kernel
     models, starts, u, pars, y0 = batch
     rng = np.random.default_rng(3)
     u0 = np.zeros((N, core.N_INPUT))
     u0[:, core.IN_SPEED_MODE] = 1.0
     u0[:, core.IN_SPEED] = y0[:, core.REAR_WHEEL_RATE] * pars[:, core.P_RR]
-    results = []
-    for period in (kernel.control_period, kernel.control_period_blocks):
+    torques = [rng.normal(0.0, 1.0, N) for _ in range(5)]
+    torques[3][5] = np.nan
+    runs = []
+    for period in (kernel.control_period, kernel.control_period_threads,
+                   kernel.control_period_blocks):
         ys = y0.copy()
         status = np.zeros(N, np.int64)
         normals = np.zeros((N, 2))
-        trace = []
+        run = []
         for p in range(5):
             active = np.ones(N, dtype=np.bool_)
             active[[2, 9]] = p % 2 == 1
-            torque = rng.normal(0.0, 1.0, N) if period is kernel.control_period else torques[p]
-            if period is kernel.control_period:
-                trace.append(torque)
-            if p == 3:
-                torque = torque.copy()
-                torque[5] = np.nan
-            force = np.zeros(N)
             aim = np.linspace(-0.1, 0.1, N)
-            period(ys, pars, u0, active, torque, force, aim, 1e-3, 10, method, status,
-                   normals)
-            results.append((ys.copy(), status.copy(), normals.copy()))
-        torques = trace
-    half = len(results) // 2
-    assert results[2][1][5] == core.STATUS_OK and results[3][1][5] != core.STATUS_OK
-    for (ya, sa, na), (yb, sb, nb) in zip(results[:half], results[half:]):
-        np.testing.assert_array_equal(ya, yb)
-        np.testing.assert_array_equal(sa, sb)
-        np.testing.assert_array_equal(na, nb)
+            period(ys, pars, u0, active, torques[p], np.zeros(N), aim, 1e-3, 10, method,
+                   status, normals)
+            run.append((ys.copy(), status.copy(), normals.copy()))
+        runs.append(run)
+    alone = runs[0]
+    assert alone[2][1][5] == core.STATUS_OK and alone[3][1][5] != core.STATUS_OK
+    for other in runs[1:]:
+        for (ya, sa, na), (yb, sb, nb) in zip(alone, other):
+            np.testing.assert_array_equal(ya, yb)
+            np.testing.assert_array_equal(sa, sb)
+            np.testing.assert_array_equal(na, nb)

@@ -43,12 +43,14 @@ def _substep_inputs(row, i, j, u0, steer_torque, force, ul0, rate, dt):
     row[core.IN_UPPER_LEAN_ACCEL] = 0.0
 
 
-@njit(**core.HOT)
+@njit(inline="always", **core.HOT)
 def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force, upper_aim,
                 dt, substeps, method, status, normals):
     """One bicycle's period through the model's own compiled stepping loop
     (core.simulate, from numba's cache: a step inlined here again would
-    cost a 40 s compile of its own), outputs at the last step."""
+    cost a 40 s compile of its own), outputs at the last step. Inlined:
+    each function that calls simulate links its code in and optimises it
+    again (some 2 s), so one such function, not two."""
     y = ys[i]
     ul0 = y[core.UPPER_LEAN]
     rate = _upper_lean_rate(upper_aim[i], ul0, dt, substeps)
@@ -66,25 +68,46 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
     normals[i, 1] = outs[substeps - 1, core.OUT_FRONT_NORMAL]
 
 
-@njit(cache=True, parallel=True)
+@njit(inline="always")
+def _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps, method,
+                  status, normals):
+    """Bicycle i's period with scratch of its own (control_period's and
+    control_period_threads' one body)."""
+    work = core.make_work()
+    inputs = np.zeros((substeps, core.N_INPUT))
+    states = np.zeros((substeps + 1, core.N_STATE))
+    outs = np.full((substeps, core.N_OUT), np.nan)
+    _period_one(np.int64(i), work, inputs, states, outs, ys, pars, u0, steer_torque, force,
+                upper_aim, dt, substeps, method, status, normals)
+
+
+@njit(cache=True)
 def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, substeps,
                    method, status, normals):
-    """Advance each active bicycle i by substeps steps of dt.
+    """Advance each active bicycle i by substeps steps of dt, one after
+    another (an environment of one: numba's parallel lowering would add
+    some 10 s to its first compile and nothing to its speed).
 
     ys (N x N_STATE) in place; pars (N x P); u0 (N x N_INPUT) every other
     input (speed imposed, say); steer_torque, force (lateral push, N) and
     upper_aim (rad) per bicycle. status[i]: the core's status (0: ok);
     normals[i]: the rear and front normal forces (N, positive pressing on
     the ground) at the start of the last step."""
+    for i in range(ys.shape[0]):
+        if active[i]:
+            _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps,
+                          method, status, normals)
+
+
+@njit(cache=True, parallel=True)
+def control_period_threads(ys, pars, u0, active, steer_torque, force, upper_aim, dt,
+                           substeps, method, status, normals):
+    """control_period across the cores (numba's threads), bicycle by
+    bicycle: the same results bit for bit."""
     for i in prange(ys.shape[0]):
-        if not active[i]:
-            continue
-        work = core.make_work()
-        inputs = np.zeros((substeps, core.N_INPUT))
-        states = np.zeros((substeps + 1, core.N_STATE))
-        outs = np.full((substeps, core.N_OUT), np.nan)
-        _period_one(np.int64(i), work, inputs, states, outs, ys, pars, u0, steer_torque,
-                    force, upper_aim, dt, substeps, method, status, normals)
+        if active[i]:
+            _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps,
+                          method, status, normals)
 
 
 @njit(**core.HOT)
@@ -186,32 +209,61 @@ def path_view(ys, px, py, pth, index, ds, spacing, n_preview, errors, preview):
 
 
 def _compile_sample(n):
-    """The control period and the path preview on a task's argument types
-    (a Balance and a PathFollow task of n bicycles, one period each: one
-    takes control_period, a block's worth control_period_blocks)."""
+    """The control period on a task's argument types (a Balance task of n
+    bicycles, one period: period_kernel(n) says which control period that
+    takes)."""
     from bikesim.gym import tasks
-    for task in (tasks.Balance, tasks.PathFollow):
-        t = task(n)
-        for i in range(n):
-            t.reset_one(i, np.random.default_rng(i))
-        t.act(np.zeros((n, 1)), np.ones(n, dtype=bool))
+    t = tasks.Balance(n)
+    for i in range(n):
+        t.reset_one(i, np.random.default_rng(i))
+    t.act(np.zeros((n, 1)), np.ones(n, dtype=bool))
+
+
+def _compile_path_view():
+    """path_view on PathFollow's argument types (a whole task's arrays and
+    one bicycle's rows: the same types)."""
+    n, points, previews = 1, 4, 3
+    path = np.zeros((n, points))
+    path_view(np.zeros((n, core.N_STATE)), path, path.copy(), path.copy(),
+              np.zeros(n, np.int64), 0.1, 1.0, previews, np.zeros((n, 2)),
+              np.zeros((n, previews, 2)))
+
+
+def period_kernel(n, vectorised=True):
+    """The control period for n bicycles: on blocks from a block's worth up
+    (fewer fill one part-way), else on threads from two up, else alone."""
+    if vectorised and n >= batch_block.LANES:
+        return control_period_blocks
+    return control_period_threads if n > 1 else control_period
 
 
 def register_compile() -> None:
-    """Add the environments' kernels to the compile step (physics.jit):
-    a first environment compiles them with the model, side by side."""
+    """Add an environment of one's kernels to the compile step
+    (physics.jit): a first environment compiles them with the model, side
+    by side."""
     from bikesim.physics import jit
     jit.register("environments", control_period, lambda: _compile_sample(1),
                  needs=jit.CORE_NEEDS + ("stepping loop",))
 
 
-def register_blocks() -> None:
-    """Add the blocks' control period to the compile step: a task of a
-    block's worth of bicycles or more steps through it (a minute's compile
-    that an environment of one does not need)."""
+def register_paths() -> None:
+    """Add PathFollow's path preview to the compile step."""
     from bikesim.physics import jit
-    jit.register("environments on blocks", control_period_blocks,
-                 lambda: _compile_sample(batch_block.LANES), needs=jit.CORE_NEEDS)
+    jit.register("path preview", path_view, _compile_path_view, needs=())
+
+
+def register_for(n, vectorised=True) -> None:
+    """Add the control period n bicycles step through to the compile step
+    where it is not an environment of one's: the blocks' (a minute's
+    compile that an environment of one does not need) or the threads'."""
+    from bikesim.physics import jit
+    kernel = period_kernel(n, vectorised)
+    if kernel is control_period_blocks:
+        jit.register("environments on blocks", control_period_blocks,
+                     lambda: _compile_sample(batch_block.LANES), needs=jit.CORE_NEEDS)
+    elif kernel is control_period_threads:
+        jit.register("environments on threads", control_period_threads,
+                     lambda: _compile_sample(2), needs=jit.CORE_NEEDS + ("stepping loop",))
 
 
 register_compile()

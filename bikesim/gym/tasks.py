@@ -102,8 +102,7 @@ class Balance:
                       push_duration, fall_lean, max_steer_torque, max_upper_lean,
                       control_rate, physics_rate, max_episode_steps, integrator)
         self._check_size()
-        if self.vectorised and n >= kernel.batch_block.LANES:
-            kernel.register_blocks()
+        kernel.register_for(n, self.vectorised)
         jit.prepare()       # a first environment compiles the model side by side
         self._arrays()
 
@@ -240,9 +239,7 @@ class Balance:
         k = np.minimum(self.steps, self.max_steps)
         force = np.ascontiguousarray(self.pushes[np.arange(self.n), k])
         active = np.ascontiguousarray(active, dtype=np.bool_)
-        # blocks from a block's worth of bicycles up (fewer fill one part-way)
-        blocks = self.vectorised and self.n >= kernel.batch_block.LANES
-        period = kernel.control_period_blocks if blocks else kernel.control_period
+        period = kernel.period_kernel(self.n, self.vectorised)
         period(self.ys, self.pars, self.u0, active, torque, force, aim, self.dt, self.substeps,
                self.method, self.status, self.normals)
         self.steps[active] += 1
@@ -350,8 +347,8 @@ class PathFollow(Balance):
         self._length = length
         self._points = int(math.ceil(length / self.DS)) + 1
         self._check_size()
-        if self.vectorised and n >= kernel.batch_block.LANES:
-            kernel.register_blocks()
+        kernel.register_for(n, self.vectorised)
+        kernel.register_paths()
         jit.prepare()       # a first environment compiles the model side by side
         self._arrays()
         self.path_x = np.zeros((self.n, self._points))
