@@ -17,6 +17,9 @@ machine code. So ``choose()`` also keeps a digest of every source file that
 holds numba functions beside each cache folder and empties the folder when
 the digest differs (one recompile, up to a minute, after an update).
 
+``choose()`` also puts ``jit_typing``'s memo in front of numba's typing
+of arithmetic (half the generated equations' compile).
+
 ``choose()`` also picks numba's threading layer for the parallel loops (the
 batch stepper, the vector environments): a fork-safe one. numba's default
 on Linux is GNU OpenMP, after which every ``fork()`` of the process dies
@@ -136,6 +139,8 @@ def choose() -> None:
     choose_threading_layer()
     _choose()
     drop_stale()
+    from bikesim import jit_typing      # (imports nothing of the project either)
+    jit_typing.install()
     _ready = True
 
 
