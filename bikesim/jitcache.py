@@ -17,8 +17,23 @@ machine code. So ``choose()`` also keeps a digest of every source file that
 holds numba functions beside each cache folder and empties the folder when
 the digest differs (one recompile, up to a minute, after an update).
 
-``choose()`` also puts ``jit_typing``'s memo in front of numba's typing
-of arithmetic (half the generated equations' compile).
+``choose()`` also puts a memo in front of numba's typing of arithmetic on
+numbers (``install_typing_memo``), which halves the compile of the
+generated equations. numba types every operation on its own: for ``a * b``
+on two float64 it tries each of ``operator.mul``'s templates in turn
+(numpy's ufunc loops among them) until one matches, and lowering asks
+again for every operation with a constant operand. The generated equations
+are thousands of such operations on a handful of types, so most of their
+compile (``reduced``: some 3.5 s, of which 0.4 s is LLVM's) went on
+answering the same question. The memo keeps the answer per (function
+type, typing context's class, target, argument types) for the operator
+module's functions on numbers and booleans only, where numba's answer
+depends on nothing else, and only while the function type still holds the
+implementation key numba recorded with it (``_impl_keys``, which lowering
+reads); anything else, and every miss, goes to numba as before, so the
+compiled code is the same (a test holds the signatures to numba's own and
+a function's LLVM IR to the IR without the memo). ``BIKESIM_TYPING_MEMO=0``
+turns it off.
 
 ``choose()`` also picks numba's threading layer for the parallel loops (the
 batch stepper, the vector environments): a fork-safe one. numba's default
@@ -33,6 +48,7 @@ from OpenMP in simulate_batch). A
 from __future__ import annotations
 
 import hashlib
+import operator
 import os
 import pathlib
 import tempfile
@@ -139,8 +155,7 @@ def choose() -> None:
     choose_threading_layer()
     _choose()
     drop_stale()
-    from bikesim import jit_typing      # (imports nothing of the project either)
-    jit_typing.install()
+    install_typing_memo()
     _ready = True
 
 
@@ -179,3 +194,47 @@ def _choose() -> None:
     chosen = str(fallback)
     reason = ("the install's __pycache__ folders and "
               f"{user_cache_dir()} are read-only")
+
+
+_OPERATORS = frozenset(getattr(operator, name) for name in dir(operator)
+                       if not name.startswith("_") and callable(getattr(operator, name)))
+
+typing_memo_installed = False
+typing_memo: dict = {}
+numba_get_call_type = None     # numba's own, kept for the misses and the tests
+
+
+def install_typing_memo() -> bool:
+    """Put the typing memo (see the module docstring) in front of numba's
+    function typing (idempotent). Returns whether it is installed: not
+    where BIKESIM_TYPING_MEMO=0 or numba's internals moved."""
+    global typing_memo_installed, numba_get_call_type
+    if typing_memo_installed:
+        return True
+    if os.environ.get("BIKESIM_TYPING_MEMO", "1").strip() == "0":
+        return False
+    try:
+        from numba.core import types
+        from numba.core.target_extension import get_local_target
+        from numba.core.types.functions import BaseFunction
+        original = BaseFunction.get_call_type
+    except (ImportError, AttributeError):
+        return False
+    scalar = (types.Number, types.Boolean)
+
+    def get_call_type(self, context, args, kws):
+        if (kws or getattr(self, "typing_key", None) not in _OPERATORS
+                or not all(isinstance(a, scalar) for a in args)):
+            return original(self, context, args, kws)
+        key = (self, type(context), get_local_target(context), args)
+        sig = typing_memo.get(key)
+        if sig is not None and sig.args in self._impl_keys:
+            return sig
+        sig = original(self, context, args, kws)
+        typing_memo[key] = sig
+        return sig
+
+    numba_get_call_type = original
+    BaseFunction.get_call_type = get_call_type
+    typing_memo_installed = True
+    return True

@@ -1,4 +1,4 @@
-"""bikesim.jit_typing: the memo in front of numba's typing of arithmetic
+"""bikesim.jitcache's typing memo in front of numba's typing of arithmetic
 gives numba's own answers, and the machine code compiled with it is the
 code compiled without it."""
 import operator
@@ -12,8 +12,7 @@ import pytest
 from numba.core import types
 from numba.core.registry import cpu_target
 
-import bikesim.jitcache
-from bikesim import jit_typing
+import bikesim.jitcache as jitcache
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -25,16 +24,16 @@ OPS = [operator.add, operator.sub, operator.mul, operator.truediv, operator.pow,
 
 
 def test_the_memo_is_installed_before_anything_compiles():
-    bikesim.jitcache.choose()
+    jitcache.choose()
     if os.environ.get("BIKESIM_TYPING_MEMO", "1") == "0":
         pytest.skip("turned off by BIKESIM_TYPING_MEMO=0")
-    assert jit_typing.installed
+    assert jitcache.typing_memo_installed
 
 
 @pytest.mark.parametrize("op", OPS, ids=lambda op: op.__name__)
 def test_the_memo_answers_as_numba_does(op):
-    bikesim.jitcache.choose()
-    if not jit_typing.installed:
+    jitcache.choose()
+    if not jitcache.typing_memo_installed:
         pytest.skip("the memo is off")
     context = cpu_target.typing_context
     context.refresh()
@@ -42,7 +41,7 @@ def test_the_memo_answers_as_numba_does(op):
     answered = 0
     for args in ARGS:
         try:
-            own = jit_typing.numba_get_call_type(fnty, context, args, {})
+            own = jitcache.numba_get_call_type(fnty, context, args, {})
         except Exception:
             own = None
         if own is None:        # no such operation (a unary one on two, say)
@@ -56,25 +55,24 @@ def test_the_memo_answers_as_numba_does(op):
 
 
 def test_arrays_go_to_numba_not_the_memo():
-    bikesim.jitcache.choose()
-    if not jit_typing.installed:
+    jitcache.choose()
+    if not jitcache.typing_memo_installed:
         pytest.skip("the memo is off")
     context = cpu_target.typing_context
     fnty = context.resolve_value_type(operator.mul)
-    before = len(jit_typing.memo)
+    before = len(jitcache.typing_memo)
     array = types.Array(types.float64, 1, "C")
     sig = fnty.get_call_type(context, (array, types.float64), {})
     assert sig.return_type == array
-    assert len(jit_typing.memo) == before
+    assert len(jitcache.typing_memo) == before
 
 
 def test_code_compiled_with_the_memo_is_the_code_without_it(tmp_path):
     script = tmp_path / "ir.py"
     script.write_text(textwrap.dedent("""
         import hashlib
-        import bikesim.jitcache
-        bikesim.jitcache.choose()
-        from bikesim import jit_typing
+        import bikesim.jitcache as jitcache
+        jitcache.choose()
         from numba import njit
 
         @njit
@@ -85,7 +83,7 @@ def test_code_compiled_with_the_memo_is_the_code_without_it(tmp_path):
 
         value = f(1.5, 2.5, 3, True)
         ir = f.inspect_llvm(f.signatures[0])
-        print(jit_typing.installed, len(jit_typing.memo) > 0,
+        print(jitcache.typing_memo_installed, len(jitcache.typing_memo) > 0,
               hashlib.sha1(ir.encode()).hexdigest(), value.hex())
     """))
     runs = {}
