@@ -56,3 +56,32 @@ def test_skidding_and_lift_off_are_visible(model):
     _, out, _, _ = model.evaluate(st, Inputs(steer_torque=40.0))
     ratio = abs(out[core.OUT_FRONT_LATERAL]) / out[core.OUT_FRONT_NORMAL]
     assert ratio > 0.8
+
+
+@pytest.mark.parametrize("rolling", [False, True], ids=["no rolling arm", "rolling arm"])
+def test_the_normal_forces_of_a_state_are_the_outputs(rolling):
+    """physics.normal_forces (the environments' check for a wheel
+    lifting) against the outputs' normal forces from the full equations,
+    at random dynamic states with steer torque, a push, braking and an
+    imposed speed, and the rolling couples where the tyres have an arm."""
+    from bikesim.bench.physics import road_parameters
+    from bikesim.physics.model import Model
+    from bikesim.physics.normal_forces import normal_forces_of_state
+    model = Model(road_parameters()[0] if rolling else None)
+    assert core.has_rolling_arm(model.par) == rolling
+    work, out, forces = core.make_work(), np.zeros(core.N_OUT), np.zeros(2)
+    rng = np.random.default_rng(7)
+    for k in range(40):
+        y = model.state(speed=rng.uniform(1.0, 8.0), lean=rng.uniform(-0.3, 0.3),
+                        steer=rng.uniform(-0.2, 0.2), lean_rate=rng.normal(0.0, 0.5),
+                        steer_rate=rng.normal(0.0, 0.5)).vector
+        u = Inputs(steer_torque=rng.normal(0.0, 2.0), lateral_force=rng.normal(0.0, 50.0),
+                   brake_front=rng.uniform(0.0, 20.0) * (k % 3 == 0)).as_array()
+        if k % 4 == 1:
+            u[core.IN_SPEED_MODE], u[core.IN_SPEED] = 1.0, 4.0
+        assert core.outputs(y, u, model.par, out, work) == core.STATUS_OK
+        assert normal_forces_of_state(y, u, model.par, work.trig, work.wi, work.loads,
+                                      work.red, work.dy_outputs, forces) == core.STATUS_OK
+        expect = [out[core.OUT_REAR_NORMAL], out[core.OUT_FRONT_NORMAL]]
+        np.testing.assert_allclose(forces, expect, rtol=1e-9)
+        assert min(expect) > 0.0

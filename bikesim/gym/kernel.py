@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit, prange
 
 from bikesim.physics import batch_block, core
+from bikesim.physics.normal_forces import normal_forces_of_state
 
 # the upper body follows its aim at most this fast (rad/s): a person's
 # trunk, not a step change, which an imposed angle cannot take
@@ -48,24 +49,38 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
                 dt, substeps, method, status, normals):
     """One bicycle's period through the model's own compiled stepping loop
     (core.simulate, from numba's cache: a step inlined here again would
-    cost a 40 s compile of its own), outputs at the last step. Inlined:
-    each function that calls simulate links its code in and optimises it
-    again (some 2 s), so one such function, not two."""
+    cost a 40 s compile of its own) and the normal forces at the last
+    step's start (NaN where a step failed). Inlined: each function that
+    calls simulate links its code in and optimises it again (some 2 s), so
+    one such function, not two."""
     y = ys[i]
     ul0 = y[core.UPPER_LEAN]
     rate = _upper_lean_rate(upper_aim[i], ul0, dt, substeps)
     for j in range(substeps):
         _substep_inputs(inputs[j], i, j, u0, steer_torque, force, ul0, rate, dt)
-    # phase an int64, not the literal 1: the signature the stepping loop is
+    # no outputs (every substeps + 1 steps, from phase 1: never), for the
+    # normal forces alone cost a sixth of them (_last_normals). The phase
+    # an int64, not the literal 1: the signature the stepping loop is
     # compiled and cached for (a literal is one of its own, 6 s more)
-    done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps,
+    done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps + 1,
                          np.int64(1))
     if done < substeps:
         status[i] = int(outs[done, core.OUT_STATUS])
+        normals[i, 0] = np.nan
+        normals[i, 1] = np.nan
     else:
         status[i] = core.STATUS_OK
-    normals[i, 0] = outs[substeps - 1, core.OUT_REAR_NORMAL]
-    normals[i, 1] = outs[substeps - 1, core.OUT_FRONT_NORMAL]
+        _last_normals(states[substeps - 1], inputs[substeps - 1], pars[i], work, normals[i])
+
+
+@njit(inline="always", **core.HOT)
+def _last_normals(y, u, par, work, normals):
+    """normals (2): the rear and front normal forces at the state y of the
+    last step's start under its inputs u, from the reduced equations
+    (normal_forces: the outputs' to round-off, at a sixth of their cost;
+    work: scratch)."""
+    normal_forces_of_state(y, u, par, work.trig, work.wi, work.loads, work.red,
+                           work.dy_outputs, normals)
 
 
 @njit(inline="always")
@@ -92,7 +107,7 @@ def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, sub
     input (speed imposed, say); steer_torque, force (lateral push, N) and
     upper_aim (rad) per bicycle. status[i]: the core's status (0: ok);
     normals[i]: the rear and front normal forces (N, positive pressing on
-    the ground) at the start of the last step."""
+    the ground) at the start of the last step, NaN where a step failed."""
     for i in range(ys.shape[0]):
         if active[i]:
             _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps,
@@ -115,7 +130,7 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
                   pars, u0, active, steer_torque, force, upper_aim, dt, substeps, method,
                   status, normals):
     """_period_one for the block b's bicycles at once (batch_block): the
-    same inputs, steps and outputs, each lane bit for bit its own."""
+    same inputs, steps and normal forces, each lane bit for bit its own."""
     first = b * batch_block.LANES
     lanes = min(batch_block.LANES, ys.shape[0] - first)
     any_plain, any_rolling = batch_block.block_kinds(first, lanes, pars, rolling, S)
@@ -129,28 +144,21 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
             normals[i, 0] = np.nan
             normals[i, 1] = np.nan
     for j in range(substeps):
-        last = j == substeps - 1
         for l in range(lanes):
-            if not alive[l]:
-                continue
-            i = first + l
-            _substep_inputs(us[l], i, j, u0, steer_torque, force, ul0[l], rate[l], dt)
-            if last:
-                for c in range(core.N_OUT):
-                    outs_l[l, c] = np.nan
+            if alive[l]:
+                _substep_inputs(us[l], first + l, j, u0, steer_torque, force, ul0[l],
+                                rate[l], dt)
         batch_block.block_step(first, lanes, alive, code, stages, rolling, any_plain,
-                               any_rolling, ys, us, pars, dt, method, last, outs_l, bw, S,
+                               any_rolling, ys, us, pars, dt, method, False, outs_l, bw, S,
                                saved)
         for l in range(lanes):
-            if not alive[l]:
-                continue
-            i = first + l
-            if last:
-                normals[i, 0] = outs_l[l, core.OUT_REAR_NORMAL]
-                normals[i, 1] = outs_l[l, core.OUT_FRONT_NORMAL]
-            if code[l] != core.STATUS_OK:
-                status[i] = code[l]
+            if alive[l] and code[l] != core.STATUS_OK:
+                status[first + l] = code[l]
                 alive[l] = False
+    for l in range(lanes):
+        if alive[l]:            # a lane's y_start: its last step's start
+            work = batch_block.lane(bw, l)
+            _last_normals(work.y_start, us[l], pars[first + l], work, normals[first + l])
 
 
 @njit(cache=True, parallel=True)
