@@ -42,10 +42,11 @@ TAG = "bikesim-compile:"
 TICK = 0.1                  # s between progress ticks
 # seconds each piece took on a 2-core machine (cold cache, alone): the
 # order in which ready pieces start, the longest first; others count 1
-COST = {"terrain equations": 25.0, "outputs": 19.0, "stepping parts": 17.0,
-        "rider in the loop": 18.0, "terrain contact and outputs": 16.0, "rider on terrain": 16.0,
-        "terrain stepping loop": 12.0, "terrain's flat step": 7.5, "stepping loop": 6.0,
-        "environments": 18.0, "environments on blocks": 60.0}
+COST = {"terrain equations": 24.0, "outputs": 15.0, "stepping parts": 11.0,
+        "rider in the loop": 16.0, "terrain contact and outputs": 9.0, "rider on terrain": 16.0,
+        "terrain stepping loop": 13.0, "terrain's flat step": 4.0, "stepping loop": 3.0,
+        "environments": 5.0, "environments on threads": 9.0, "environments on blocks": 37.0,
+        "path preview": 1.5}
 
 
 def processes(asked, pieces) -> int:
