@@ -58,9 +58,9 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
     rate = _upper_lean_rate(upper_aim[i], ul0, dt, substeps)
     for j in range(substeps):
         _substep_inputs(inputs[j], i, j, u0, steer_torque, force, ul0, rate, dt)
-    # no outputs (every substeps + 1 steps, from phase 1: never), for the
-    # normal forces alone cost a sixth of them (_last_normals). The phase
-    # an int64, not the literal 1: the signature the stepping loop is
+    # no outputs (every substeps + 1 steps from phase 1: never): the normal
+    # forces alone (_last_normals) cost a sixth of them. The phase an
+    # int64, not the literal 1: the signature the stepping loop is
     # compiled and cached for (a literal is one of its own, 6 s more)
     done = core.simulate(y, inputs, pars[i], dt, states, outs, work, method, substeps + 1,
                          np.int64(1))
