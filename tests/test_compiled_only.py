@@ -68,3 +68,18 @@ def test_the_outputs_full_equations_are_compiled_once_for_every_caller():
     jit.prepare()
     index = core.full_rhs._cache._cache_file._load_index()
     assert len(index) == 1, [str(k[0][5]) for k in index]
+
+
+def test_under_numba_disable_jit_the_functions_stay_python():
+    """NUMBA_DISABLE_JIT=1 (debugging in Python) gives plain functions,
+    which have no class to swap: the model still imports."""
+    import os
+    import subprocess
+    import sys
+    code = ("import bikesim.physics.core as core, types\n"
+            "print(isinstance(core._stages, types.FunctionType))")
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "True"

@@ -46,6 +46,7 @@ def compiled_only(fn=None, **options):
     (options add to or override FLAGS, e.g. ``inline``)."""
     def wrap(f):
         dispatcher = njit(**dict(FLAGS, **options))(f)
-        dispatcher.__class__ = CompiledOnlyDispatcher
+        if isinstance(dispatcher, CPUDispatcher):   # not under NUMBA_DISABLE_JIT:
+            dispatcher.__class__ = CompiledOnlyDispatcher   # there f stays Python
         return dispatcher
     return wrap(fn) if fn is not None else wrap

@@ -88,8 +88,9 @@ def _stepping_parts(y, u, par, work, out):
 # inline="always") into the stepping loops, which compile it as part of
 # themselves; the right-hand side is not: core._stages holds it, once, in a
 # loop over the stages (with three copies in RK4's stages and one more in
-# every stepping loop, a first headless ride compiled 4 to 6 s longer and
-# RK4 stepped a third slower). "stepping parts" are the stepping loop's own
+# every stepping loop, a first headless ride compiled 4 to 6 s longer; its
+# warm RK4 step measured from as fast to a third slower, over two sittings).
+# "stepping parts" are the stepping loop's own
 # callees, a piece of their own so that they compile beside "outputs"
 def entries() -> tuple:
     """The compile step's pieces (Entry), the core's then those
