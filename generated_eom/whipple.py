@@ -5,9 +5,9 @@ Conventions are documented in bikesim/physics/derive.py.
 # flake8: noqa
 from math import sin, cos, sqrt
 
-from numba import njit
+from bikesim.physics.direct_jit import njit
 
-FINGERPRINT = "dbcb0d0cfd5dce64"
+FINGERPRINT = "9b08092faae3dcfc"
 SYMPY_VERSION = "1.14.0"
 PARAMETER_NAMES = ('rR', 'rF', 'wheelbase', 'trail', 'steer_tilt', 'g', 'm_rw', 'Ixx_rw', 'Iyy_rw', 'm_rf', 'x_rf', 'z_rf', 'Ixx_rf', 'Iyy_rf', 'Izz_rf', 'Ixz_rf', 'm_ub', 'x_ub', 'z_ub', 'Ixx_ub', 'Iyy_ub', 'Izz_ub', 'Ixz_ub', 'x_hip', 'z_hip', 'm_ff', 'x_ff', 'z_ff', 'Ixx_ff', 'Iyy_ff', 'Izz_ff', 'Ixz_ff', 'm_fw', 'Ixx_fw', 'Iyy_fw', 'x_push', 'z_push', 'x_cp', 'z_cp', 'drag_forward', 'drag_side', 'sin_tilt', 'cos_tilt')
 LOAD_NAMES = ('steer_torque', 'handlebar_torque', 'roll_torque', 'lateral_force', 'rear_wheel_torque', 'front_wheel_torque', 'wind_forward', 'wind_right', 'rear_rolling_torque', 'front_rolling_torque')

@@ -77,9 +77,11 @@ def test_under_numba_disable_jit_the_functions_stay_python():
     import subprocess
     import sys
     code = ("import bikesim.physics.core as core, types\n"
-            "print(isinstance(core._stages, types.FunctionType))")
+            "import bikesim._data.generated_eom.whipple as w\n"
+            "print(isinstance(core._stages, types.FunctionType),"
+            " isinstance(w.reduced, types.FunctionType))")      # direct_jit's too
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == "True"
+    assert r.stdout.strip() == "True True"

@@ -42,7 +42,7 @@ from bikesim._data.generated_eom.whipple import (contact, contact_of_trig, point
 
 # Changed by `python -m bikesim.physics.derive`: numba's cache of this file keys on
 # this file's source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "dbcb0d0cfd5dce64"
+GENERATED_FINGERPRINT = "9b08092faae3dcfc"
 
 
 @njit(inline="always", **HOT)

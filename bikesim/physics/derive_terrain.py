@@ -462,7 +462,7 @@ def render(funcs, fingerprint: str) -> str:
         "# flake8: noqa",
         "from math import sin, cos, sqrt",
         "",
-        "from numba import njit",
+        "from bikesim.physics.direct_jit import njit",
         "",
         f'FINGERPRINT = "{fingerprint}"',
         f"SYMPY_VERSION = \"{sp.__version__}\"",

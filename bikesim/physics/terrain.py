@@ -59,7 +59,7 @@ from bikesim.physics.terrain_outputs import outputs_of_equations, terrain_output
 
 # Changed by `python -m bikesim.physics.derive_terrain`: numba's cache of this
 # file keys on its source only, so it must change when the generated code does.
-GENERATED_FINGERPRINT = "ea98d7c9b8369860"
+GENERATED_FINGERPRINT = "386cd854a4d95d1a"
 
 @njit(**HOT)
 def fill_terrain_trig(y, trig):
