@@ -281,3 +281,28 @@ def test_a_source_checkout_without_install_renders_a_snapshot(tmp_path):
                        cwd=tmp_path, env=env, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     _check_png(out, (320, 180))
+
+
+def _same(a, b):
+    if isinstance(a, tuple):
+        return type(a) is type(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+
+
+def test_scratch_made_in_python_is_the_compiled_makers():
+    # Python's callers take new_work (no compile at a cold start's outset);
+    # numba's loops take make_work: the same arrays, of the same types
+    import types
+
+    from numba import typeof
+
+    from bikesim.physics import layout, terrain_layout
+    for plain, compiled in ((layout.new_work, layout.make_work),
+                            (terrain_layout.new_terrain_work, terrain_layout.make_terrain_work)):
+        assert isinstance(plain, types.FunctionType)
+        called = [plain.__globals__[n] for n in plain.__code__.co_names
+                  if n in plain.__globals__]
+        assert not any(hasattr(f, "py_func") for f in called)     # no dispatcher
+        made, made_compiled = plain(), compiled()
+        assert typeof(made) == typeof(made_compiled)
+        assert _same(made, made_compiled)

@@ -45,7 +45,7 @@ def run(seconds=20.0, dt=1e-3, repeats=5, integrators=("rk4", "ab4"), output_eve
     model = Model()
     st = model.state(speed=5.0, lean=0.1, steer=0.05, lean_rate=0.2)
     y, u = st.vector.copy(), Inputs().as_array()
-    dy, out, work = np.zeros(core.N_STATE), np.zeros(core.N_OUT), core.make_work()
+    dy, out, work = np.zeros(core.N_STATE), np.zeros(core.N_OUT), core.new_work()
     core.project(y, model.par, work)
     m = 200_000
     rhs_cost = {}

@@ -28,7 +28,7 @@ from bikesim.physics.layout import *  # noqa: F401,F403  (the array layouts, re-
 from bikesim.physics.layout import (HOT, H_AB4_DT, H_AB4_ENTRIES, H_CONTINUES,
                                     H_NEWTON_UPDATES, H_TRIG_AGE, H_TRIG_UPPER_LEAN,
                                     H_TRIG_YAW, P_ROLLING_FRONT, P_ROLLING_REAR, P_RR,
-                                    Work, make_work)  # noqa: F401
+                                    Work, make_work, new_work)  # noqa: F401
 from bikesim.physics.linalg import (lu_factor, lu_solve, lu_solve_transposed,  # noqa: F401
                                     solve_small)
 from bikesim.physics.trig import (SMALL_SHIFT, TRIG_ANGLES, TRIG_REFRESH,  # noqa: F401

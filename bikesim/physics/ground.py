@@ -26,7 +26,7 @@ from bikesim.physics.state import Inputs, State
 from bikesim.physics.surface import FLAT, height_jet
 from bikesim.physics.terrain_model import consistent_state
 from bikesim.physics.terrain_layout import (N_TERRAIN_STATE, TH_CONTINUES, XI_REAR,  # noqa: F401
-                                            make_terrain_work)
+                                            new_terrain_work)
 
 XI_REAR_NAME = "xi_rear"      # the 15th state column's name in logs (rad)
 
@@ -70,7 +70,7 @@ class GroundRunData(RunData):
     __slots__ = ()
 
     def __init__(self):  # noqa: D107  (RunData's, with the terrain's work)
-        self.work = make_terrain_work()
+        self.work = new_terrain_work()
 
     def reset(self) -> None:
         self.work.history[TH_CONTINUES] = 0.0
@@ -108,7 +108,7 @@ class GroundModel(Model):
         super().__init__(params, integrator)
         self.surface = np.array(surface, dtype=np.float64)
         self.surface.flags.writeable = False
-        self._tscratch = make_terrain_work()
+        self._tscratch = new_terrain_work()
 
     def new_data(self) -> GroundRunData:
         return GroundRunData()
@@ -205,7 +205,7 @@ def _samples():
     surface = np.array([1.0, 0.0, 0.0, 0.0, 0.0])             # INCLINE of angle 0: flat
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     y = np.zeros(N_TERRAIN_STATE)
-    return y, u, par, surface, outs[0], inputs, outs, make_terrain_work()
+    return y, u, par, surface, outs[0], inputs, outs, new_terrain_work()
 
 
 def _compile_ground():

@@ -97,7 +97,7 @@ class TiltedModel:
 
     def __init__(self, model: Model, slope_angle: float):
         self.model, self.slope_angle = model, float(slope_angle)
-        self.work = core.make_work()
+        self.work = core.new_work()
 
     def consistent(self, vector) -> np.ndarray:
         """A copy of the state (N_STATE) with pitch and xi solved."""

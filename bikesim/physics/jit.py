@@ -25,7 +25,7 @@ def _sample():
     """Arguments of the types the program uses (the parameter array is
     read-only, which is part of numba's signature)."""
     par = ModelParameters().as_array()
-    work = core.make_work()
+    work = core.new_work()
     y = np.zeros(core.N_STATE)
     y[core.REAR_WHEEL_RATE] = 10.0
     u = np.zeros(core.N_INPUT)

@@ -7,6 +7,7 @@ structures over them are in ``bikesim.physics.model``. Plain constants, so
 that numba folds them into the machine code.
 """
 
+import types
 from collections import namedtuple
 
 import numpy as np
@@ -158,3 +159,18 @@ def make_work():
         np.zeros(N_HISTORY), np.zeros((N_STATE, 3)),                   # history ab4_rates
         np.full(N_INPUT, np.nan), np.zeros(12),                        # ab4_inputs trig_start
         np.zeros(ROLLING_SCRATCH))                                     # rolling
+
+
+def plain(maker):
+    """A compiled maker of scratch arrays as the interpreter runs it, the
+    compiled functions it calls by name run the same way: the same arrays
+    of the same numba types, made by numpy, so that a caller in Python
+    compiles nothing (a cold start's compile step begins with the
+    arguments it samples)."""
+    func = getattr(maker, "py_func", maker)
+    names = {k: getattr(v, "py_func", v) for k, v in func.__globals__.items()
+             if k in func.__code__.co_names}
+    return types.FunctionType(func.__code__, {**func.__globals__, **names}, func.__name__)
+
+
+new_work = plain(make_work)

@@ -59,7 +59,7 @@ def _rates(model: Model, angle: float, v: float, x, work) -> np.ndarray:
 def state_matrix(model: Model, grade: float, v: float) -> np.ndarray:
     """A (5 x 5) of x' = A x (x: STATE) about straight running along the
     fall line at speed v (m/s) on a grade in percent."""
-    work = core.make_work()
+    work = core.new_work()
     angle = slope_angle(grade)
     J = _jacobian(lambda dx: _rates(model, angle, v, dx, work), 5)
     A = np.zeros((5, 5))

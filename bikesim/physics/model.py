@@ -59,7 +59,7 @@ class RunData:
 
     A run (an engine, a batch lane, an environment) owns one and passes it
     to ``Model.step``, ``Model.simulate`` and ``Model.simulate_with``. It
-    holds the compiled kernel's scratch (``core.make_work()``) and the
+    holds the compiled kernel's scratch (``core.new_work()``) and the
     history a step leaves for the next: the multistep (AB4) integrator's
     past derivatives and the inputs they were taken under, the sines and
     cosines of the state the last step left, and whether that state is
@@ -88,7 +88,7 @@ class RunData:
     __slots__ = ("work",)
 
     def __init__(self):
-        self.work = core.make_work()
+        self.work = core.new_work()
 
     def reset(self) -> None:
         """Forget the history: the next step starts afresh from whatever
@@ -149,7 +149,7 @@ class Model:
         # Scratch for what evaluates without stepping (state(), outputs_at(),
         # evaluate()): each of them fills what it reads, so nothing passes
         # from one call to the next and no run's history is touched.
-        self._scratch = core.make_work()
+        self._scratch = core.new_work()
         self._check_geometry()
         self._stable_step = None   # longest_stable_step(), a constant worked out when first asked
 

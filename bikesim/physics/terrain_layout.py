@@ -7,7 +7,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from bikesim.physics.layout import (LEAN, N_INPUT, N_LOADS, N_STATE, PITCH, STEER,
+from bikesim.physics.layout import (plain, LEAN, N_INPUT, N_LOADS, N_STATE, PITCH, STEER,
                                     UPPER_LEAN, XI, make_work)
 
 XI_REAR = N_STATE
@@ -82,5 +82,8 @@ def make_terrain_work():
         np.zeros((2, 11)), np.zeros((0, 11)), np.zeros((4, 4)), np.zeros(4), np.zeros((4, 2)),
         np.zeros((2, 4)), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2),
         np.zeros((6, 7)), np.zeros(N_TRIG), np.full(TRIG_OF_AGE + 1, np.nan))
+
+
+new_terrain_work = plain(make_terrain_work)     # for callers in Python
 
 

@@ -12,7 +12,7 @@ from bikesim.physics.parameters import ModelParameters
 from bikesim.physics.state import Inputs
 from bikesim.physics.surface import flat
 from bikesim.physics import terrain
-from bikesim.physics.terrain_layout import N_TERRAIN_STATE, make_terrain_work
+from bikesim.physics.terrain_layout import N_TERRAIN_STATE, new_terrain_work
 
 
 def _method(integrator: str) -> int:
@@ -77,11 +77,11 @@ class TerrainModel:
         surf = flat() if surface is None else surface
         self.surface = np.array(surf, dtype=np.float64)
         self.surface.flags.writeable = False
-        self._work = make_terrain_work()
+        self._work = new_terrain_work()
 
     def new_work(self):
         """A fresh run's scratch and history (``terrain.TerrainWork``)."""
-        return make_terrain_work()
+        return new_terrain_work()
 
     def state(self, speed=0.0, lean=0.0, steer=0.0, yaw=0.0, x=0.0, y=0.0,
               lean_rate=0.0, steer_rate=0.0, upper_lean=0.0,

@@ -149,7 +149,7 @@ def steady_turns(model, speeds, t: "Tuning"):
     nk = int(t.turn_points) | 1
     kmax = np.minimum(t.max_turn_curvature, t.max_turn_accel / np.maximum(speeds, 0.1) ** 2)
     turns = np.zeros((len(speeds), nk, 3))
-    kernel.steady_turns(model.par, core.make_work(), np.asarray(speeds, float), kmax, turns)
+    kernel.steady_turns(model.par, core.new_work(), np.asarray(speeds, float), kmax, turns)
     return kmax, turns
 
 

@@ -45,7 +45,7 @@ def simulate_ridden_terrain(y, inputs, par, surface, dt, states, outs, work, met
 def _compile_sample():
     """simulate_ridden_terrain on arguments of the types the rider uses."""
     from bikesim.physics import jit
-    from bikesim.physics.terrain_layout import N_TERRAIN_STATE, make_terrain_work
+    from bikesim.physics.terrain_layout import N_TERRAIN_STATE, new_terrain_work
     from bikesim.rider import kernel as K
     par, _, _, _, inputs, _, outs = jit.sample_arguments()
     y = np.zeros(N_TERRAIN_STATE)
@@ -57,7 +57,7 @@ def _compile_sample():
     surface = np.array([1.0, 0.0, 0.0, 0.0, 0.0])             # INCLINE of angle 0: flat
     surface.flags.writeable = False                 # as GroundModel's (numba's type)
     simulate_ridden_terrain(y, inputs, par, surface, 1e-3, states, outs,
-                            make_terrain_work(), 0, 1, 0, np.full((1, K.N_TARGETS), np.nan),
+                            new_terrain_work(), 0, 1, 0, np.full((1, K.N_TARGETS), np.nan),
                             rp, rs, np.zeros((1, 3)), np.zeros((3, 4)), np.full(3, 0.1),
                             np.zeros((3, 5, 3)), np.zeros((3, 7)), np.zeros((3, 2)),
                             z, z, z, z, np.zeros((1, K.N_EXTRAS)))

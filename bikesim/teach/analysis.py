@@ -311,7 +311,7 @@ def mode_animation_states(model, v, label="weave", seconds=6.0, fps=30.0,
         y[core.X] = v * t
         y[core.REAR_WHEEL] = v * t / model.rR
         y[core.FRONT_WHEEL] = v * t / model.params.bicycle.rF
-        core.project(y, model.par, core.make_work())
+        core.project(y, model.par, core.new_work())
         states.append(y)
     return states, omega
 
