@@ -33,6 +33,15 @@ def broken(x):
 def lost(x):
     return x * 3.0
 
+@njit(cache=True)
+def slow(x):
+    return first(x) - 2.0
+
+def _slowly():
+    import time
+    time.sleep(1.0)
+    return slow(1.0)
+
 def _fail():
     raise RuntimeError("a piece that cannot compile")
 
@@ -44,6 +53,7 @@ def register_compile():
     jit.register("second", second, lambda: second(1.0), needs=("first",))
     jit.register("broken", broken, _fail, needs=())
     jit.register("lost", lost, _die, needs=("broken",))
+    jit.register("slow", slow, _slowly, needs=("first",))
 '''
 
 
@@ -64,7 +74,7 @@ def pieces(tmp_path, monkeypatch):
 
 def test_pieces_compiled_side_by_side_are_loaded_from_the_cache(pieces):
     module, extra = pieces
-    first, second, broken, lost = extra
+    first, second, broken, lost, slow = extra
     said = []
     left = jit_parallel.compile_side_by_side([first, second, broken, lost], 2,
                                              lambda name, s: said.append(name))
@@ -80,8 +90,19 @@ def test_pieces_compiled_side_by_side_are_loaded_from_the_cache(pieces):
     assert sum(module.second.stats.cache_hits.values()) == hits + 1    # loaded, not compiled
 
 
+def test_the_caller_loads_a_compiled_piece_while_a_process_waits(pieces):
+    module, (first, second, broken, lost, slow) = pieces
+    loaded, said = [], []
+    left = jit_parallel.compile_side_by_side(
+        [first, slow], 2, lambda name, s: said.append(name), load=loaded.append)
+    assert left == [] and said == ["first", "slow"]
+    # slow needs first and takes a second: one process has nothing to do
+    # meanwhile, and the caller loads first then, not after the step
+    assert loaded[:1] == [first] and slow not in loaded[:1]
+
+
 def test_a_piece_waits_for_the_pieces_it_needs(pieces):
-    module, (first, second, broken, lost) = pieces
+    module, (first, second, broken, lost, slow) = pieces
     done = set()
     assert jit_parallel._ready([second, lost, first], done, {"first", "broken"}) == [first]
     done.add("first")
@@ -92,10 +113,10 @@ def test_a_piece_waits_for_the_pieces_it_needs(pieces):
 
 def test_the_costliest_ready_piece_starts_first():
     a = jit.Entry("history reset", (), None)
-    b = jit.Entry("outputs", (), None)
-    c = jit.Entry("stepping parts", (), None)
+    b = jit.Entry("stepping parts", (), None)
+    c = jit.Entry("outputs", (), None)
     assert [e.name for e in jit_parallel._ready([a, c, b], set(), set())] == [
-        "outputs", "stepping parts", "history reset"]
+        "stepping parts", "outputs", "history reset"]
 
 
 def test_how_many_processes(monkeypatch):
@@ -155,7 +176,7 @@ def test_a_piece_that_calls_prepare_does_not_start_it_again(monkeypatch):
 
 
 def test_prepare_ticks_its_progress_side_by_side(pieces, monkeypatch):
-    module, (first, second, broken, lost) = pieces
+    module, (first, second, broken, lost, slow) = pieces
     monkeypatch.setattr(jit, "_EXTRA", [first, second])
     monkeypatch.setattr(jit, "_prepared", set())
     monkeypatch.setattr(jit_parallel, "TICK", 0.01)

@@ -324,6 +324,12 @@ def outputs(y, u, par, out, work):
     return full_rhs(y, u, par, work.dy_outputs, out, np.bool_(True), work)
 
 
+# outputs() for a caller in Python: its three lines run by the interpreter,
+# each call compiled (compiled whole, it would be a library of its own
+# that links full_rhs and optimises it again: 1.2-1.9 s of a cold start)
+outputs_from_python = getattr(outputs, "py_func", outputs)
+
+
 @compiled_only
 def _make_consistent(y, u, par, out, work):
     """The contact constraints solved at a step's start, where needed: a

@@ -84,6 +84,27 @@ def _stepping_parts(y, u, par, work, out):
     core._finish.compile_for(y, par, work)
 
 
+def _outputs_parts(y, u, par, work, out):
+    """full_rhs's callees, for the types it calls them with: a piece of
+    their own, so that they compile beside the stepping parts and the
+    outputs' piece then only types full_rhs and links them."""
+    from bikesim.physics import full_equations as fe
+    fe._partition.compile_for(y, par, work)
+    _compile_for(fe.eom, work.trig, work.w, work.eom_loads, par, work.M, work.F, work.gamma)
+    _compile_for(fe.vertical_row, work.trig, work.w, work.eom_loads, par, work.vrow)
+    fe._reduce.compile_for(par, work)
+    fe._couple_rolling.compile_for(u, par, work)
+    fe._accelerations.compile_for(u, par, work.M4, work.F4, work.acc, work.fidx, work.sol,
+                                  work.A)
+    fe._outputs.compile_for(u, par, work, out)
+
+
+def _compile_for(dispatcher, *args):
+    """Compile (or load from the cache) dispatcher for the types of args."""
+    from numba import typeof
+    dispatcher.compile(tuple(typeof(a) for a in args))
+
+
 # the functions a run calls from Python. core.step is inlined (numba's
 # inline="always") into the stepping loops, which compile it as part of
 # themselves; the right-hand side is not: core._stages holds it, once, in a
@@ -95,19 +116,25 @@ def _stepping_parts(y, u, par, work, out):
 def entries() -> tuple:
     """The compile step's pieces (Entry), the core's then those
     registered by the layers above, in the order they compile one by one."""
+    from bikesim.physics import full_equations as fe
     par, work, y, u, inputs, states, outs = _sample()
     dy, out, heights = np.zeros(core.N_STATE), np.zeros(core.N_OUT), np.zeros(2)
     return (
         Entry("contact constraints", (core.project,), lambda: core.project(y, par, work)),
+        Entry("outputs' parts", (fe._partition, fe.eom, fe._couple_rolling, fe._outputs),
+              lambda: _outputs_parts(y, u, par, work, out)),
         Entry("outputs", (core.full_rhs,),
-              lambda: core.full_rhs(y, u, par, dy, out, True, work)),
+              lambda: core.full_rhs(y, u, par, dy, out, True, work), ("outputs' parts",)),
         Entry("stepping parts", (core._make_consistent, core._stages, core._finish),
               lambda: _stepping_parts(y, u, par, work, out)),
         Entry("stepping loop", (core.simulate,),
               lambda: core.simulate(y, inputs, par, 1e-3, states, outs, work, core.RK4, 1, 0),
               CORE_NEEDS),
-        Entry("outputs of a state", (core.outputs,),
-              lambda: core.outputs(y, u, par, out, work), ("outputs",)),
+        Entry("outputs of a state", (core.configuration, core.contact),
+              lambda: core.outputs_from_python(y, u, par, out, work), ("outputs",)),
+        # the compiled scratch maker, which the batch's, the environments'
+        # and the terrain's loops call (Python calls core.new_work)
+        Entry("scratch", (core.make_work,), core.make_work),
         Entry("ground check", (core.lowest_heights,),
               lambda: core.lowest_heights(states, par, heights)),
         Entry("history reset", (core.reset_history,), lambda: core.reset_history(work)),
@@ -202,9 +229,13 @@ def _prepare(say, processes, tick):
             tick(len(finished), len(missing))
     if tick:
         tick(0, len(missing))
-    left = (jit_parallel.compile_side_by_side(missing, n, done, tick) if n > 1
-            else missing)
+    loaded = []
+    left = (jit_parallel.compile_side_by_side(missing, n, done, tick,
+                                              lambda e: (e.call(), loaded.append(e)))
+            if n > 1 else missing)
     for e in pieces:              # loads what the processes compiled
+        if e in loaded:
+            continue
         t = time.perf_counter()
         e.call()
         if e in left:

@@ -42,7 +42,9 @@ TAG = "bikesim-compile:"
 TICK = 0.1                  # s between progress ticks
 # seconds each piece took on a 2-core machine (cold cache, alone): the
 # order in which ready pieces start, the longest first; others count 1
-COST = {"terrain equations": 24.0, "outputs": 15.0, "stepping parts": 11.0,
+COST = {"terrain equations": 24.0, "outputs' parts": 7.0, "outputs": 2.5,
+        "stepping parts": 6.5, "scratch": 1.0, "ground check": 0.7, "contact constraints": 0.3,
+        "history reset": 0.3, "front contacts": 0.3, "outputs of a state": 0.1,
         "rider in the loop": 16.0, "terrain contact and outputs": 9.0, "rider on terrain": 16.0,
         "terrain stepping loop": 13.0, "terrain's flat step": 4.0, "stepping loop": 3.0,
         "environments": 5.0, "environments on threads": 9.0, "environments on blocks": 37.0,
@@ -123,11 +125,14 @@ def _read(index, proc, messages):
     messages.put((index, None))            # the process ended
 
 
-def compile_side_by_side(pieces, n, done=None, tick=None) -> list:
+def compile_side_by_side(pieces, n, done=None, tick=None, load=None) -> list:
     """Compile pieces (jit.Entry, in their order) into numba's cache in n
     worker processes, each piece once its needs are compiled; done(name,
     seconds) as each finishes; tick(done, total) about every TICK seconds
-    while they compile (a window's progress). Returns the pieces left to
+    while they compile (a window's progress); load(piece): the caller
+    loads a compiled piece from the cache, called while a process waits
+    for work (pieces whose needs are still compiling), so that the loads
+    overlap the compile rather than follow it. Returns the pieces left to
     the caller (a worker failed or died on them, or their needs never
     came)."""
     from bikesim.physics import jit
@@ -135,6 +140,7 @@ def compile_side_by_side(pieces, n, done=None, tick=None) -> list:
     finished = known - {e.name for e in pieces}          # cached already
     pending = list(pieces)
     left = []
+    unloaded = []                   # compiled, not yet loaded by the caller
     messages = queue.Queue()
     modules = _modules(pieces)
     try:
@@ -164,6 +170,9 @@ def compile_side_by_side(pieces, n, done=None, tick=None) -> list:
             if not busy:            # nothing runs and nothing can start
                 left.extend(pending)
                 break
+            if load and unloaded and len(busy) < len(alive) and messages.empty():
+                load(unloaded.pop(0))           # a core is free: load while it is
+                continue
             try:
                 i, words = messages.get(timeout=TICK)
             except queue.Empty:
@@ -180,6 +189,7 @@ def compile_side_by_side(pieces, n, done=None, tick=None) -> list:
                 continue
             if words[0] == "done":
                 finished.add(piece.name)
+                unloaded.append(piece)
                 if done:
                     done(piece.name, float(words[-1]))
             else:

@@ -399,8 +399,8 @@ class Model:
         if iterations < 0:
             return out
         out[core.OUT_NEWTON_ITERATIONS] = iterations
-        out[core.OUT_STATUS] = core.outputs(y, np.ascontiguousarray(inputs, float),
-                                            self.par, out, self._scratch)
+        out[core.OUT_STATUS] = core.outputs_from_python(y, np.ascontiguousarray(inputs, float),
+                                                        self.par, out, self._scratch)
         return out
 
     def evaluate(self, state: State, inputs: Inputs | None = None):
