@@ -1,5 +1,5 @@
 import sys
 
-from bikesim.cli import main
+from bikesim.cli import run
 
-sys.exit(main())
+sys.exit(run())

@@ -76,3 +76,22 @@ def test_bad_bicycle_name_is_a_clear_error_and_exit_2(run_cli):
     assert code == 2
     assert "unknown bicycle 'nosuchbike'" in err
     assert "Traceback" not in err
+
+
+def test_the_program_entry_returns_mains_code_with_the_collector_frozen(monkeypatch):
+    # bikesim (the console script) and python -m bikesim go through run():
+    # main's exit code, then everything frozen out of the garbage
+    # collector's passes for the interpreter's teardown
+    import gc
+
+    import bikesim.cli as cli
+    monkeypatch.setattr(cli, "main", lambda: 3)
+    try:
+        assert cli.run() == 3
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()
+    import tomllib
+    import pathlib
+    project = tomllib.loads((pathlib.Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert project["project"]["scripts"]["bikesim"] == "bikesim.cli:run"

@@ -12,6 +12,7 @@ kept).
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import traceback
@@ -48,6 +49,17 @@ def build_parser():
     for group in GROUPS:
         group.register(sub, common)
     return ap
+
+
+def run() -> int:
+    """The program's entry (the ``bikesim`` command, ``python -m bikesim``):
+    main(), after which the interpreter's objects are frozen out of the
+    garbage collector, whose passes over everything numba loaded made up
+    a third of a second of every exit (everything is still torn down,
+    exit handlers and files as usual)."""
+    code = main()
+    gc.freeze()
+    return code
 
 
 def main(argv=None) -> int:
