@@ -432,13 +432,22 @@ def _compile_sample():
                     np.full((1, N_TARGETS), np.nan), rp, rs, np.zeros((1, 3)),
                     table, kmax, turns, np.zeros((3, 7)), np.zeros((3, 2)),
                     z, z, z, z, np.zeros((1, N_EXTRAS)))
-    steady_turns(par, work, np.array([2.0, 3.0, 4.0]), kmax, turns)
+
+
+def _compile_turns():
+    """steady_turns on the rider's argument types."""
+    from bikesim.physics import jit
+    par, work = jit.sample_arguments()[:2]
+    steady_turns(par, work, np.array([2.0, 3.0, 4.0]), np.full(3, 0.1), np.zeros((3, 5, 3)))
 
 
 def _register():
     from bikesim.physics import jit
     jit.register("rider in the loop", simulate_ridden, _compile_sample)
-    jit.register("steady turns", steady_turns, lambda: None, needs=())
+    # a piece of its own (it links the outputs' path and optimises it
+    # again, 2 s): it compiles beside the rider's loop
+    jit.register("steady turns", steady_turns, _compile_turns,
+                 needs=("outputs", "contact constraints"))
 
 
 _register()
