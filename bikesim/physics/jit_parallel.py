@@ -45,7 +45,8 @@ TICK = 0.1                  # s between progress ticks
 COST = {"terrain equations": 24.0, "outputs' parts": 7.0, "outputs": 2.5,
         "stepping parts": 6.5, "scratch": 1.0, "ground check": 0.7, "contact constraints": 0.3,
         "history reset": 0.3, "front contacts": 0.3, "outputs of a state": 0.1,
-        "rider in the loop": 12.0, "steady turns": 4.0, "terrain contact and outputs": 9.0, "rider on terrain": 16.0,
+        "rider in the loop": 12.0, "steady turns": 4.0, "terrain contact and outputs": 9.0,
+        "rider on terrain": 16.0,
         "terrain stepping loop": 13.0, "terrain's flat step": 4.0, "stepping loop": 3.0,
         "environments": 5.0, "environments on threads": 9.0, "environments on blocks": 37.0,
         "path preview": 1.5}
