@@ -98,7 +98,7 @@ def test_the_caller_loads_a_compiled_piece_while_a_process_waits(pieces):
     assert left == [] and said == ["first", "slow"]
     # slow needs first and takes a second: one process has nothing to do
     # meanwhile, and the caller loads first then, not after the step
-    assert loaded[:1] == [first] and slow not in loaded[:1]
+    assert loaded[:1] == [first]
 
 
 def test_a_piece_waits_for_the_pieces_it_needs(pieces):

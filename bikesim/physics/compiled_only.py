@@ -38,7 +38,13 @@ class CompiledOnlyDispatcher(CPUDispatcher):
 
     def compile_for(self, *args):
         """Compile (or load from the cache) for the types of args."""
-        return self.compile(tuple(typeof(a) for a in args))
+        return compile_for(self, *args)
+
+
+def compile_for(dispatcher, *args):
+    """Compile (or load from the cache) any numba dispatcher for the types
+    of args, without calling it."""
+    return dispatcher.compile(tuple(typeof(a) for a in args))
 
 
 def compiled_only(fn=None, **options):

@@ -89,20 +89,15 @@ def _outputs_parts(y, u, par, work, out):
     their own, so that they compile beside the stepping parts and the
     outputs' piece then only types full_rhs and links them."""
     from bikesim.physics import full_equations as fe
+    from bikesim.physics.compiled_only import compile_for
     fe._partition.compile_for(y, par, work)
-    _compile_for(fe.eom, work.trig, work.w, work.eom_loads, par, work.M, work.F, work.gamma)
-    _compile_for(fe.vertical_row, work.trig, work.w, work.eom_loads, par, work.vrow)
+    compile_for(fe.eom, work.trig, work.w, work.eom_loads, par, work.M, work.F, work.gamma)
+    compile_for(fe.vertical_row, work.trig, work.w, work.eom_loads, par, work.vrow)
     fe._reduce.compile_for(par, work)
     fe._couple_rolling.compile_for(u, par, work)
     fe._accelerations.compile_for(u, par, work.M4, work.F4, work.acc, work.fidx, work.sol,
                                   work.A)
     fe._outputs.compile_for(u, par, work, out)
-
-
-def _compile_for(dispatcher, *args):
-    """Compile (or load from the cache) dispatcher for the types of args."""
-    from numba import typeof
-    dispatcher.compile(tuple(typeof(a) for a in args))
 
 
 # the functions a run calls from Python. core.step is inlined (numba's
