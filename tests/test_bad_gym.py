@@ -249,8 +249,9 @@ def test_num_envs_limit_states_the_bytes_per_environment_and_holds():
     env = tasks.Balance(2)
     assert env.bytes_per_bicycle() == each
     # what the task holds per bicycle is what the limit counts
-    held = sum(a.nbytes for a in (env.pars, env.ys, env.speed, env.steps, env.u0, env.pushes,
-                                  env.status, env.normals, env.fell, env.episodes)) / 2
+    held = sum(a.nbytes for a in (env.pars, env.ys, env.carry, env.speed, env.steps, env.u0,
+                                  env.pushes, env.status, env.normals, env.fell,
+                                  env.episodes)) / 2
     assert held + inputs.GENERATOR_BYTES == each
 
 

@@ -181,6 +181,29 @@ def test_the_upper_body_action_moves_the_trunk_at_most_2_rad_s():
     assert env.unwrapped.state[core.UPPER_LEAN] == pytest.approx(float(np.float32(0.3)), abs=1e-12)
 
 
+@pytest.mark.parametrize("n", [1, 8])
+def test_a_new_episode_forgets_the_run_the_last_one_carried(n):
+    """Each bicycle's AB4 history goes from period to period (kernel:
+    carry); a reset starts it anew, so an episode after a reset is the
+    episode a new task draws from the same generator, step for step."""
+    used, new = tasks.Balance(n, push_force=(0.0, 0.0)), tasks.Balance(n, push_force=(0.0, 0.0))
+    everyone = np.ones(n, dtype=bool)
+    for i in range(n):
+        used.reset_one(i, np.random.default_rng(i))
+    for _ in range(4):
+        used.act(np.full((n, 1), 0.3), everyone)
+    assert used.carry[:, core.C_HISTORY + core.H_AB4_ENTRIES].min() == 3.0
+    for t in (used, new):
+        for i in range(n):
+            t.reset_one(i, np.random.default_rng(100 + i))
+    assert not used.carry.any()
+    for _ in range(4):
+        for t in (used, new):
+            t.act(np.full((n, 1), -0.2), everyone)
+        np.testing.assert_array_equal(used.ys, new.ys)
+        np.testing.assert_array_equal(used.carry, new.carry)
+
+
 def test_pushes_come_within_their_range():
     t = tasks.Balance(1, push_interval=0.5, push_force=(40.0, 120.0))
     t.reset_one(0, np.random.default_rng(1))

@@ -2,16 +2,22 @@
 
 Each bicycle holds the action it was given (steer torque, upper-body lean
 aimed at) and the push of its period for ``substeps`` physics steps, with
-the same compiled step as a single run (``core.step``), scratch of its own
-and fresh scratch every period: a bicycle's result does not depend on the
-others in the batch or the number of threads, so a vector environment of N
-is bit for bit N single ones.
+the same compiled step as a single run (``core.step``), on scratch each
+thread makes once a period. What a continuing step reads of the last
+one's work (the AB4 history above all) is carried from period to period in
+the bicycle's row of ``carry`` (core.save_run, core.resume_run; zeros: a
+new episode), so its periods step as one run would: a period of held
+inputs is ten AB4 steps, not three RK4 steps to restart the history and
+seven AB4. A bicycle's result does not depend on the others in the batch,
+the number of threads or the stretches they are cut into, so a vector
+environment of N is bit for bit N single ones.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -46,7 +52,7 @@ def _substep_inputs(row, i, j, u0, steer_torque, force, ul0, rate, dt):
 
 @njit(inline="always", **core.HOT)
 def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force, upper_aim,
-                dt, substeps, method, status, normals):
+                dt, substeps, method, status, normals, carry):
     """One bicycle's period through the model's own compiled stepping loop
     (core.simulate, from numba's cache: a step inlined here again would
     cost a 40 s compile of its own) and the normal forces at the last
@@ -54,6 +60,7 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
     calls simulate links its code in and optimises it again (some 2 s), so
     one such function, not two."""
     y = ys[i]
+    core.resume_run(work, carry[i])
     ul0 = y[core.UPPER_LEAN]
     rate = _upper_lean_rate(upper_aim[i], ul0, dt, substeps)
     for j in range(substeps):
@@ -68,8 +75,10 @@ def _period_one(i, work, inputs, states, outs, ys, pars, u0, steer_torque, force
         status[i] = int(outs[done, core.OUT_STATUS])
         normals[i, 0] = np.nan
         normals[i, 1] = np.nan
+        carry[i, :] = 0.0
     else:
         status[i] = core.STATUS_OK
+        core.save_run(work, carry[i])       # before the normals use the scratch
         _last_normals(states[substeps - 1], inputs[substeps - 1], pars[i], work, normals[i])
 
 
@@ -84,21 +93,33 @@ def _last_normals(y, u, par, work, normals):
 
 
 @njit(inline="always")
-def _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps, method,
-                  status, normals):
-    """Bicycle i's period with scratch of its own (control_period's and
+def _periods(lo, hi, ys, pars, u0, active, steer_torque, force, upper_aim, dt, substeps,
+             method, status, normals, carry):
+    """The periods of the active bicycles lo..hi-1, one after another, on
+    one scratch (each takes up its own run from carry: what it leaves in
+    the scratch does not reach the next; control_period's and
     control_period_threads' one body)."""
     work = core.make_work()
     inputs = np.zeros((substeps, core.N_INPUT))
     states = np.zeros((substeps + 1, core.N_STATE))
     outs = np.full((substeps, core.N_OUT), np.nan)
-    _period_one(np.int64(i), work, inputs, states, outs, ys, pars, u0, steer_torque, force,
-                upper_aim, dt, substeps, method, status, normals)
+    for i in range(lo, hi):
+        if active[i]:
+            _period_one(np.int64(i), work, inputs, states, outs, ys, pars, u0, steer_torque,
+                        force, upper_aim, dt, substeps, method, status, normals, carry)
+
+
+@njit(inline="always")
+def _share(c, shares, n):
+    """The first and past-the-last of n items in the c-th of shares equal
+    stretches (at least one stretch)."""
+    shares = max(shares, 1)
+    return c * n // shares, (c + 1) * n // shares
 
 
 @njit(cache=True)
 def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, substeps,
-                   method, status, normals):
+                   method, status, normals, carry, shares):
     """Advance each active bicycle i by substeps steps of dt, one after
     another (an environment of one: numba's parallel lowering would add
     some 10 s to its first compile and nothing to its speed).
@@ -107,28 +128,35 @@ def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, sub
     input (speed imposed, say); steer_torque, force (lateral push, N) and
     upper_aim (rad) per bicycle. status[i]: the core's status (0: ok);
     normals[i]: the rear and front normal forces (N, positive pressing on
-    the ground) at the start of the last step, NaN where a step failed."""
-    for i in range(ys.shape[0]):
-        if active[i]:
-            _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps,
-                          method, status, normals)
+    the ground) at the start of the last step, NaN where a step failed.
+    carry (N x N_CARRY): each bicycle's run between periods (the module's
+    docstring), updated; set a row to zeros where ys[i] is set anew.
+    shares: the stretches the bicycles are cut into, each stepped on
+    scratch made once (the parallel kernels: one a thread, shares(); the
+    results are the same whatever it is)."""
+    n = ys.shape[0]
+    for c in range(max(shares, 1)):
+        lo, hi = _share(c, shares, n)
+        _periods(lo, hi, ys, pars, u0, active, steer_torque, force, upper_aim, dt,
+                 substeps, method, status, normals, carry)
 
 
 @njit(cache=True, parallel=True)
 def control_period_threads(ys, pars, u0, active, steer_torque, force, upper_aim, dt,
-                           substeps, method, status, normals):
+                           substeps, method, status, normals, carry, shares):
     """control_period across the cores (numba's threads), bicycle by
     bicycle: the same results bit for bit."""
-    for i in prange(ys.shape[0]):
-        if active[i]:
-            _period_alone(i, ys, pars, u0, steer_torque, force, upper_aim, dt, substeps,
-                          method, status, normals)
+    n = ys.shape[0]
+    for c in prange(max(shares, 1)):
+        lo, hi = _share(c, shares, n)
+        _periods(lo, hi, ys, pars, u0, active, steer_torque, force, upper_aim, dt,
+                 substeps, method, status, normals, carry)
 
 
 @njit(**core.HOT)
 def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0, rate, ys,
                   pars, u0, active, steer_torque, force, upper_aim, dt, substeps, method,
-                  status, normals):
+                  status, normals, carry):
     """_period_one for the block b's bicycles at once (batch_block): the
     same inputs, steps and normal forces, each lane bit for bit its own."""
     first = b * batch_block.LANES
@@ -143,6 +171,7 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
             status[i] = core.STATUS_OK
             normals[i, 0] = np.nan
             normals[i, 1] = np.nan
+            core.resume_run(batch_block.lane(bw, l), carry[i])
     for j in range(substeps):
         for l in range(lanes):
             if alive[l]:
@@ -156,25 +185,33 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
                 status[first + l] = code[l]
                 alive[l] = False
     for l in range(lanes):
+        i = first + l
         if alive[l]:            # a lane's y_start: its last step's start
             work = batch_block.lane(bw, l)
-            _last_normals(work.y_start, us[l], pars[first + l], work, normals[first + l])
+            core.save_run(work, carry[i])
+            _last_normals(work.y_start, us[l], pars[i], work, normals[i])
+        elif active[i]:
+            carry[i, :] = 0.0
 
 
 @njit(cache=True, parallel=True)
 def control_period_blocks(ys, pars, u0, active, steer_torque, force, upper_aim, dt,
-                          substeps, method, status, normals):
+                          substeps, method, status, normals, carry, shares):
     """control_period on blocks of batch_block.LANES bicycles (their
     reduced equations at once): the same results bit for bit."""
     blocks = (ys.shape[0] + batch_block.LANES - 1) // batch_block.LANES
-    for b in prange(blocks):
+    for c in prange(max(shares, 1)):
+        # a block's scratch costs a lane some 1.4 us to make, a sixth of its
+        # period: once a stretch of blocks, each taking up its lanes' runs
         bw = batch_block.make_block_work()
         S, saved, outs_l, alive, code, stages, rolling, us = batch_block.block_scratch()
         ul0 = np.zeros(batch_block.LANES)          # each lane's upper lean at the start
         rate = np.zeros(batch_block.LANES)         # and its rate over the period
-        _period_block(np.int64(b), bw, S, saved, outs_l, alive, code, stages, rolling, us,
-                      ul0, rate, ys, pars, u0, active, steer_torque, force, upper_aim, dt,
-                      substeps, method, status, normals)
+        lo, hi = _share(c, shares, blocks)
+        for b in range(lo, hi):
+            _period_block(np.int64(b), bw, S, saved, outs_l, alive, code, stages, rolling,
+                          us, ul0, rate, ys, pars, u0, active, steer_torque, force,
+                          upper_aim, dt, substeps, method, status, normals, carry)
 
 
 @njit(cache=True)
@@ -243,6 +280,18 @@ def period_kernel(n, vectorised=True):
     if vectorised and n >= batch_block.LANES:
         return control_period_blocks
     return control_period_threads if n > 1 else control_period
+
+
+def shares(n, vectorised=True) -> int:
+    """The stretches period_kernel(n, vectorised) cuts its bicycles (its
+    blocks) into: one a thread of numba's, each making its scratch once a
+    period (numba's parallel loop hands each thread one stretch of its
+    range anyway); 1 for an environment of one."""
+    kernel = period_kernel(n, vectorised)
+    if kernel is control_period:
+        return 1
+    units = -(-n // batch_block.LANES) if kernel is control_period_blocks else n
+    return max(1, min(units, numba.get_num_threads()))
 
 
 def register_compile() -> None:

@@ -153,7 +153,7 @@ class Balance:
         """What one bicycle holds (bytes): its rows of the task's arrays,
         and the generator a vector environment keeps for it."""
         floats = (len(self.model.par) + core.N_STATE + core.N_INPUT + (self.max_steps + 1)
-                  + 1 + 2)                         # speed, normals
+                  + 1 + 2 + core.N_CARRY)          # speed, normals, the run's carry
         return 8 * floats + 8 * 3 + 1 + inputs.GENERATOR_BYTES   # steps, status, episodes, fell
 
     def _check_size(self):
@@ -170,6 +170,9 @@ class Balance:
         pars.flags.writeable = False         # the type the core is compiled for
         self.pars = pars
         self.ys = np.zeros((self.n, core.N_STATE))
+        # each bicycle's run between control periods (kernel: the AB4
+        # history); zeros where ys[i] is set anew
+        self.carry = np.zeros((self.n, core.N_CARRY))
         self.speed = np.zeros(self.n)
         self.steps = np.zeros(self.n, dtype=np.int64)
         self.u0 = np.zeros((self.n, core.N_INPUT))
@@ -205,6 +208,7 @@ class Balance:
 
     def _start(self, i, rng, v, lean, lean_rate):
         self.ys[i] = self.model.state(speed=v, lean=lean, lean_rate=lean_rate).vector
+        self.carry[i] = 0.0
         self.speed[i] = v
         self.u0[i, core.IN_SPEED] = v
         self.steps[i] = 0
@@ -241,7 +245,8 @@ class Balance:
         active = np.ascontiguousarray(active, dtype=np.bool_)
         period = kernel.period_kernel(self.n, self.vectorised)
         period(self.ys, self.pars, self.u0, active, torque, force, aim, self.dt, self.substeps,
-               self.method, self.status, self.normals)
+               self.method, self.status, self.normals, self.carry,
+               kernel.shares(self.n, self.vectorised))
         self.steps[active] += 1
         self.after_period(active)
         lean = self.ys[:, core.LEAN]

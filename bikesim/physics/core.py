@@ -311,6 +311,42 @@ def reset_history(work):
     work.history[H_TRIG_AGE] = 0.0
 
 
+# save_run and resume_run are calls, not inlined: inlined into a prange
+# body (gym.kernel's threads), numba 0.68 drops resume_run's writes through
+# work's fields (`work.history[i] = ...`), which a call keeps
+@njit(**HOT)
+def save_run(work, carry):
+    """carry (N_CARRY, layout C_*): what the next step of this run reads of
+    work, so that a later call with other scratch takes the run up where
+    it stopped (resume_run) and steps as one continuing run would, bit for
+    bit: the multistep history is not thrown away between calls."""
+    for i in range(N_HISTORY):
+        carry[C_HISTORY + i] = work.history[i]
+    for i in range(N_STATE):
+        for j in range(3):
+            carry[C_AB4_RATES + 3 * i + j] = work.ab4_rates[i, j]
+    for i in range(N_INPUT):
+        carry[C_AB4_INPUTS + i] = work.ab4_inputs[i]
+    for i in range(work.trig_start.shape[0]):
+        carry[C_TRIG_START + i] = work.trig_start[i]
+
+
+@njit(**HOT)
+def resume_run(work, carry):
+    """work takes up the run save_run left in carry; a row of zeros is a
+    state set from outside (as reset_history: no multistep history, the
+    state made consistent at the next step's start)."""
+    for i in range(N_HISTORY):
+        work.history[i] = carry[C_HISTORY + i]
+    for i in range(N_STATE):
+        for j in range(3):
+            work.ab4_rates[i, j] = carry[C_AB4_RATES + 3 * i + j]
+    for i in range(N_INPUT):
+        work.ab4_inputs[i] = carry[C_AB4_INPUTS + i]
+    for i in range(work.trig_start.shape[0]):
+        work.trig_start[i] = carry[C_TRIG_START + i]
+
+
 @njit(inline="always", **HOT)
 def outputs(y, u, par, out, work):
     """The outputs (contact forces, torques, energy, residuals, derived

@@ -78,6 +78,16 @@ H_TRIG_YAW = 5
 H_TRIG_AGE = 6         # steps since Work.trig_start was fresh (not rotated)
 N_HISTORY = 7
 
+# --- a run carried between calls (core.save_run, core.resume_run: the
+# environments' control periods): what a continuing step reads of the work
+# the last one left, in one row: history, ab4_rates (N_STATE x 3, row by
+# row), ab4_inputs, trig_start. A row of zeros is a run set from outside.
+C_HISTORY = 0
+C_AB4_RATES = C_HISTORY + N_HISTORY
+C_AB4_INPUTS = C_AB4_RATES + 3 * N_STATE
+C_TRIG_START = C_AB4_INPUTS + N_INPUT
+N_CARRY = C_TRIG_START + 12
+
 # speed indices in w (see generated_eom SPEED_NAMES)
 W_U1, W_U2, W_YAW, W_LEAN, W_PITCH, W_RW, W_STEER, W_FW, W_XI, W_UL = range(10)
 DEPENDENT = np.array([W_U1, W_U2, W_YAW, W_PITCH, W_FW, W_XI])
