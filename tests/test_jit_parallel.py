@@ -48,12 +48,23 @@ def _fail():
 def _die():
     os._exit(3)
 
+@njit(cache=True)
+def tidy(x):
+    return x
+
+def _without_the_collector():
+    import gc
+    if gc.isenabled():
+        raise RuntimeError("the garbage collector runs in the worker")
+    return tidy(1.0)
+
 def register_compile():
     jit.register("first", first, lambda: first(1.0), needs=())
     jit.register("second", second, lambda: second(1.0), needs=("first",))
     jit.register("broken", broken, _fail, needs=())
     jit.register("lost", lost, _die, needs=("broken",))
     jit.register("slow", slow, _slowly, needs=("first",))
+    jit.register("tidy", tidy, _without_the_collector, needs=())
 '''
 
 
@@ -74,7 +85,7 @@ def pieces(tmp_path, monkeypatch):
 
 def test_pieces_compiled_side_by_side_are_loaded_from_the_cache(pieces):
     module, extra = pieces
-    first, second, broken, lost, slow = extra
+    first, second, broken, lost, slow, tidy = extra
     said = []
     left = jit_parallel.compile_side_by_side([first, second, broken, lost], 2,
                                              lambda name, s: said.append(name))
@@ -91,7 +102,7 @@ def test_pieces_compiled_side_by_side_are_loaded_from_the_cache(pieces):
 
 
 def test_the_caller_loads_a_compiled_piece_while_a_process_waits(pieces):
-    module, (first, second, broken, lost, slow) = pieces
+    module, (first, second, broken, lost, slow, _) = pieces
     loaded, said = [], []
     left = jit_parallel.compile_side_by_side(
         [first, slow], 2, lambda name, s: said.append(name), load=loaded.append)
@@ -102,7 +113,7 @@ def test_the_caller_loads_a_compiled_piece_while_a_process_waits(pieces):
 
 
 def test_a_piece_waits_for_the_pieces_it_needs(pieces):
-    module, (first, second, broken, lost, slow) = pieces
+    module, (first, second, broken, lost, slow, _) = pieces
     done = set()
     assert jit_parallel._ready([second, lost, first], done, {"first", "broken"}) == [first]
     done.add("first")
@@ -117,6 +128,15 @@ def test_the_costliest_ready_piece_starts_first():
     c = jit.Entry("outputs", (), None)
     assert [e.name for e in jit_parallel._ready([a, c, b], set(), set())] == [
         "stepping parts", "outputs", "history reset"]
+
+
+def test_a_worker_compiles_without_the_garbage_collector(pieces):
+    """A worker's garbage goes when it ends: its collector's passes over
+    numba's objects (a sixth of a compile) are not run."""
+    module, extra = pieces
+    tidy = extra[-1]
+    assert jit_parallel.compile_side_by_side([tidy], 1) == []
+    assert jit.cached(tidy)
 
 
 def test_how_many_processes(monkeypatch):
@@ -176,7 +196,7 @@ def test_a_piece_that_calls_prepare_does_not_start_it_again(monkeypatch):
 
 
 def test_prepare_ticks_its_progress_side_by_side(pieces, monkeypatch):
-    module, (first, second, broken, lost, slow) = pieces
+    module, (first, second, broken, lost, slow, _) = pieces
     monkeypatch.setattr(jit, "_EXTRA", [first, second])
     monkeypatch.setattr(jit, "_prepared", set())
     monkeypatch.setattr(jit_parallel, "TICK", 0.01)

@@ -25,6 +25,7 @@ output with ``TAG done NAME SECONDS`` or ``TAG failed NAME``.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import pathlib
@@ -215,6 +216,12 @@ def compile_side_by_side(pieces, n, done=None, tick=None, load=None) -> list:
 
 
 def _worker(modules) -> int:
+    # A worker lives for one compile step, and its garbage goes with it:
+    # the collector's passes over the objects numba makes were a sixth of
+    # its time (a cold headless ride: 22.5-27.2 s of CPU with them, 19.9-21.3
+    # s without; a worker's peak memory 260 -> 340 MB, the terrain's 550 ->
+    # 870 MB)
+    gc.disable()
     from bikesim.physics import jit
     jit._done = True            # the caller's prepare: pieces call no prepare of their own
     for name in modules:
