@@ -111,9 +111,8 @@ def _periods(lo, hi, ys, pars, u0, active, steer_torque, force, upper_aim, dt, s
 
 @njit(inline="always")
 def _share(c, shares, n):
-    """The first and past-the-last of n items in the c-th of shares equal
-    stretches (at least one stretch)."""
-    shares = max(shares, 1)
+    """The first and past-the-last of n items in the c-th of shares (>= 1)
+    equal stretches."""
     return c * n // shares, (c + 1) * n // shares
 
 
@@ -135,7 +134,8 @@ def control_period(ys, pars, u0, active, steer_torque, force, upper_aim, dt, sub
     scratch made once (the parallel kernels: one a thread, shares(); the
     results are the same whatever it is)."""
     n = ys.shape[0]
-    for c in range(max(shares, 1)):
+    shares = max(shares, 1)
+    for c in range(shares):
         lo, hi = _share(c, shares, n)
         _periods(lo, hi, ys, pars, u0, active, steer_torque, force, upper_aim, dt,
                  substeps, method, status, normals, carry)
@@ -147,7 +147,8 @@ def control_period_threads(ys, pars, u0, active, steer_torque, force, upper_aim,
     """control_period across the cores (numba's threads), bicycle by
     bicycle: the same results bit for bit."""
     n = ys.shape[0]
-    for c in prange(max(shares, 1)):
+    shares = max(shares, 1)
+    for c in prange(shares):
         lo, hi = _share(c, shares, n)
         _periods(lo, hi, ys, pars, u0, active, steer_torque, force, upper_aim, dt,
                  substeps, method, status, normals, carry)
@@ -200,7 +201,8 @@ def control_period_blocks(ys, pars, u0, active, steer_torque, force, upper_aim, 
     """control_period on blocks of batch_block.LANES bicycles (their
     reduced equations at once): the same results bit for bit."""
     blocks = (ys.shape[0] + batch_block.LANES - 1) // batch_block.LANES
-    for c in prange(max(shares, 1)):
+    shares = max(shares, 1)
+    for c in prange(shares):
         # a block's scratch costs a lane some 1.4 us to make, a sixth of its
         # period: once a stretch of blocks, each taking up its lanes' runs
         bw = batch_block.make_block_work()
