@@ -69,6 +69,21 @@ def test_constraints_hold_to_round_off_after_state_and_after_steps(model):
         assert abs(final[core.OUT_RESIDUAL_LOWEST]) < 1e-15
 
 
+def test_a_rotation_is_the_sine_and_cosine_of_the_sum_to_round_off():
+    """trig.rotate's series (products with the coefficients) and its
+    fallback above SMALL_SHIFT: sin and cos of a + d to within a couple
+    of units in the last place, for shifts from round-off to a radian."""
+    from bikesim.physics.trig import SMALL_SHIFT, rotate
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for a in rng.uniform(-np.pi, np.pi, 40):
+        for d in np.concatenate([[0.0, 1e-300, SMALL_SHIFT * (1 - 1e-12), SMALL_SHIFT],
+                                 rng.uniform(-1, 1, 20) * 10.0 ** rng.uniform(-12, 0, 20)]):
+            s, c = rotate(np.sin(a), np.cos(a), d)
+            worst = max(worst, abs(s - np.sin(a + d)), abs(c - np.cos(a + d)))
+    assert worst < 6e-16
+
+
 def test_rotated_sines_and_cosines_stay_those_of_the_state(model):
     """Between refreshes the step's trig is rotated, not recomputed: after
     TRIG_REFRESH - 1 steps of a lively ride it must still be sin and cos of

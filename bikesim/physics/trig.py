@@ -12,6 +12,12 @@ from bikesim.physics.layout import HOT, LEAN, PITCH, STEER, UPPER_LEAN, XI, YAW
 TRIG_ANGLES = np.array([LEAN, PITCH, STEER, XI, UPPER_LEAN])
 SMALL_SHIFT = 0.1       # rad: below it sin/cos of a shift come from their series
 TRIG_REFRESH = 64       # steps between fresh sines and cosines of the state
+# the series of sin d and cos d (through d^9, d^8) as products with the
+# coefficients: the quotients it had (d^2 / 6 ...) were eight divisions a
+# rotation, and a core divides several times slower than it multiplies
+# (shift_trig, six rotations: 0.057 -> 0.026 us)
+S1, S2, S3, S4 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0, 1.0 / 362880.0
+C1, C2, C3, C4 = 1.0 / 2.0, 1.0 / 24.0, 1.0 / 720.0, 1.0 / 40320.0
 
 
 @njit(**HOT)
@@ -35,8 +41,8 @@ def rotate(s0, c0, d):
         sd, cd = np.sin(d), np.cos(d)
     else:
         d2 = d * d
-        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
-        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+        sd = d - d * d2 * (S1 - d2 * (S2 - d2 * (S3 - d2 * S4)))
+        cd = 1.0 - d2 * (C1 - d2 * (C2 - d2 * (C3 - d2 * C4)))
     return s0 * cd + c0 * sd, c0 * cd - s0 * sd
 
 
