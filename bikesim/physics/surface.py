@@ -78,7 +78,9 @@ def _bumps_jet(surface, x, y, jet):
         if s >= 1.0:
             continue
         e = 1.0 - s
-        e3 = e ** (p - 3.0)
+        e3 = e              # e^(p - 3), p an integer >= 4: products, not pow
+        for _ in range(int(p) - 4):
+            e3 = e3 * e
         g3 = -p * (p - 1.0) * (p - 2.0) * height * e3
         g2 = p * (p - 1.0) * height * e3 * e
         g1 = -p * height * e3 * e * e

@@ -33,11 +33,14 @@ coefficient reaches), and departs from a smooth f by about ``0.25 * spacing^2 * 
 Array layouts (read by ``profile_jet``/``grid_jet``, built by
 ``profile``/``grid``)::
 
-    PROFILE: [3, x0, y0, heading, cross_fall, s0, ds, n, c_0..c_n-1,
-              m, (at, half_length, height) * m]
+    PROFILE: [3, x0, y0, heading, cross_fall, s0, ds, n, cos(heading),
+              sin(heading), 1/ds, c_0..c_n-1, m, (at, half_length, height) * m]
     GRID:    [4, x0, y0, dx, dy, nx, ny, c[0, 0], c[0, 1], .., c[nx-1, ny-1]]
 
 (grid coefficients row by row: node (i, j) at (x0 + i dx, y0 + j dy)).
+A profile carries its heading's cosine and sine and its spacing's
+reciprocal: each jet would otherwise take a sine, a cosine and four
+divisions, and a terrain step takes ten jets.
 Imports nothing of the project but the numba options (layout.HOT).
 """
 
@@ -54,7 +57,7 @@ from bikesim.physics.layout import HOT
 PROFILE = 3
 GRID = 4
 JET_SIZE = 10
-PROFILE_HEADER = 8        # kind, x0, y0, heading, cross_fall, s0, ds, n
+PROFILE_HEADER = 11       # kind, x0, y0, heading, cross_fall, s0, ds, n, cos, sin, 1/ds
 GRID_HEADER = 7           # kind, x0, y0, dx, dy, nx, ny
 MAX_COEFFICIENTS = 4_000_000   # one array's spline coefficients (32 MB)
 
@@ -115,11 +118,11 @@ def _clamp(j, n):
 
 
 @numba.njit(**HOT)
-def spline_derivatives(surface, start, n, s0, ds, s):
+def spline_derivatives(surface, start, n, s0, inv_ds, s):
     """(P, P', P'', P''') at s of the uniform quintic B-spline whose n
     coefficients are surface[start:start + n], coefficient j at s0 + j ds
-    (m; derivatives per m), clamped beyond the ends."""
-    i, t = _cell((s - s0) / ds, n)
+    (m; derivatives per m; inv_ds = 1 / ds), clamped beyond the ends."""
+    i, t = _cell((s - s0) * inv_ds, n)
     p0 = p1 = p2 = p3 = 0.0
     for k in range(6):
         c = surface[start + _clamp(i - 2 + k, n)]
@@ -128,23 +131,23 @@ def spline_derivatives(surface, start, n, s0, ds, s):
         p1 += w1 * c
         p2 += w2 * c
         p3 += w3 * c
-    return p0, p1 / ds, p2 / (ds * ds), p3 / (ds * ds * ds)
+    return p0, p1 * inv_ds, p2 * (inv_ds * inv_ds), p3 * (inv_ds * inv_ds * inv_ds)
 
 
 @numba.njit(**HOT)
 def bump_derivatives(at, half_length, height, s):
     """(b, b', b'', b''') at s of the speed bump height (1 - u^2)^4, u =
     (s - at) / half_length (m; derivatives per m); zero outside |u| < 1."""
-    u = (s - at) / half_length
-    if u <= -1.0 or u >= 1.0:
+    if not abs(s - at) < half_length:     # outside (no division for a bump far off)
         return 0.0, 0.0, 0.0, 0.0
+    a = 1.0 / half_length
+    u = (s - at) * a
     w = 1.0 - u * u
     w2 = w * w
     d0 = w2 * w2
     d1 = -8.0 * u * w2 * w
     d2 = -8.0 * w2 * w + 48.0 * u * u * w2
     d3 = 144.0 * u * w2 - 192.0 * u * u * u * w
-    a = 1.0 / half_length
     return height * d0, height * d1 * a, height * d2 * a * a, height * d3 * a * a * a
 
 
@@ -152,13 +155,13 @@ def bump_derivatives(at, half_length, height, s):
 def profile_jet(surface, x, y, jet):
     """The PROFILE surface's height and its derivatives to third order at
     (x, y) (m, frame N) into jet[0:10] (see the module's docstring)."""
-    x0, y0, heading, cross_fall = surface[1], surface[2], surface[3], surface[4]
-    s0, ds, n = surface[5], surface[6], int(surface[7])
-    c, sn = math.cos(heading), math.sin(heading)
+    x0, y0, cross_fall = surface[1], surface[2], surface[4]
+    s0, n = surface[5], int(surface[7])
+    c, sn, inv_ds = surface[8], surface[9], surface[10]
     dx, dy = x - x0, y - y0
     s = c * dx + sn * dy              # along the road
     r = -sn * dx + c * dy             # to its right
-    p0, p1, p2, p3 = spline_derivatives(surface, PROFILE_HEADER, n, s0, ds, s)
+    p0, p1, p2, p3 = spline_derivatives(surface, PROFILE_HEADER, n, s0, inv_ds, s)
     at = PROFILE_HEADER + n
     for b in range(int(surface[at])):
         q = at + 1 + 3 * b
@@ -268,7 +271,8 @@ def profile(origin, heading, s0, spacing, coefficients, cross_fall=0.0,
     if not (spacing > 0 and 1 <= len(c) <= MAX_COEFFICIENTS and np.all(np.isfinite(c))):
         raise ValueError("a profile needs 1 to MAX_COEFFICIENTS finite coefficients "
                          "and a spacing > 0")
-    head = [PROFILE, origin[0], origin[1], heading, cross_fall, s0, spacing, len(c)]
+    head = [PROFILE, origin[0], origin[1], heading, cross_fall, s0, spacing, len(c),
+            math.cos(heading), math.sin(heading), 1.0 / spacing]
     b = np.asarray(bumps, float).reshape(-1, 3)
     return np.concatenate([np.array(head, float), c, [len(b)], b.ravel()])
 
