@@ -9,7 +9,7 @@ import time
 import numpy as np
 from numba import njit
 
-from bikesim.bench.timing import best
+from bikesim.bench.timing import best, best_interleaved
 from bikesim.physics import core
 from bikesim.physics.model import STATUS_TEXT, Inputs, Model
 
@@ -178,17 +178,22 @@ def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
         u[:, core.IN_STEER_TORQUE] = np.linspace(-0.1, 0.1, n_bikes)
         for vec in (True, False):
             simulate_batch(y0.copy(), u, pars, 1e-3, 10, vectorised=vec)
-        per = {}
-        for t, vec in ((threads, True), (1, True), (1, False)):
-            numba.set_num_threads(t)
-            wall = best(lambda: simulate_batch(y0.copy(), u, pars, 1e-3, steps, vectorised=vec),
-                        repeats)
-            per[t, vec] = n_bikes * steps / wall
+        def batch(t, vec):
+            def run():
+                numba.set_num_threads(t)
+                simulate_batch(y0.copy(), u, pars, 1e-3, steps, vectorised=vec)
+            return run
+        kinds = ((threads, True), (1, True), (1, False))
+        # in turn within each repeat, the single bicycle's too: the ratio
+        # of a block's rate to one bicycle's is then of runs a moment apart
+        walls = best_interleaved(
+            [batch(t, vec) for t, vec in kinds]
+            + [lambda: single.simulate(s0.copy(), single_u, 1e-3, output_every=NEVER)],
+            repeats)
         numba.set_num_threads(threads)
-        one = best(lambda: single.simulate(s0.copy(), single_u, 1e-3, output_every=NEVER),
-                   repeats)
+        per = {kind: n_bikes * steps / wall for kind, wall in zip(kinds, walls)}
         rows.append((n_bikes, per[threads, True], per[1, True], per[1, False],
-                     len(single_u) / one, threads))
+                     len(single_u) / walls[-1], threads))
     return rows
 
 

@@ -16,3 +16,17 @@ def best(fn, repeats, clock=time.perf_counter):
         fn()
         shortest = min(shortest, clock() - t)
     return shortest
+
+
+def best_interleaved(fns, repeats, clock=time.perf_counter):
+    """best() of each of fns, taking them in turn within each repeat: a
+    ratio of two of them then compares runs a moment apart, not runs
+    seconds apart (these machines' speed drifts by tens of percent
+    within a minute)."""
+    shortest = [float("inf")] * len(fns)
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            t = clock()
+            fn()
+            shortest[i] = min(shortest[i], clock() - t)
+    return shortest
