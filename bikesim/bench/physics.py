@@ -164,7 +164,10 @@ def batch_benchmark(sizes=(1, 64, 1024), bike_steps=1_000_000, repeats=3):
     threads = numba.config.NUMBA_NUM_THREADS
     single = Model()
     s0 = single.state(speed=4.0, lean_rate=0.2)
-    single_u = np.zeros((20_000, core.N_INPUT))
+    # as long a run as a batch's (about half a second): the best of a few
+    # short runs finds a quiet moment more often than the best of long
+    # ones, which would flatter the single bicycle
+    single_u = np.zeros((300_000, core.N_INPUT))
     single.simulate(s0.copy(), single_u[:10], 1e-3, output_every=NEVER)
     for n_bikes in sizes:
         steps = max(100, bike_steps // n_bikes)

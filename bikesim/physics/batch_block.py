@@ -30,12 +30,12 @@ from bikesim._data.generated_eom.whipple import (BLOCK_LANES, BLOCK_LOADS, BLOCK
                                                 BLOCK_WI, reduced_block,
                                                 reduced_rolling_block)
 from bikesim.physics import core
-from bikesim.physics.layout import N_LOADS, N_RED, Work
+from bikesim.physics.layout import N_LOADS, Work
 
 LANES = BLOCK_LANES
 N_BLOCK_TRIG = BLOCK_WI - BLOCK_TRIG         # the trig reduced() reads
 N_PAR_ROWS = BLOCK_OUT - BLOCK_PAR
-N_PLAIN_OUT = 24                             # reduced()'s out (reduced_rolling: N_RED)
+N_PLAIN_OUT = 24                             # reduced()'s out (reduced_rolling: layout.N_RED)
 
 # each Work field with a leading axis of LANES: lane l's Work is the views
 # [l] of them (lane(), the types core's functions are compiled for)
@@ -95,12 +95,6 @@ def _pack_par(S, l, par):
 
 
 @njit(inline="always", **core.HOT)
-def _unpack(S, l, red, n):
-    for r in range(n):
-        red[r] = S[(BLOCK_OUT + r) * LANES + l]
-
-
-@njit(inline="always", **core.HOT)
 def _reduce(S, saved, rolling, any_plain, any_rolling):
     """The reduced equations of every lane in S's out rows: reduced's
     where rolling[l] is false, reduced_rolling's where true (both, and the
@@ -150,13 +144,15 @@ def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rollin
             i = first + l
             y, u, par, work = ys[i], us[l], pars[i], lane(bw, l)
             kk, yt = work.stages, work.y_stage
-            _unpack(S, l, work.red, N_RED if rolling[l] else N_PLAIN_OUT)
+            # the lane's out rows read where they are (a strided view), not
+            # copied out first: the copy was a tenth of a lane's step
+            red = S[BLOCK_OUT * LANES + l::LANES]
             if s == 0:
                 code[l] = core.rhs_of_reduced(y, u, par, kk[:, 0], work.trig_start,
-                                              work.wi, work.red)
+                                              work.wi, red)
             else:
                 code[l] = core.rhs_of_reduced(yt, u, par, kk[:, s], work.trig, work.wi,
-                                              work.red)
+                                              red)
             if code[l] != core.STATUS_OK:
                 stages[l] = 0
                 continue
