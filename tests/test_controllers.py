@@ -80,6 +80,28 @@ def trace(tmp_path, text):
     return Trace.load(p)
 
 
+def test_the_riders_loop_steps_the_model_as_model_simulate_does():
+    """Rider.simulate's loop (its own compiled loop around the physics
+    step) gives, under the inputs it applied (written back into the input
+    rows), Model.simulate's states and outputs bit for bit, for both
+    integrators, with a push in the middle."""
+    for integrator in ("rk4", "ab4"):
+        cfg = config.load(sets=["initial.speed=4.0", f"physics.integrator={integrator}"])
+        model = Model(bicycles.load("benchmark"), integrator)
+        rider = from_config(model, cfg, "balance", None)
+        state = model.state(speed=4.0, lean_rate=0.2)
+        inputs = np.zeros((1500, core.N_INPUT))
+        inputs[500:700, core.IN_LATERAL_FORCE] = 60.0
+        states, outs, done, _ = rider.simulate(model, state.copy(), inputs, 1e-3,
+                                               output_every=2)
+        assert done == 1500 and np.abs(inputs[:, core.IN_STEER_TORQUE]).max() > 0.1
+        again, outs_again, done_again = model.simulate(state.copy(), inputs, 1e-3,
+                                                       output_every=2)
+        assert done_again == 1500
+        np.testing.assert_array_equal(states, again)
+        np.testing.assert_array_equal(outs, outs_again)
+
+
 # --- the gains
 def test_gains_from_the_models_linearisation_match_the_closed_form():
     model = _model()

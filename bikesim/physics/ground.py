@@ -31,11 +31,13 @@ from bikesim.physics.terrain_layout import (N_TERRAIN_STATE, TH_CONTINUES, XI_RE
 XI_REAR_NAME = "xi_rear"      # the 15th state column's name in logs (rad)
 
 
-@njit(cache=True)
+@njit(**layout.HOT)
 def ground_step(y, u, par, surface, dt, out, work, want_out, method):
     """One step of the terrain state y (N_TERRAIN_STATE) in place: the
     terrain kernel's ``terrain_step``, method core.RK4 or core.AB4.
-    Returns its status."""
+    Returns its status. Without reference counting and with numpy's error
+    model, as terrain_step's own loop: inlined here under numba's
+    defaults it counted every view and raised on a division by zero."""
     return terrain.terrain_step(y, u, par, surface, dt, out, work, want_out, method)
 
 

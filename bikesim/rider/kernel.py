@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from bikesim.physics import core
+from bikesim.physics.layout import HOT
 
 BALANCE, HEADING, PATH = 0, 1, 2
 T_HEADING, T_LEAN, T_SPEED, T_YAW_RATE = range(4)
@@ -391,6 +392,16 @@ def rider_inputs(k, u, y, dt, targets, rp, rs, ring, balance, kmax, turns, path,
     return False
 
 
+@njit(**HOT)
+def _physics_step(y, u, par, dt, out, work, method, want_out):
+    """core.step compiled apart from the rider's loop: the loop needs
+    numba's reference counting (command's small arrays), and core.step
+    inlined into it was counted too, a view at a time (a ride's steps a
+    quarter slower), and raised ZeroDivisionError where core.step returns
+    STATUS_SINGULAR (numba's Python error model there)."""
+    return core.step(y, u, par, dt, out, work, method, want_out)
+
+
 @njit(cache=True)
 def simulate_ridden(y, inputs, par, dt, states, outs, work, method, output_every, phase,
                     targets, rp, rs, ring, balance, kmax, turns, path, preview,
@@ -407,8 +418,8 @@ def simulate_ridden(y, inputs, par, dt, states, outs, work, method, output_every
             for i in range(y.shape[0]):
                 states[k, i] = y[i]
             return k
-        status = core.step(y, u, par, dt, outs[k], work, method,
-                           (phase + k) % output_every == 0)
+        status = _physics_step(y, u, par, dt, outs[k], work, method,
+                               (phase + k) % output_every == 0)
         for i in range(y.shape[0]):
             states[k, i] = work.y_start[i]
         if status != core.STATUS_OK:
