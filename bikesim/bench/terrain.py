@@ -24,12 +24,6 @@ from bikesim.physics.terrain_model import TerrainModel
 
 
 
-def best(fn, repeats):
-    """The shortest CPU time (s) of fn() over repeats calls: on a shared
-    machine the wall time also counts the other processes' turns."""
-    return timing.best(fn, repeats, clock=time.process_time)
-
-
 def _bumpy_road():
     centres = np.column_stack([np.arange(3.0, 120.0, 5.0), np.zeros(24)])
     return sf.bumps(centres, 0.03, 1.5)
@@ -75,17 +69,21 @@ def run(seconds=20.0, dt=1e-3, repeats=5, rounds=2, integrators=("rk4", "ab4"),
         for integrator in integrators:
             flat = Model(params, integrator=integrator)
             start = flat.state(speed=5.0)
-            us_flat = best(lambda: flat.simulate(start.copy(), inputs, dt,
-                                                 output_every=output_every), repeats) / n * 1e6
-            rows.append((r, integrator, "core flat", us_flat, 1.0))
+            runs = [lambda: flat.simulate(start.copy(), inputs, dt, output_every=output_every)]
             for name, tm in models:
                 y0 = tm.state(speed=5.0)
                 if tm.simulate(y0.copy(), inputs, dt, output_every=output_every,
                                integrator=integrator)[2] != n:
                     raise RuntimeError(f"{name}: the ride stopped early")
-                us = best(lambda: tm.simulate(y0.copy(), inputs, dt, output_every=output_every,
-                                              integrator=integrator), repeats) / n * 1e6
-                rows.append((r, integrator, name, us, us / us_flat))
+                runs.append(lambda tm=tm, y0=y0: tm.simulate(
+                    y0.copy(), inputs, dt, output_every=output_every, integrator=integrator))
+            # in turn within each repeat: a ratio of runs a moment apart,
+            # not seconds (these machines drift by tens of percent)
+            us = [t / n * 1e6 for t in timing.best_interleaved(runs, repeats,
+                                                                 clock=time.process_time)]
+            rows.append((r, integrator, "core flat", us[0], 1.0))
+            for (name, _), u in zip(models, us[1:]):
+                rows.append((r, integrator, name, u, u / us[0]))
     return rows
 
 
