@@ -119,3 +119,36 @@ def test_required_steer_torque_is_exact_at_a_state(model):
     dy2, out2, _, _ = model.evaluate(st, held)
     assert out2[core.OUT_STEER_TORQUE] == pytest.approx(0.7, abs=1e-12)
     assert dy2[core.LEAN_RATE] == pytest.approx(dy[core.LEAN_RATE], abs=1e-12)
+
+
+def _ramp_run(model, method, dt, seconds, rate_at):
+    """A ride whose imposed upper lean ramps at rate_at(t) (rad/s, held
+    over each step); returns the states and the AB4 history's entries
+    after each step."""
+    y = model.state(speed=4.0, lean_rate=0.2).vector.copy()
+    work, out = core.make_work(), np.zeros(core.N_OUT)
+    u = Inputs(steer_torque=0.05).as_array()
+    lean, states, entries = 0.0, [], []
+    for k in range(int(round(seconds / dt))):
+        rate = rate_at(k * dt)
+        u[core.IN_UPPER_LEAN], u[core.IN_UPPER_LEAN_RATE] = lean, rate
+        assert core.step(y, u, model.par, dt, out, work, method, False) == core.STATUS_OK
+        lean += rate * dt
+        states.append(y.copy())
+        entries.append(work.history[core.H_AB4_ENTRIES])
+    return np.array(states), np.array(entries)
+
+
+def test_an_upper_lean_ramp_keeps_ab4_and_its_accuracy(model):
+    """An imposed upper lean that moves on by its own rate is no jump:
+    AB4 keeps its history (one right-hand side a step), and the ride is
+    RK4's at a quarter of the step to AB4's own accuracy. A change of the
+    ramp's rate is a kink, and the history is forgotten there."""
+    def rate_at(t):
+        return 0.3 if t < 0.5 else -0.2
+    ab4, entries = _ramp_run(model, core.AB4, 1e-3, 1.0, rate_at)
+    assert entries[10:499].min() == 3.0             # held along the ramp
+    assert entries[500] < 3.0                       # forgotten at the kink
+    assert entries[510:].min() == 3.0
+    fine, _ = _ramp_run(model, core.RK4, 2.5e-4, 1.0, rate_at)
+    assert np.abs(ab4[-1] - fine[3::4][-1]).max() < 1e-6

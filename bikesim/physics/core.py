@@ -382,17 +382,51 @@ def _make_consistent(y, u, par, out, work):
     return STATUS_OK
 
 
+# an imposed upper lean whose command moves on by its own rate (a ramp:
+# the gym's upper body, a trace) is no jump: to this much (rad, rad/s;
+# far below AB4's own error at any usable step) the history holds
+RAMP_TOLERANCE = 1e-12
+
+
+@njit(inline="always", **HOT)
+def upper_lean_continues(u, last, dt):
+    """Does the commanded upper lean continue the last command's own
+    motion: its value moved by rate dt + accel dt^2 / 2 and its rate by
+    accel dt (to RAMP_TOLERANCE), the acceleration the same? The imposed
+    coordinate then follows the step's own integration, so the
+    derivatives AB4 extrapolates are those of one smooth motion."""
+    accel = last[IN_UPPER_LEAN_ACCEL]
+    if u[IN_UPPER_LEAN_ACCEL] != accel:
+        return False
+    rate = last[IN_UPPER_LEAN_RATE]
+    lean = last[IN_UPPER_LEAN] + rate * dt + 0.5 * accel * dt * dt
+    return (abs(u[IN_UPPER_LEAN] - lean) <= RAMP_TOLERANCE
+            and abs(u[IN_UPPER_LEAN_RATE] - (rate + accel * dt)) <= RAMP_TOLERANCE)
+
+
+@njit(inline="always", **HOT)
+def admits_change(j, ramp):
+    """Is a changed input j no reason to forget AB4's history: the upper
+    lean or its rate, where they continue its motion (ramp:
+    upper_lean_continues)?"""
+    return ramp and (j == IN_UPPER_LEAN or j == IN_UPPER_LEAN_RATE)
+
+
 @compiled_only
 def _ab4_admit(u, dt, history, last):
     """The AB4 history extrapolates derivatives: it holds only while the
     step and every input are as they were (a jump in a torque would
-    otherwise leak into the next three steps, a first-order error)."""
+    otherwise leak into the next three steps, a first-order error), but
+    for an imposed upper lean that moves on by its own rate
+    (upper_lean_continues)."""
     if history[H_AB4_DT] != dt:
         history[H_AB4_ENTRIES] = 0.0
         history[H_AB4_DT] = dt
+    ramp = upper_lean_continues(u, last, dt)
     for j in range(u.shape[0]):
         if u[j] != last[j]:
-            history[H_AB4_ENTRIES] = 0.0
+            if not admits_change(j, ramp):
+                history[H_AB4_ENTRIES] = 0.0
             last[j] = u[j]
 
 

@@ -33,8 +33,8 @@ FLAT surface the equations are the flat ones, so the step is core.step's
 import numpy as np
 from numba import njit
 
-from bikesim.physics.core import (AB4, apply_rheonomic, free_accelerations, reset_history,
-                                  step as core_step)
+from bikesim.physics.core import (AB4, admits_change, apply_rheonomic, free_accelerations,
+                                  reset_history, step as core_step, upper_lean_continues)
 from bikesim.physics.layout import (DRIFT_LIMIT, HOT, IN_SPEED_MODE, IN_SPEED_RATE,
                                     IN_STEER_ACCEL, IN_STEER_MODE, IN_UPPER_LEAN_ACCEL,
                                     OUT_STATUS, P_RR,
@@ -348,14 +348,16 @@ def reset_terrain_history(work):
 @njit(inline="always", **HOT)
 def _ab4_admit(u, dt, work):
     """As core's: the past derivatives hold only while the step and every
-    input are as they were."""
+    input are as they were, or the upper lean moves on by its own rate."""
     history, last = work.history, work.ab4_inputs
     if history[TH_AB4_DT] != dt:
         history[TH_AB4_ENTRIES] = 0.0
         history[TH_AB4_DT] = dt
+    ramp = upper_lean_continues(u, last, dt)
     for j in range(u.shape[0]):
         if u[j] != last[j]:
-            history[TH_AB4_ENTRIES] = 0.0
+            if not admits_change(j, ramp):
+                history[TH_AB4_ENTRIES] = 0.0
             last[j] = u[j]
 
 
