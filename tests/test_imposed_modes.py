@@ -151,4 +151,5 @@ def test_an_upper_lean_ramp_keeps_ab4_and_its_accuracy(model):
     assert entries[500] < 3.0                       # forgotten at the kink
     assert entries[510:].min() == 3.0
     fine, _ = _ramp_run(model, core.RK4, 2.5e-4, 1.0, rate_at)
-    assert np.abs(ab4[-1] - fine[3::4][-1]).max() < 1e-6
+    # AB4 at 1 ms is 1.4e-10 from it (RK4 at 1 ms: 2e-13)
+    assert np.abs(ab4[-1] - fine[3::4][-1]).max() < 1e-8
