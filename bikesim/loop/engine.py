@@ -382,56 +382,76 @@ class Engine:
     def _advance(self, n: int) -> list:
         found = []
         while n > 0 and not self.stopped and not self.finished:
-            u = self._inputs(n)
+            u, targets, every, phase = self.chunk_inputs(n)
             extras = {}
-            every = self.output_every
-            phase = self.steps % every
             if self.rider is None:
                 states, outs, done = self.model.simulate(self.state, u, self.dt,
                                                          every, phase, data=self.data)
             else:
-                targets = getattr(self.source, "targets", None)
                 states, outs, done, extras = self.rider.simulate(
-                    self.model, self.state, u, self.dt,
-                    targets(self.t, self.dt, n) if targets else None, every, phase,
+                    self.model, self.state, u, self.dt, targets, every, phase,
                     data=self.data)
-                if self.rider.finished:
-                    self.finished = True
-            rows = np.arange((-phase) % every, done, every)
-            events, keep, stop, rows = self.detector.detect(
-                self.model, self.cfg["events"], self.t, self.steps, self.dt, states, outs,
-                done, u, rows, self.finished)
-            for e in events:           # first, so a batch's rows see them
-                self._emit(e)
-                found.append(e)
-            if keep > 0:
-                times = self.dt * (self.steps + np.arange(keep))
-                batch = Batch(times, states[:keep], u[:keep], outs[rows], events,
-                              {k: v[:keep] for k, v in extras.items()}, rows)
-                for listener in self.listeners:
-                    listener.on_batch(batch)
-            self.steps += keep
-            # step count times step, not a running sum: the same times
-            # however the steps were cut into batches (a replay's are not
-            # the ride's frames)
-            self.t = self.steps * self.dt
+            keep, halt = self.take_chunk(u, states, outs, done, extras, found)
             n -= keep
-            if stop == "fall" and self.cfg["events"]["on_fall"] == "reset":
-                self.reset()
-                if keep == 0:
-                    break
-            elif stop is not None:
-                self.stopped = stop
-                # the last state reached (after the fallen step, or at the
-                # start of the step that could not be solved)
-                if np.all(np.isfinite(states[keep])):
-                    self.state = State(states[keep].copy(), self.t)
-                else:
-                    self.data.reset()
-            else:
-                # the state the last step left: the run goes on from it
-                self._state = State(states[keep].copy(), self.t)
+            if halt:
+                break
         return found
+
+    def chunk_inputs(self, n: int):
+        """What the next n steps are stepped with: (inputs (n x N_INPUT),
+        the rider's targets (n x 4) or None, output cadence, phase).
+        ``take_chunk`` takes what they gave; ``bikesim.loop.lockstep``
+        steps many engines' chunks at once between the two."""
+        u = self._inputs(n)
+        targets = getattr(self.source, "targets", None)
+        every = self.output_every
+        return (u, targets(self.t, self.dt, n) if targets else None, every,
+                self.steps % every)
+
+    def take_chunk(self, u, states, outs, done, extras, found):
+        """A stepped chunk (as ``Model.simulate`` or the rider's
+        ``simulate`` returned it on ``chunk_inputs``' rows, the engine's
+        data carried on): its events found (appended to found) and
+        published with its batch, time moved on, the run stopped, reset or
+        left going on. Returns (steps kept, whether the caller should stop
+        stepping this call)."""
+        if self.rider is not None and self.rider.finished:
+            self.finished = True
+        every = self.output_every
+        phase = self.steps % every
+        rows = np.arange((-phase) % every, done, every)
+        events, keep, stop, rows = self.detector.detect(
+            self.model, self.cfg["events"], self.t, self.steps, self.dt, states, outs,
+            done, u, rows, self.finished)
+        for e in events:           # first, so a batch's rows see them
+            self._emit(e)
+            found.append(e)
+        if keep > 0:
+            times = self.dt * (self.steps + np.arange(keep))
+            batch = Batch(times, states[:keep], u[:keep], outs[rows], events,
+                          {k: v[:keep] for k, v in extras.items()}, rows)
+            for listener in self.listeners:
+                listener.on_batch(batch)
+        self.steps += keep
+        # step count times step, not a running sum: the same times
+        # however the steps were cut into batches (a replay's are not
+        # the ride's frames)
+        self.t = self.steps * self.dt
+        if stop == "fall" and self.cfg["events"]["on_fall"] == "reset":
+            self.reset()
+            return keep, keep == 0
+        if stop is not None:
+            self.stopped = stop
+            # the last state reached (after the fallen step, or at the
+            # start of the step that could not be solved)
+            if np.all(np.isfinite(states[keep])):
+                self.state = State(states[keep].copy(), self.t)
+            else:
+                self.data.reset()
+        else:
+            # the state the last step left: the run goes on from it
+            self._state = State(states[keep].copy(), self.t)
+        return keep, False
 
     def _emit(self, event):
         self.events.append(event)

@@ -221,24 +221,45 @@ class Rider:
         extras : dict of str to numpy.ndarray, shape (n,)
             The quantities named in ``extras`` (units there).
         """
-        if not self._started:
-            self._start(state, dt)
+        self.begin(state, dt)
         n = inputs.shape[0]
-        if targets is None:
-            targets = np.full((n, K.N_TARGETS), np.nan)
+        targets = self.targets_or_none(targets, n)
         extras = np.zeros((n, K.N_EXTRAS))
-        g = self.gains
         loop = K.simulate_ridden
         if getattr(model, "on_terrain", False):      # compiled on a terrain ride only
             from bikesim.rider.terrain_kernel import simulate_ridden_terrain as loop
         states, outs, done = model.simulate_with(
-            loop, state, inputs, dt,
-            np.ascontiguousarray(targets, dtype=np.float64), self.rp, self.rs, self.ring,
-            g.balance, g.kmax, g.turns, g.path, g.preview, *self._path_arrays, extras,
+            loop, state, inputs, dt, targets, *self.loop_arrays(), extras,
             output_every=output_every, phase=phase, data=data)
+        return states, outs, done, self.logged(extras)
+
+    # --- the pieces of simulate, for a loop of one's own (bikesim.loop.lockstep)
+    def begin(self, state, dt):
+        """Before a stepping loop: at the run's first step, what depends on
+        the step and the state it starts from (``_start``)."""
+        if not self._started:
+            self._start(state, dt)
+
+    @staticmethod
+    def targets_or_none(targets, n):
+        """The loop's targets (n x N_TARGETS, NaN: none) of the source's."""
+        if targets is None:
+            return np.full((n, K.N_TARGETS), np.nan)
+        return np.ascontiguousarray(targets, dtype=np.float64)
+
+    def loop_arrays(self):
+        """The rider's arguments of the compiled loop after the targets and
+        before the extras: rp, rs, ring, the gain tables and the path's
+        arrays (rs and ring change in place as it rides)."""
+        g = self.gains
+        return (self.rp, self.rs, self.ring, g.balance, g.kmax, g.turns, g.path, g.preview,
+                *self._path_arrays)
+
+    def logged(self, extras):
+        """After a stepping loop on loop_arrays(): the extras (n x N_EXTRAS)
+        it filled, by name (``extras``); ``finished`` taken from it."""
         self.finished = bool(self.rs[K.S_FINISHED])
-        return states, outs, done, {name: extras[:, col] for name, col
-                                    in zip(self.extras, self._columns)}
+        return {name: extras[:, col] for name, col in zip(self.extras, self._columns)}
 
     @property
     def steer_torque(self) -> float:
