@@ -153,6 +153,7 @@ def execute(plan: SweepPlan):
     from bikesim.sweep import runner
     if plan.spec.task == "ride":      # compiled once here, not in every worker at once
         from bikesim.physics import jit
+        from bikesim.rider import block_kernel  # noqa: F401  (the rides' loop: registers it)
         jit.prepare(say)
     progress = Progress() if plan.progress else None
     bar = (lambda done, total, wall: progress.count(done, total, wall, "bicycles")) \

@@ -117,6 +117,35 @@ class Rides:
         self.source, self.path, self.cfg = setup(ride)
 
     def run(self, params) -> dict:
+        """The figures of one bicycle's ride (ModelParameters), through its
+        own Engine.run."""
+        engine, figures = self._engine(params)
+        return _figures_of(engine, figures, engine.run(self.ride.seconds, realtime=False))
+
+    def run_many(self, bicycles) -> list:
+        """run()'s figures of each bicycle, or the exception that is its
+        row's problem; the rides stepped together, a block of bicycles at a
+        time (bikesim.loop.lockstep), which gives each ride's figures bit
+        for bit as run() does."""
+        from bikesim.loop import lockstep
+        built = []
+        for params in bicycles:
+            try:
+                built.append(self._engine(params))
+            except Exception as e:          # noqa: BLE001 -- the row says what went wrong
+                built.append(e)
+        ready = [b for b in built if not isinstance(b, Exception)]
+        try:
+            results = iter(lockstep.run([engine for engine, _ in ready], self.ride.seconds))
+        except Exception:                   # noqa: BLE001 -- which one: each on its own
+            return [b if isinstance(b, Exception) else _run_one(self.run, p)
+                    for b, p in zip(built, bicycles)]
+        return [b if isinstance(b, Exception) else _figures_of(*b, next(results))
+                for b in built]
+
+    def _engine(self, params):
+        """(engine, figures listener) of one bicycle's ride, its rider's
+        gains designed."""
         from bikesim.loop.engine import Engine
         from bikesim.physics.model import Model
         from bikesim.rider.design import Tuning
@@ -131,15 +160,26 @@ class Rides:
             rider = Rider(model, ride.rider, tuning, self.path, speed=ride.speed,
                           keep_design=False)
         figures = _Figures()
-        engine = Engine(model, self.cfg, self.source, [figures], rider=rider)
-        result = engine.run(ride.seconds, realtime=False)
-        fall = next((e for e in result.events if e.kind in ("fall", "solve_failed")), None)
-        path = rider is not None and rider.path is not None and figures.count
-        return dict(
-            fell=fall is not None,
-            fall_time=fall.time if fall else None,
-            fall_reason=fall.message if fall else None,
-            max_lean=figures.max_lean, max_steer=figures.max_steer,
-            rms_path_error=math.sqrt(figures.sum2 / figures.count) if path else None,
-            max_path_error=figures.max_error if path else None,
-            distance=figures.distance)
+        return Engine(model, self.cfg, self.source, [figures], rider=rider), figures
+
+
+def _run_one(f, *args):
+    """f(*args), or the exception it raised (a row's problem)."""
+    try:
+        return f(*args)
+    except Exception as e:                  # noqa: BLE001 -- the row says what went wrong
+        return e
+
+
+def _figures_of(engine, figures, result) -> dict:
+    fall = next((e for e in result.events if e.kind in ("fall", "solve_failed")), None)
+    rider = engine.rider
+    path = rider is not None and rider.path is not None and figures.count
+    return dict(
+        fell=fall is not None,
+        fall_time=fall.time if fall else None,
+        fall_reason=fall.message if fall else None,
+        max_lean=figures.max_lean, max_steer=figures.max_steer,
+        rms_path_error=math.sqrt(figures.sum2 / figures.count) if path else None,
+        max_path_error=figures.max_error if path else None,
+        distance=figures.distance)

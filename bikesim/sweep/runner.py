@@ -37,6 +37,7 @@ from bikesim.sweep.spec import Spec, with_values
 
 BACKENDS = ("serial", "processes", "dask")
 _RIDES = {}          # per worker process: the spec's ride set up once
+RIDE_BLOCK = 8       # rides stepped together (rider.block_kernel.LANES: a test holds them equal)
 
 
 class SweepError(SetupError):
@@ -81,7 +82,7 @@ def evaluate_chunk(spec: Spec, indices, points) -> list:
             found.append((int(i), e))
     bicycles = [p for _, p in found if not isinstance(p, Exception)]
     figures = iter(_linear_figures([p.bicycle for p in bicycles], speeds) if rides is None
-                   else [_run_one(rides.run, p) for p in bicycles])
+                   else rides.run_many(bicycles))
     for i, params in found:
         row = {"index": i}
         result = params if isinstance(params, Exception) else next(figures)
@@ -139,8 +140,13 @@ def _one_line(text: str) -> str:
 
 
 def chunk_size(spec: Spec, workers: int) -> int:
-    per = 200 if spec.task == "linear" else 4          # about a second each here
-    return max(1, min(per, math.ceil(spec.count() / (4 * max(1, workers)))))
+    """Bicycles a chunk: about a second's work each here, and for rides at
+    least a block's worth (they step a block at a time) where the sweep
+    has so many."""
+    per = 200 if spec.task == "linear" else 2 * RIDE_BLOCK
+    least = 1 if spec.task == "linear" else RIDE_BLOCK
+    return max(1, min(per, max(least, math.ceil(spec.count() / (4 * max(1, workers)))),
+                      spec.count()))
 
 
 # --- the journal
