@@ -1,4 +1,4 @@
-"""Engines in lockstep (loop.lockstep, the ride sweep's stepping): each
+"""Engines in lockstep (rider.lockstep, the ride sweep's stepping): each
 engine ends bit for bit as its own Engine.run would, whatever the block
 holds: riders that fall at different times, a path rider that reaches
 the end of its path while the others ride on, bicycles with and without
@@ -10,11 +10,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bikesim.loop import config, lockstep
+from bikesim.loop import config
 from bikesim.loop.engine import Engine, ZeroSource
 from bikesim.physics.model import Model
 from bikesim.physics.parameters import Bicycle, ModelParameters
 from bikesim.physics.resistance import Resistance
+from bikesim.rider import lockstep
 from bikesim.rider.design import Tuning
 from bikesim.rider.rider import Rider
 from bikesim.world.path import Path

@@ -400,7 +400,7 @@ class Engine:
     def chunk_inputs(self, n: int):
         """What the next n steps are stepped with: (inputs (n x N_INPUT),
         the rider's targets (n x 4) or None, output cadence, phase).
-        ``take_chunk`` takes what they gave; ``bikesim.loop.lockstep``
+        ``take_chunk`` takes what they gave; ``bikesim.rider.lockstep``
         steps many engines' chunks at once between the two."""
         u = self._inputs(n)
         targets = getattr(self.source, "targets", None)

@@ -233,7 +233,7 @@ class Rider:
             output_every=output_every, phase=phase, data=data)
         return states, outs, done, self.logged(extras)
 
-    # --- the pieces of simulate, for a loop of one's own (bikesim.loop.lockstep)
+    # --- the pieces of simulate, for a loop of one's own (bikesim.rider.lockstep)
     def begin(self, state, dt):
         """Before a stepping loop: at the run's first step, what depends on
         the step and the state it starts from (``_start``)."""

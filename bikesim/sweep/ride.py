@@ -125,9 +125,9 @@ class Rides:
     def run_many(self, bicycles) -> list:
         """run()'s figures of each bicycle, or the exception that is its
         row's problem; the rides stepped together, a block of bicycles at a
-        time (bikesim.loop.lockstep), which gives each ride's figures bit
+        time (bikesim.rider.lockstep), which gives each ride's figures bit
         for bit as run() does."""
-        from bikesim.loop import lockstep
+        from bikesim.rider import lockstep
         built = []
         for params in bicycles:
             try:
