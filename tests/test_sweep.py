@@ -281,3 +281,16 @@ def test_a_sweep_runs_on_an_existing_dask_cluster_by_its_address(tmp_path, capsy
     with pytest.raises(runner.SweepError, match="no Dask scheduler answered"):
         runner.run(sweep_spec.load(spec), out, scheduler="tcp://127.0.0.1:9",
                    connect_timeout=1.0)
+
+
+def test_worker_processes_get_one_library_thread_each_unless_the_user_chose(monkeypatch):
+    import os
+    for name in runner.ONE_THREAD:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")           # the user's own
+    with runner._one_library_thread_each():
+        assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
+        assert os.environ["MKL_NUM_THREADS"] == "1"
+        assert os.environ["OMP_NUM_THREADS"] == "3"
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and "MKL_NUM_THREADS" not in os.environ
+    assert os.environ["OMP_NUM_THREADS"] == "3"

@@ -444,13 +444,36 @@ def _workers_ignore_ctrl_c():
         signal.signal(signal.SIGINT, previous)
 
 
+# a worker's numerical libraries get one thread each: a ride's Riccati
+# equations are 4 x 4, and OpenBLAS's own threads (one a core, spinning
+# between calls) took the cores from the other workers: on 2 cores, 2
+# worker processes ran 1,000 rides slower than one process did (Dask's
+# workers get the same from its nanny's pre-spawn environment)
+ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def _one_library_thread_each():
+    """Processes spawned in here see ONE_THREAD set to 1 (where the user
+    has not set them)."""
+    added = [name for name in ONE_THREAD if name not in os.environ]
+    for name in added:
+        os.environ[name] = "1"
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
+
+
 def _run_processes(spec, chunks, points, workers, take):
     import concurrent.futures as cf
     import multiprocessing
     # spawned, not forked: a fork of a process with numba's threads running
     # may hang
     with cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        with _workers_ignore_ctrl_c():        # the pool starts its workers at submit
+        # the pool starts its workers at submit
+        with _workers_ignore_ctrl_c(), _one_library_thread_each():
             futures = [pool.submit(evaluate_chunk, spec, c, points[c]) for c in chunks]
         try:
             for f in cf.as_completed(futures):
