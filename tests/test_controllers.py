@@ -156,6 +156,29 @@ def test_balance_gains_stabilise_the_linear_model_over_the_table():
         assert np.linalg.eigvals(A - B @ K[None, :]).real.max() < -0.5, v
 
 
+def test_the_riccati_solution_is_scipys_and_scipy_solves_what_it_cannot():
+    import scipy.linalg as sla
+
+    from bikesim.physics.linear import canonical_matrices
+    from bikesim.rider.design import _state_space, continuous_are
+    model, t = _model(), Tuning()
+    m = canonical_matrices(model)
+    Q = np.diag([t.q_lean, t.q_steer, t.q_lean_rate, t.q_steer_rate])
+    R = np.array([[t.r_torque]])
+    for v in np.arange(0.5, 12.0, 0.5):
+        A, B = _state_space(*m, model.params.bicycle.g, v)
+        expected = sla.solve_continuous_are(A, B, Q, R)
+        P = continuous_are(A, B, Q, R)
+        assert np.abs(P - expected).max() <= 1e-10 * np.abs(expected).max(), v
+    # an unstable mode the input cannot reach: no stable U1, so scipy's
+    # answer, which is its refusal
+    A, B, Q1, R1 = np.eye(1), np.zeros((1, 1)), np.eye(1), np.eye(1)
+    with pytest.raises((np.linalg.LinAlgError, ValueError)):
+        sla.solve_continuous_are(A, B, Q1, R1)
+    with pytest.raises((np.linalg.LinAlgError, ValueError)):
+        continuous_are(A, B, Q1, R1)
+
+
 # --- balance
 @pytest.mark.parametrize("speed", [1.5, 2.0, 3.0, 5.0, 8.0, 12.0])
 def test_balance_keeps_the_benchmark_upright_hands_on(speed):

@@ -9,7 +9,8 @@ rider (the upper body held upright):
 
 with the heading's kinematics psi' = (v steer + c steer') cos(lambda) / w.
 
-* **Balance**: continuous-time LQR (``scipy.linalg.solve_continuous_are``)
+* **Balance**: continuous-time LQR (``continuous_are``: scipy's
+  ``solve_continuous_are``, by the Hamiltonian's eigenvectors where clean)
   on x = [lean, steer, lean rate, steer rate], steer torque as input.
 * **Steady turns**: the nonlinear model's own steady turns (lean, steer and
   steer torque of a turn of each curvature at each speed, by Newton); the
@@ -138,8 +139,41 @@ def balance_gain(matrices, g, v, t: Tuning) -> np.ndarray:
     A, B = _state_space(*matrices, g, v)
     Q = np.diag([t.q_lean, t.q_steer, t.q_lean_rate, t.q_steer_rate])
     R = np.array([[t.r_torque]])
-    P = sla.solve_continuous_are(A, B, Q, R)
+    P = continuous_are(A, B, Q, R)
     return np.linalg.solve(R, B.T @ P).ravel()
+
+
+CARE_RESIDUAL = 1e-10      # relative: what a Hamiltonian's eigenvector solution must meet
+
+
+def continuous_are(A, B, Q, R):
+    """The stabilising solution P of A'P + PA - P B R^-1 B'P + Q = 0, as
+    ``scipy.linalg.solve_continuous_are`` gives it: from the stable
+    eigenvectors of the Hamiltonian [[A, -B R^-1 B'], [-Q, -A']],
+    P = U2 U1^-1. At 4 x 4 that is a twentieth of scipy's time (its checks,
+    balancing and ordered QZ are most of a 0.8 ms call, 13 of them a
+    design: a sixth of a sweep's ride). Where that solution is not clean
+    (not n stable eigenvalues, U1 near singular, a residual over
+    CARE_RESIDUAL relative to the largest of Q and P) scipy solves it."""
+    n = A.shape[0]
+    G = B @ np.linalg.solve(R, B.T)
+    H = np.block([[A, -G], [-Q, -A.T]])
+    w, V = np.linalg.eig(H)
+    stable = w.real < 0.0
+    if stable.sum() == n:
+        U = V[:, stable]
+        with np.errstate(all="ignore"):
+            try:
+                P = np.real(np.linalg.solve(U[:n].T, U[n:].T).T)
+            except np.linalg.LinAlgError:
+                P = None
+        if P is not None and np.all(np.isfinite(P)):
+            P = 0.5 * (P + P.T)
+            residual = A.T @ P + P @ A - P @ G @ P + Q
+            scale = max(np.abs(Q).max(), np.abs(P).max(), 1.0)
+            if np.abs(residual).max() <= CARE_RESIDUAL * scale:
+                return P
+    return sla.solve_continuous_are(A, B, Q, R)
 
 
 def steady_turns(model, speeds, t: "Tuning"):
