@@ -126,6 +126,17 @@ def test_a_path_rider_that_reaches_its_end_leaves_the_block():
     assert all(e.finished for e, _ in together)
 
 
+def test_two_engines_ride_alone_as_a_block_of_two_would_cost_more(monkeypatch):
+    assert lockstep.MIN_LANES == 3
+
+    def no_block(*args):
+        raise AssertionError("stepped in a block")
+    monkeypatch.setattr(lockstep, "_run_block", no_block)
+    _check(lambda: _engines(2), 2)
+    with pytest.raises(AssertionError, match="stepped in a block"):
+        lockstep.run([e for e, _ in _engines(3)], SECONDS)
+
+
 def test_a_ride_that_ends_early_leaves_the_others_going():
     # a bicycle at 2 m/s with no rider falls; the one at 5 m/s rides on
     def make():
@@ -138,9 +149,9 @@ def test_a_ride_that_ends_early_leaves_the_others_going():
 
 def test_engines_the_block_cannot_step_go_alone_to_the_same_end():
     def make():
-        return _engines(2, push=1400.0, sets=["events.on_fall=reset"])
+        return _engines(3, push=1400.0, sets=["events.on_fall=reset"])
     assert lockstep.alone_because(make()[0][0]) == "a fall resets it"
-    together = _check(make, 2)
+    together = _check(make, 3)
     assert any(kind == "reset" for _, kind, _, _ in together[0][1].events)
 
 

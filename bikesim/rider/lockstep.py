@@ -60,7 +60,8 @@ def _group_key(engine):
 def run(engines, duration: float, chunk: float = 1.0) -> list:
     """Run every engine for duration s of simulated time, as fast as it
     goes: those that can in blocks of ``block_kernel.LANES``, the others
-    each through ``Engine.run``. Returns their RunResults, in order (a
+    (and a block that would hold fewer than MIN_LANES) each through
+    ``Engine.run``. Returns their RunResults, in order (a
     block's wall time is the block's)."""
     from bikesim.rider.block_kernel import LANES
     results = [None] * len(engines)
@@ -73,10 +74,20 @@ def run(engines, duration: float, chunk: float = 1.0) -> list:
     for members in groups.values():
         for start in range(0, len(members), LANES):
             block = members[start:start + LANES]
+            if len(block) < MIN_LANES:
+                for i in block:
+                    results[i] = engines[i].run(duration, realtime=False, chunk=chunk)
+                continue
             for i, result in zip(block, _run_block([engines[i] for i in block], duration,
                                                    chunk)):
                 results[i] = result
     return results
+
+
+# a block costs its whole vector work however few lanes it holds (8 lanes:
+# 0.46 us a lane-step here, so 3.7 us a step; one bicycle's own RK4 step
+# 1.34 us): fewer lanes than this ride alone, faster
+MIN_LANES = 3
 
 
 def _running(e, target):
