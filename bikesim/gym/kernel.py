@@ -162,7 +162,7 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
     same inputs, steps and normal forces, each lane bit for bit its own."""
     first = b * batch_block.LANES
     lanes = min(batch_block.LANES, ys.shape[0] - first)
-    any_plain, any_rolling = batch_block.block_kinds_of(first, lanes, pars, rolling, S)
+    any_plain, any_rolling = batch_block.block_kinds(first, lanes, pars, rolling, S)
     for l in range(batch_block.LANES):
         i = first + l
         alive[l] = l < lanes and active[i]
@@ -178,9 +178,9 @@ def _period_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ul0
             if alive[l]:
                 _substep_inputs(us[l], first + l, j, u0, steer_torque, force, ul0[l],
                                 rate[l], dt)
-        batch_block.step_block(first, lanes, alive, code, stages, rolling, any_plain,
-                               any_rolling, ys, us, pars, dt, method, np.bool_(False), outs_l,
-                               bw, S, saved)
+        batch_block.block_step(first, lanes, alive, code, stages, rolling, any_plain,
+                               any_rolling, ys, us, pars, dt, method, False, outs_l, bw, S,
+                               saved)
         for l in range(lanes):
             if alive[l] and code[l] != core.STATUS_OK:
                 status[first + l] = code[l]
@@ -318,10 +318,8 @@ def register_for(n, vectorised=True) -> None:
     from bikesim.physics import jit
     kernel = period_kernel(n, vectorised)
     if kernel is control_period_blocks:
-        batch_block.register_step_block()
         jit.register("environments on blocks", control_period_blocks,
-                     lambda: _compile_sample(batch_block.LANES),
-                     needs=jit.CORE_NEEDS + (batch_block.BLOCK_STEP,))
+                     lambda: _compile_sample(batch_block.LANES), needs=jit.CORE_NEEDS)
     elif kernel is control_period_threads:
         jit.register("environments on threads", control_period_threads,
                      lambda: _compile_sample(2), needs=jit.CORE_NEEDS + ("stepping loop",))

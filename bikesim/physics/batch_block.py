@@ -184,42 +184,6 @@ def block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rollin
             outs_l[l, core.OUT_STATUS] = code[l]
 
 
-@njit(**core.HOT)
-def step_block(first, lanes, alive, code, stages, rolling, any_plain, any_rolling, ys, us,
-               pars, dt, method, want_out, outs_l, bw, S, saved):
-    """block_step as a call of its own, compiled once and cached for the
-    loops that step blocks through it (the environments', the riders'):
-    inlined, it was compiled again in each, some 20 s a loop with an empty
-    cache. pars read-only (the type the core is compiled for), want_out a
-    bool (np.bool_ where it is a constant: a literal is a type of its own).
-    A call of a block step's length costs nothing to speak of."""
-    block_step(first, lanes, alive, code, stages, rolling, any_plain, any_rolling, ys, us,
-               pars, dt, method, want_out, outs_l, bw, S, saved)
-
-
-def _compile_step_block():
-    """step_block on the argument types of its callers."""
-    from bikesim.physics import jit
-    par, _, y = jit.sample_arguments()[:3]
-    ys = np.tile(y, (LANES, 1))
-    pars = np.tile(par, (LANES, 1))
-    pars.flags.writeable = False
-    S, saved, outs_l, alive, code, stages, rolling, us = block_scratch()
-    any_plain, any_rolling = block_kinds_of(0, LANES, pars, rolling, S)
-    step_block(0, LANES, alive, code, stages, rolling, any_plain, any_rolling, ys, us, pars,
-               1e-3, core.RK4, np.bool_(False), outs_l, make_block_work(), S, saved)
-
-
-def register_step_block():
-    """Add step_block to the compile step (physics.jit), as a piece the
-    loops on blocks need (BLOCK_STEP)."""
-    from bikesim.physics import jit
-    jit.register(BLOCK_STEP, step_block, _compile_step_block, needs=jit.CORE_NEEDS)
-
-
-BLOCK_STEP = "block step"
-
-
 @njit(inline="always", **core.HOT)
 def block_kinds(first, lanes, pars, rolling, S):
     """rolling[l]: lane l's parameters have a rolling arm; each lane's
@@ -280,14 +244,6 @@ def _ride_block(b, bw, S, saved, outs_l, alive, code, stages, rolling, us, ys, i
         status[i] = core.outputs(y, u, par, out, work)
         for c in range(core.N_OUT):
             outs[i, c] = out[c]
-
-
-@njit(**core.HOT)
-def block_kinds_of(first, lanes, pars, rolling, S):
-    """block_kinds as a call: step_block's callers take its flags from
-    here, typed bool (inlined, a caller's could be typed the literal False,
-    and step_block compiled again for that)."""
-    return block_kinds(first, lanes, pars, rolling, S)
 
 
 @njit(cache=True)

@@ -20,10 +20,23 @@ import numpy as np
 from numba import njit
 
 from bikesim.physics import batch_block, core
-from bikesim.physics.layout import N_CARRY
+from bikesim.physics.layout import HOT, N_CARRY
 from bikesim.rider.kernel import N_EXTRAS, N_P, N_S, N_TARGETS, rider_inputs
 
 LANES = batch_block.LANES
+
+
+@njit(**HOT)
+def _block_physics_step(lanes, alive, code, stages, rolling, any_plain, any_rolling, ys, us,
+                        pars, dt, method, want_out, outs_k, bw, S, saved):
+    """batch_block.block_step compiled apart from the loop, for the reason
+    kernel._physics_step is: the loop needs reference counting, the step
+    must not have it. (A block step shared with the environments' loop as
+    one cached call made their first compile 12 s longer, 53 s against
+    41 s inlined: numba compiled the call for the block's types, 20 s, and
+    the environments' loop about it barely faster.)"""
+    batch_block.block_step(0, lanes, alive, code, stages, rolling, any_plain, any_rolling,
+                           ys, us, pars, dt, method, want_out, outs_k, bw, S, saved)
 
 
 @njit(cache=True)
@@ -44,7 +57,7 @@ def simulate_ridden_block(ys, inputs, pars, dt, states, outs, carry, method, out
     n = inputs.shape[1]
     bw = batch_block.make_block_work()
     S, saved, outs_l, alive, code, stages, rolling, us = batch_block.block_scratch()
-    any_plain, any_rolling = batch_block.block_kinds_of(np.int64(0), lanes, pars, rolling, S)
+    any_plain, any_rolling = batch_block.block_kinds(0, lanes, pars, rolling, S)
     for l in range(LANES):
         alive[l] = l < lanes
     for l in range(lanes):
@@ -68,10 +81,9 @@ def simulate_ridden_block(ys, inputs, pars, dt, states, outs, carry, method, out
                 us[l, c] = u[c]
         if not left:
             break
-        # a call (reference counting stays out of the step: kernel._physics_step)
-        batch_block.step_block(np.int64(0), lanes, alive, code, stages, rolling, any_plain,
-                               any_rolling, ys, us, pars, dt, method,
-                               (phase + k) % output_every == 0, outs[k], bw, S, saved)
+        _block_physics_step(lanes, alive, code, stages, rolling, any_plain, any_rolling, ys,
+                            us, pars, dt, method, (phase + k) % output_every == 0, outs[k],
+                            bw, S, saved)
         for l in range(lanes):
             if not alive[l]:
                 continue
@@ -96,7 +108,7 @@ def _compile_sample():
     lanes, n = 2, 1
     ys = np.tile(y, (lanes, 1))
     pars = np.tile(par, (lanes, 1))
-    pars.flags.writeable = False           # as the lockstep's (step_block's type)
+    pars.flags.writeable = False           # as the lockstep's (the core's type)
     rp = np.zeros((lanes, N_P))
     rp[:, K.P_EVERY], rp[:, K.P_NS], rp[:, K.P_DV], rp[:, K.P_N_PATH] = 1, 3, 1.0, 1
     rp[:, K.P_DS], rp[:, K.P_RR], rp[:, K.P_G], rp[:, K.P_SPEED] = 1.0, 0.3, 9.81, np.nan
@@ -114,9 +126,8 @@ def _compile_sample():
 
 def _register():
     from bikesim.physics import jit
-    batch_block.register_step_block()
     jit.register("riders on blocks", simulate_ridden_block, _compile_sample,
-                 needs=jit.CORE_NEEDS + (batch_block.BLOCK_STEP,))
+                 needs=jit.CORE_NEEDS)
 
 
 _register()

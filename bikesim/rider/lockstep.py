@@ -112,7 +112,7 @@ def _run_block(engines, duration, chunk):
         inputs = np.ascontiguousarray(np.stack([c[0] for c in chunks]), dtype=np.float64)
         ys = np.stack([e.state.vector for e in active]).astype(np.float64)
         pars = np.stack([e.model.par for e in active])
-        pars.flags.writeable = False     # the type the block step is compiled for
+        pars.flags.writeable = False     # the type the core is compiled for
         carry = np.zeros((lanes, N_CARRY))
         for l, e in enumerate(active):
             core.save_run(e.data.work, carry[l])
