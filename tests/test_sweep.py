@@ -294,3 +294,16 @@ def test_worker_processes_get_one_library_thread_each_unless_the_user_chose(monk
         assert os.environ["OMP_NUM_THREADS"] == "3"
     assert "OPENBLAS_NUM_THREADS" not in os.environ and "MKL_NUM_THREADS" not in os.environ
     assert os.environ["OMP_NUM_THREADS"] == "3"
+
+
+def test_the_shipped_ride_sweep_loses_the_light_rider_without_trail_and_not_the_heavy_one():
+    spec = sweep_spec.load("push_recovery")
+    assert spec.task == "ride" and spec.count() == 66
+    points = spec.points()
+    names = spec.names
+    corners = [int(np.flatnonzero((points[:, names.index("c")] == c)
+                                  & (points[:, names.index("mB")] == m))[0])
+               for c, m in ((0.0, 60.0), (0.2, 110.0))]
+    light, heavy = runner.evaluate_chunk(spec, corners, points[corners])
+    assert light["fell"] and "wheel" in light["fall_reason"] and 2.0 < light["fall_time"] < 4.0
+    assert not heavy["fell"] and heavy["max_lean"] < light["max_lean"]
