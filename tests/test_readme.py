@@ -23,8 +23,10 @@ PLACEHOLDERS = {"TRACE": "config/traces/coast_push.csv", "LOG": "log.csv",
 AFTER = {("--path", "FILE"): "config/paths/lane_change.csv",
          ("--course", "NAME"): "lane_change", ("--bike", "FILE"): "config/bicycles/city.toml"}
 # commands that need a screen, a device, a cluster or minutes: --help only
+# (the shipped ride sweep: 46 s here with an empty cache, its block loop's
+# compile; test_sweep rides two of its bicycles, test_lockstep the loop)
 HELP_ONLY = re.compile(r"--window|--device|--imu|--watch|--scheduler|^bench|^calibrate"
-                       r"|^devices|^replay|^ride(?!.*--headless)")
+                       r"|^devices|^replay|^ride(?!.*--headless)|^sweep push_recovery")
 
 
 def _commands():
