@@ -174,3 +174,15 @@ def test_a_ride_sweeps_chunks_fill_the_blocks():
     from bikesim.rider.block_kernel import LANES
     from bikesim.sweep import runner
     assert runner.RIDE_BLOCK == LANES
+
+
+def test_a_block_that_fails_leaves_each_ride_to_itself(monkeypatch):
+    from bikesim.sweep.ride import Rides
+    from bikesim.sweep.spec import Ride
+    rides = Rides(Ride(seconds=1.0, speed=4.0, rider="balance"))
+    bikes = [_params(k) for k in range(3)]
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("the block could not step")
+    monkeypatch.setattr(lockstep, "run", broken)
+    assert rides.run_many(bikes) == [rides.run(p) for p in bikes]

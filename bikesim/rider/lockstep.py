@@ -26,6 +26,8 @@ import numpy as np
 from bikesim.loop.engine import RunResult
 from bikesim.physics import core
 from bikesim.physics.layout import N_CARRY
+from bikesim.rider import kernel as K
+from bikesim.rider.block_kernel import LANES, simulate_ridden_block
 
 
 def alone_because(engine) -> str | None:
@@ -63,7 +65,6 @@ def run(engines, duration: float, chunk: float = 1.0) -> list:
     (and a block that would hold fewer than MIN_LANES) each through
     ``Engine.run``. Returns their RunResults, in order (a
     block's wall time is the block's)."""
-    from bikesim.rider.block_kernel import LANES
     results = [None] * len(engines)
     groups = {}
     for i, e in enumerate(engines):
@@ -96,7 +97,6 @@ def _running(e, target):
 
 def _run_block(engines, duration, chunk):
     """Engine.run's unpaced loop for up to LANES engines of one group."""
-    from bikesim.rider.block_kernel import simulate_ridden_block
     wall0 = time.monotonic()
     first = engines[0]
     dt = first.dt
@@ -118,7 +118,7 @@ def _run_block(engines, duration, chunk):
             core.save_run(e.data.work, carry[l])
         states = np.full((lanes, n + 1, core.N_STATE), np.nan)
         outs = np.full((n, lanes, core.N_OUT), np.nan)
-        extras = np.zeros((lanes, n, _n_extras()))
+        extras = np.zeros((lanes, n, K.N_EXTRAS))
         done = np.zeros(lanes, np.int64)
         rider_args = _rider_arrays(active, chunks, n, dt, ridden)
         simulate_ridden_block(ys, inputs, pars, dt, states, outs, carry, core.INTEGRATORS[first.model.integrator],
@@ -144,16 +144,10 @@ def _run_block(engines, duration, chunk):
             for e in engines]
 
 
-def _n_extras():
-    from bikesim.rider.kernel import N_EXTRAS
-    return N_EXTRAS
-
-
 def _rider_arrays(active, chunks, n, dt, ridden):
     """The block loop's rider arguments (targets, rp, rs, ring, the gain
     tables stacked by lane; the shared path's arrays); placeholders of
     the right types where the lanes have no rider."""
-    from bikesim.rider import kernel as K
     lanes = len(active)
     if not ridden:
         z = np.zeros(1)

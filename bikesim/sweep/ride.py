@@ -138,6 +138,7 @@ class Rides:
         try:
             results = iter(lockstep.run([engine for engine, _ in ready], self.ride.seconds))
         except Exception:                   # noqa: BLE001 -- which one: each on its own
+            from bikesim.sweep.runner import _run_one
             return [b if isinstance(b, Exception) else _run_one(self.run, p)
                     for b, p in zip(built, bicycles)]
         return [b if isinstance(b, Exception) else _figures_of(*b, next(results))
@@ -161,14 +162,6 @@ class Rides:
                           keep_design=False)
         figures = _Figures()
         return Engine(model, self.cfg, self.source, [figures], rider=rider), figures
-
-
-def _run_one(f, *args):
-    """f(*args), or the exception it raised (a row's problem)."""
-    try:
-        return f(*args)
-    except Exception as e:                  # noqa: BLE001 -- the row says what went wrong
-        return e
 
 
 def _figures_of(engine, figures, result) -> dict:
