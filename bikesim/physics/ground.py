@@ -236,7 +236,7 @@ def _compile_contact_and_outputs():
 
 def _compile_flat_step():
     y, u, par, _, out, _, _, work = _samples()
-    terrain._flat_step(y, u, par, 1e-3, out, work, 0, True)
+    terrain._flat_step(y, u, par, 1e-3, out, work.flat, work.y_start, 0, True)
 
 
 def register_compile() -> None:

@@ -123,14 +123,22 @@ def spline_derivatives(surface, start, n, s0, inv_ds, s):
     coefficients are surface[start:start + n], coefficient j at s0 + j ds
     (m; derivatives per m; inv_ds = 1 / ds), clamped beyond the ends."""
     i, t = _cell((s - s0) * inv_ds, n)
-    p0 = p1 = p2 = p3 = 0.0
+    # the cell's polynomial sum_p a_p t^p first (36 multiply-adds), then
+    # it and its derivatives by Horner: fewer operations than the six
+    # coefficients' four weights each (_weights)
+    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     for k in range(6):
         c = surface[start + _clamp(i - 2 + k, n)]
-        w0, w1, w2, w3 = _weights(t, k)
-        p0 += w0 * c
-        p1 += w1 * c
-        p2 += w2 * c
-        p3 += w3 * c
+        a0 += BASIS[k, 0] * c
+        a1 += BASIS[k, 1] * c
+        a2 += BASIS[k, 2] * c
+        a3 += BASIS[k, 3] * c
+        a4 += BASIS[k, 4] * c
+        a5 += BASIS[k, 5] * c
+    p0 = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * a5))))
+    p1 = a1 + t * (2.0 * a2 + t * (3.0 * a3 + t * (4.0 * a4 + t * 5.0 * a5)))
+    p2 = 2.0 * a2 + t * (6.0 * a3 + t * (12.0 * a4 + t * 20.0 * a5))
+    p3 = 6.0 * a3 + t * (24.0 * a4 + t * 60.0 * a5)
     return p0, p1 * inv_ds, p2 * (inv_ds * inv_ds), p3 * (inv_ds * inv_ds * inv_ds)
 
 

@@ -84,37 +84,28 @@ def shift_terrain_trig(base, y, yt, trig):
     trig[12], trig[13] = rotate(base[12], base[13], yt[YAW] - y[YAW])
 
 
-@njit(inline="always", **HOT)
-def _t2(jn, p0, p1, q0, q1):
-    return (p0 * (q0 * jn[3] + q1 * jn[4]) + p1 * (q0 * jn[4] + q1 * jn[5]))
-
-
-@njit(**HOT)
-def _t3(jn, p0, p1, q0, q1, r0, r1):
-    """The third-derivative tensor (jn[6:10]) on three vectors."""
-    p, q, r = (p0, p1), (q0, q1), (r0, r1)
-    s = 0.0
-    for i in range(2):
-        for j in range(2):
-            for k in range(2):
-                s += p[i] * q[j] * r[k] * jn[6 + i + j + k]
-    return s
-
-
 @njit(**HOT)
 def rotate_jet(jn, c, s, ja):
     """ja: the jet jn (derivatives along N's x, y) taken along the heading
-    frame's axes (c, s) and (-s, c) instead (c, s: cos and sin of the yaw)."""
+    frame's axes e1 = (c, s) and e2 = (-s, c) instead (c, s: cos and sin
+    of the yaw): the second-derivative tensor H and the third T contracted
+    with them, T first with one axis (U = T e1, V = T e2: 2x2 symmetric),
+    so that the ten values take some thirty multiply-adds."""
+    cc, ss, cs = c * c, s * s, c * s
     ja[0] = jn[0]
     ja[1] = c * jn[1] + s * jn[2]
     ja[2] = -s * jn[1] + c * jn[2]
-    ja[3] = _t2(jn, c, s, c, s)
-    ja[4] = _t2(jn, c, s, -s, c)
-    ja[5] = _t2(jn, -s, c, -s, c)
-    ja[6] = _t3(jn, c, s, c, s, c, s)
-    ja[7] = _t3(jn, c, s, c, s, -s, c)
-    ja[8] = _t3(jn, c, s, -s, c, -s, c)
-    ja[9] = _t3(jn, -s, c, -s, c, -s, c)
+    hxx, hxy, hyy = jn[3], jn[4], jn[5]
+    ja[3] = cc * hxx + 2.0 * cs * hxy + ss * hyy
+    ja[4] = cs * (hyy - hxx) + (cc - ss) * hxy
+    ja[5] = ss * hxx - 2.0 * cs * hxy + cc * hyy
+    t0, t1, t2, t3 = jn[6], jn[7], jn[8], jn[9]
+    u00, u01, u11 = c * t0 + s * t1, c * t1 + s * t2, c * t2 + s * t3
+    v00, v01, v11 = c * t1 - s * t0, c * t2 - s * t1, c * t3 - s * t2
+    ja[6] = cc * u00 + 2.0 * cs * u01 + ss * u11
+    ja[7] = cc * v00 + 2.0 * cs * v01 + ss * v11
+    ja[8] = cs * (v11 - v00) + (cc - ss) * v01
+    ja[9] = ss * v00 - 2.0 * cs * v01 + cc * v11
 
 
 @njit(**HOT)
@@ -378,14 +369,16 @@ def _ab4(y, dt, work):
 
 
 @njit(**HOT)
-def _flat_step(y, u, par, dt, out, work, method, want_out):
+def _flat_step(y, u, par, dt, out, flat_work, y_start, method, want_out):
     """core.step on y's first N_STATE slots (the FLAT surface's equations
-    are the flat ones); work.y_start as terrain_step leaves it."""
+    are the flat ones) with the flat core's scratch flat_work (work.flat:
+    not the whole terrain scratch, which a call would pass field by
+    field); y_start (work.y_start) as terrain_step leaves it."""
     y[XI_REAR] = 0.0
-    status = core_step(y[:N_STATE], u, par, dt, out, work.flat, method, want_out)
+    status = core_step(y[:N_STATE], u, par, dt, out, flat_work, method, want_out)
     for i in range(N_STATE):
-        work.y_start[i] = work.flat.y_start[i]
-    work.y_start[XI_REAR] = 0.0
+        y_start[i] = flat_work.y_start[i]
+    y_start[XI_REAR] = 0.0
     return status
 
 
@@ -456,7 +449,7 @@ def terrain_step(y, u, par, surface, dt, out, work, want_out=True, method=0):
     the state at the step's start; out[OUT_STATUS] is set either way. On
     a FLAT surface it is core.step's step."""
     if surface[0] == FLAT:
-        return _flat_step(y, u, par, dt, out, work, method, want_out)
+        return _flat_step(y, u, par, dt, out, work.flat, work.y_start, method, want_out)
     history = work.history
     out[OUT_STATUS] = STATUS_OK
     status = _begin(y, u, par, surface, out, work, want_out)
