@@ -41,7 +41,8 @@ def bare_model():
 
 
 def pytest_configure(config):
-    """Compile the model and the gym's kernels once, here, before any test
+    """Compile the model, the riders' and the terrain's loops and the gym's
+    kernels once, here, before any test
     (and before pytest-xdist starts its workers): in a fresh clone every
     worker and every test's subprocess would otherwise compile them at the
     same time, each for a minute or more. Cached, this takes a second."""
@@ -50,7 +51,15 @@ def pytest_configure(config):
     import numpy as np
 
     from bikesim.gym import tasks
-    from bikesim.physics import jit
+    from bikesim.physics import ground, jit, terrain_geometry
+    # every loop the suite rides, in one compile step side by side: the
+    # rider's and the riders' blocks (importing them registers them), the
+    # terrain's (registered by the commands that ride it); compiled where
+    # a test first needs one, two workers would compile it at once
+    from bikesim.rider import block_kernel, kernel, terrain_kernel  # noqa: F401
+    ground.register_compile()
+    terrain_geometry.register_compile()
+    terrain_kernel.register_compile()
     jit.prepare()
     for task in (tasks.Balance, tasks.PathFollow):
         t = task(1)
